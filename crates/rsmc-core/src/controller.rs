@@ -1,0 +1,165 @@
+//! The controller interface shared by every control law, and the firmware wrapper
+//! [`Sampled`].
+//!
+//! A controller is a continuous-time system with its own state (the observer, a PID
+//! integrator, or nothing). It exposes
+//! * [`Controller::output`]: the control law at a sample — `u` and the values to hold
+//!   (zero-order hold) until the next sample, e.g. σ(ỹ);
+//! * [`Controller::derivative`]: the state derivative with those values held — what a
+//!   continuous simulation integrates together with the plant;
+//! * [`Controller::step`]: output and then one discrete update of its own state over `dt`
+//!   with the measurement held — the call a firmware loop makes at every tick.
+
+use crate::ode::{euler_step, rk4_step, OdeState};
+use crate::real::{finite_or_zero, Real};
+use crate::reference::RefSample;
+
+/// What the controller measures at a sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Measurement<T> {
+    /// y: the measured joint angle (rad), with whatever sensor noise the scenario adds.
+    pub y: T,
+    /// The measured joint rate (rad/s). Used only by full-state controllers (classic SMC);
+    /// the observer-based controller never reads it.
+    pub q_dot: T,
+}
+
+/// The result of the control law at one sample, with diagnostics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlOutput<T> {
+    /// The control torque u (N·m), finite and saturated to `u_max` where one is set.
+    pub u: T,
+    /// The command before saturation (finite).
+    pub u_command: T,
+    /// The sliding variable s (eq. 28), or the PID error.
+    pub s: T,
+    /// ỹ = y − x̂1 (0 for controllers without an observer).
+    pub y_tilde: T,
+    /// σ(ỹ): the robust term's switch, held until the next sample.
+    pub sigma_y: T,
+    /// x̂ (the measured [q, q̇] for controllers without an observer).
+    pub x_hat: [T; 2],
+    /// f̂ (the nominal model's f for the model-based SMC, NaN for PID).
+    pub f_hat: T,
+    /// ĝ before the floor (nominal 1/J for the SMC, NaN for PID).
+    pub g_hat: T,
+    /// The controller divided by g_min instead of ĝ.
+    pub g_floor_active: bool,
+    /// `u_command` exceeded `u_max`.
+    pub saturated: bool,
+    /// The law produced a non-finite number that was replaced by a finite one.
+    pub nonfinite: bool,
+}
+
+/// A feedback controller `u = k(x_c, y, r)` with continuous state `x_c`.
+pub trait Controller<T: Real> {
+    /// The controller's continuous state.
+    type State: OdeState<T>;
+
+    /// A short name for tables and plots.
+    fn name(&self) -> &'static str;
+
+    /// The state at t = 0.
+    fn initial_state(&self) -> Self::State;
+
+    /// The control law at a sample. The result's `u` is always finite.
+    fn output(&self, x: &Self::State, m: &Measurement<T>, r: &RefSample<T>) -> ControlOutput<T>;
+
+    /// `ẋ_c` with `held` (the output of the last sample: u, σ(ỹ)) kept constant.
+    fn derivative(
+        &self,
+        x: &Self::State,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+        held: &ControlOutput<T>,
+    ) -> Self::State;
+
+    /// Firmware update: computes the output from `x`, then advances `x` over `dt` with `m`,
+    /// `r` and the output held (RK4 or forward Euler).
+    #[inline]
+    fn step(
+        &self,
+        x: &mut Self::State,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+        dt: T,
+        method: Discretization,
+    ) -> ControlOutput<T> {
+        let out = self.output(x, m, r);
+        let f = |_t: T, s: &Self::State| self.derivative(s, m, r, &out);
+        *x = match method {
+            Discretization::Rk4 => rk4_step(f, T::zero(), x, dt),
+            Discretization::Euler => euler_step(f, T::zero(), x, dt),
+        };
+        out
+    }
+}
+
+/// How [`Controller::step`] discretises the controller's own dynamics over one tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Discretization {
+    /// Classical RK4 with the measurement held (4 derivative evaluations).
+    #[default]
+    Rk4,
+    /// Forward Euler (1 derivative evaluation): cheapest, first order.
+    Euler,
+}
+
+/// A controller with its state and tick period: the object a firmware loop owns.
+///
+/// ```
+/// use rsmc_core::{Measurement, RefSample, RsmcNq, Sampled};
+/// let mut ctl = Sampled::new(RsmcNq::<f32, 7>::paper(0.5), 1e-3);
+/// let out = ctl.tick(&Measurement { y: 0.0, q_dot: 0.0 }, &RefSample { r: 0.1, ..Default::default() });
+/// assert!(out.u.is_finite());
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct Sampled<T: Real, C: Controller<T>> {
+    /// The control law.
+    pub controller: C,
+    /// Its state.
+    pub state: C::State,
+    /// Tick period (s).
+    pub dt: T,
+    /// Discretisation of the controller dynamics.
+    pub method: Discretization,
+}
+
+impl<T: Real, C: Controller<T>> Sampled<T, C> {
+    /// Wraps `controller` at its initial state with period `dt` and RK4.
+    pub fn new(controller: C, dt: T) -> Self {
+        let state = controller.initial_state();
+        Self {
+            controller,
+            state,
+            dt,
+            method: Discretization::Rk4,
+        }
+    }
+
+    /// One tick: returns the torque to apply until the next tick.
+    #[inline]
+    pub fn tick(&mut self, m: &Measurement<T>, r: &RefSample<T>) -> ControlOutput<T> {
+        self.controller
+            .step(&mut self.state, m, r, self.dt, self.method)
+    }
+
+    /// Back to the initial state.
+    pub fn reset(&mut self) {
+        self.state = self.controller.initial_state();
+    }
+}
+
+/// Makes `u` finite and applies the optional limit `|u| ≤ u_max`; fills `u`, `u_command`,
+/// `saturated`, `nonfinite`.
+#[inline]
+pub(crate) fn finish_u<T: Real>(out: &mut ControlOutput<T>, raw: T, u_max: Option<T>) {
+    let cmd = finite_or_zero(raw);
+    out.nonfinite = !raw.is_finite();
+    out.u_command = cmd;
+    out.u = match u_max {
+        Some(lim) => cmd.max(-lim).min(lim),
+        None => cmd,
+    };
+    out.saturated = out.u != cmd;
+}

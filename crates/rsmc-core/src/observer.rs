@@ -1,0 +1,261 @@
+//! The adaptive RBF-neural-network observer (eqs. 8–10).
+//!
+//! ```text
+//! ỹ    = y − x̂1
+//! x̂̇1  = x̂2 + K1 ỹ                                    (8)
+//! x̂̇2  = Ŵ1ᵀh + (Ŵ2ᵀh) u − v1 − v2 + K2 ỹ              (8)
+//! v_i  = −D_i sign(ỹ)   ⇒  −v1 − v2 = (D1 + D2) sign(ỹ)  (9)
+//! Ŵ̇1  = F1 φ ỹ   − κ1 F1 |ỹ| Ŵ1                        (10)
+//! Ŵ̇2  = F2 φ ỹ u − κ2 F2 |ỹ| Ŵ2                        (10)
+//! ```
+//!
+//! `h = h(x̂)` is the RBF regressor (eq. 7). `φ` is `h` itself, or — with the optional
+//! regressor filter (`M = N`) — the filtered regressor `h̄`, `h̄̇ = h − a h̄`, the
+//! `L⁻¹(s) = 1/(s + a)` of the SPR argument. `F1`, `F2` are diagonal.
+//!
+//! A projection keeps `ĝ = Ŵ2ᵀh ≥ g_min`: when `ĝ ≤ g_min` and the update would lower `ĝ`,
+//! the component of `Ŵ̇2` that lowers it is removed (`Ŵ̇2 ← Ŵ̇2 − F2 h (hᵀŴ̇2)/(hᵀF2h)`).
+//! Because `h` moves with `x̂`, `ĝ` can still dip below the floor; the controllers divide by
+//! `max(ĝ, g_min)` and report when they did.
+
+use crate::ode::OdeState;
+use crate::rbf::{dot, Rbf};
+use crate::real::Real;
+use crate::switching::Switching;
+
+/// Observer gains and options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObserverParams<T, const N: usize> {
+    /// K1: output-injection gain of x̂1 (eq. 8).
+    pub k1: T,
+    /// K2: output-injection gain of x̂2 (eq. 8).
+    pub k2: T,
+    /// D1 ≥ 0: robust-term gain (eq. 9).
+    pub d1: T,
+    /// D2 ≥ 0: robust-term gain (eq. 9).
+    pub d2: T,
+    /// diag(F1) > 0: adaptation gain of Ŵ1 (eq. 10).
+    pub f1: [T; N],
+    /// diag(F2) > 0: adaptation gain of Ŵ2 (eq. 10).
+    pub f2: [T; N],
+    /// κ1 ≥ 0: e-modification leakage of Ŵ1 (eq. 10).
+    pub kappa1: T,
+    /// κ2 ≥ 0: e-modification leakage of Ŵ2 (eq. 10).
+    pub kappa2: T,
+    /// g_min > 0: the floor kept under ĝ by projection.
+    pub g_min: T,
+    /// a > 0: pole of the regressor filter `h̄̇ = h − a h̄` (used only when `M = N`).
+    pub filter_a: T,
+    /// The switching function standing for `ỹ/|ỹ|` in the robust term (eq. 9): `Sign` as in
+    /// the paper, or `Tanh { width: ε }` for a smoothed switch.
+    pub robust_switch: Switching<T>,
+}
+
+impl<T: Real, const N: usize> ObserverParams<T, N> {
+    /// The paper's gains (K1 = 400, K2 = 800, D1 = D2 = 0.8 (the paper's "D = 0.8")) with
+    /// DESIGN.md's adaptation defaults (F1 = 500·I, F2 = 50·I, κ1 = κ2 = 0.01), g_min = 0.05,
+    /// a = 0.5, and `sign(ỹ)`.
+    pub fn paper() -> Self {
+        Self {
+            k1: T::lit(400.0),
+            k2: T::lit(800.0),
+            d1: T::lit(0.8),
+            d2: T::lit(0.8),
+            f1: [T::lit(500.0); N],
+            f2: [T::lit(50.0); N],
+            kappa1: T::lit(0.01),
+            kappa2: T::lit(0.01),
+            g_min: T::lit(0.05),
+            filter_a: T::lit(0.5),
+            robust_switch: Switching::Sign,
+        }
+    }
+
+    /// `D1 + D2`: so that `−v = (D1 + D2) σ(ỹ)`.
+    #[inline]
+    pub fn d_sum(&self) -> T {
+        self.d1 + self.d2
+    }
+}
+
+/// The observer's continuous state: x̂, Ŵ1, Ŵ2 and (when `M = N`) the filtered regressor h̄.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObserverState<T, const N: usize, const M: usize = 0> {
+    /// x̂ = [x̂1, x̂2].
+    pub x_hat: [T; 2],
+    /// Ŵ1: weights of f̂.
+    pub w1: [T; N],
+    /// Ŵ2: weights of ĝ.
+    pub w2: [T; N],
+    /// h̄: the filtered regressor (`M = N`), or nothing (`M = 0`).
+    pub h_bar: [T; M],
+}
+
+impl<T: Real, const N: usize, const M: usize> ObserverState<T, N, M> {
+    /// x̂(0), Ŵ1(0) = 0 and a uniform Ŵ2(0) chosen so that ĝ(x̂(0)) = `g0`; h̄(0) = 0.
+    pub fn with_g0(rbf: &Rbf<T, N>, x_hat: [T; 2], g0: T) -> Self {
+        let h = rbf.h(x_hat);
+        let sum = h.iter().fold(T::zero(), |a, &b| a + b);
+        Self {
+            x_hat,
+            w1: [T::zero(); N],
+            w2: [g0 / sum; N],
+            h_bar: [T::zero(); M],
+        }
+    }
+}
+
+impl<T: Real, const N: usize, const M: usize> OdeState<T> for ObserverState<T, N, M> {
+    #[inline]
+    fn axpy(&self, h: T, k: &Self) -> Self {
+        Self {
+            x_hat: self.x_hat.axpy(h, &k.x_hat),
+            w1: self.w1.axpy(h, &k.w1),
+            w2: self.w2.axpy(h, &k.w2),
+            h_bar: self.h_bar.axpy(h, &k.h_bar),
+        }
+    }
+    #[inline]
+    fn rk4_combine(&self, h: T, k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
+        Self {
+            x_hat: self
+                .x_hat
+                .rk4_combine(h, &k1.x_hat, &k2.x_hat, &k3.x_hat, &k4.x_hat),
+            w1: self.w1.rk4_combine(h, &k1.w1, &k2.w1, &k3.w1, &k4.w1),
+            w2: self.w2.rk4_combine(h, &k1.w2, &k2.w2, &k3.w2, &k4.w2),
+            h_bar: self
+                .h_bar
+                .rk4_combine(h, &k1.h_bar, &k2.h_bar, &k3.h_bar, &k4.h_bar),
+        }
+    }
+    fn all_finite(&self) -> bool {
+        self.x_hat.all_finite()
+            && self.w1.all_finite()
+            && self.w2.all_finite()
+            && self.h_bar.all_finite()
+    }
+}
+
+/// The network outputs at the current observer state (eq. 7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimates<T, const N: usize> {
+    /// h(x̂).
+    pub h: [T; N],
+    /// f̂ = Ŵ1ᵀh.
+    pub f_hat: T,
+    /// ĝ = Ŵ2ᵀh (raw, before the floor).
+    pub g_hat: T,
+}
+
+/// The adaptive RBFNN observer: network and gains. `M` is `0` (no regressor filter) or `N`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveObserver<T, const N: usize, const M: usize = 0> {
+    /// The RBF network (eq. 7).
+    pub rbf: Rbf<T, N>,
+    /// Gains and options.
+    pub params: ObserverParams<T, N>,
+}
+
+impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
+    /// An observer; `M` must be `0` or `N` (checked at compile time).
+    pub const fn new(rbf: Rbf<T, N>, params: ObserverParams<T, N>) -> Self {
+        const {
+            assert!(
+                M == 0 || M == N,
+                "M is 0 (no filter) or N (filtered regressor)"
+            )
+        };
+        Self { rbf, params }
+    }
+
+    /// `true` when the regressor filter is part of the state.
+    pub const fn filtered(&self) -> bool {
+        M == N && N > 0
+    }
+
+    /// f̂, ĝ and h at the state's x̂ (eq. 7).
+    #[inline]
+    pub fn estimates(&self, x: &ObserverState<T, N, M>) -> Estimates<T, N> {
+        let h = self.rbf.h(x.x_hat);
+        Estimates {
+            f_hat: dot(&x.w1, &h),
+            g_hat: dot(&x.w2, &h),
+            h,
+        }
+    }
+
+    /// The derivative of the observer state (eqs. 8–10) for measurement `y`, input `u` and the
+    /// held switching value `sigma_y` = σ(ỹ) of the robust term (eq. 9).
+    #[inline]
+    pub fn derivative(
+        &self,
+        x: &ObserverState<T, N, M>,
+        y: T,
+        u: T,
+        sigma_y: T,
+    ) -> ObserverState<T, N, M> {
+        let est = self.estimates(x);
+        self.derivative_with(x, &est, y, u, sigma_y)
+    }
+
+    /// As [`Self::derivative`], reusing estimates already computed at this same state.
+    #[inline]
+    pub fn derivative_with(
+        &self,
+        x: &ObserverState<T, N, M>,
+        est: &Estimates<T, N>,
+        y: T,
+        u: T,
+        sigma_y: T,
+    ) -> ObserverState<T, N, M> {
+        let p = &self.params;
+        let y_tilde = y - x.x_hat[0];
+        let abs_y = y_tilde.abs();
+        let h = &est.h;
+
+        // eq. (8), with −v1 − v2 = (D1 + D2) σ(ỹ) from eq. (9)
+        let x_hat_dot = [
+            x.x_hat[1] + p.k1 * y_tilde,
+            est.f_hat + est.g_hat * u + p.d_sum() * sigma_y + p.k2 * y_tilde,
+        ];
+
+        // eq. (10): the regressor φ is h, or h̄ with the filter
+        let mut w1_dot = [T::zero(); N];
+        let mut w2_dot = [T::zero(); N];
+        let mut h_bar_dot = [T::zero(); M];
+        for i in 0..N {
+            let phi = if M == N { x.h_bar[i] } else { h[i] };
+            w1_dot[i] = p.f1[i] * (phi * y_tilde - p.kappa1 * abs_y * x.w1[i]);
+            w2_dot[i] = p.f2[i] * (phi * y_tilde * u - p.kappa2 * abs_y * x.w2[i]);
+        }
+        if M == N {
+            for i in 0..M {
+                h_bar_dot[i] = h[i] - p.filter_a * x.h_bar[i];
+            }
+        }
+
+        // projection: keep ĝ = Ŵ2ᵀh ≥ g_min
+        if est.g_hat <= p.g_min {
+            let g_rate = dot(&w2_dot, h);
+            if g_rate < T::zero() {
+                let mut hfh = T::zero();
+                for i in 0..N {
+                    hfh = hfh + h[i] * p.f2[i] * h[i];
+                }
+                if hfh > T::zero() {
+                    let c = g_rate / hfh;
+                    for i in 0..N {
+                        w2_dot[i] = w2_dot[i] - c * p.f2[i] * h[i];
+                    }
+                }
+            }
+        }
+
+        ObserverState {
+            x_hat: x_hat_dot,
+            w1: w1_dot,
+            w2: w2_dot,
+            h_bar: h_bar_dot,
+        }
+    }
+}

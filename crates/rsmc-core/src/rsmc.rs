@@ -1,0 +1,120 @@
+//! The paper's controller, RSMC-NQ-ARBFNN-O (eqs. 25–38).
+//!
+//! On the observer state (eqs. 25–28):
+//! `e = x̂1 − x1d`, `ė = x̂2 − ẋ1d`, `s = λ e + ė`.
+//!
+//! The control law (eq. 38), with ỹ = y − x̂1 = x1 − x̂1 and v = −(D1 + D2) σ(ỹ) (eq. 9):
+//!
+//! ```text
+//! u = [ −λ(x̂2 + K1 ỹ − ẋ1d) − f̂ + v − K2 ỹ + ẍ1d + r(s) ] / ĝ
+//! ```
+//!
+//! where `r(s)` is the reaching law, `−η tanh(s/α) − μ s` in the paper. Substituting u in
+//! the observer's x̂̇ (eq. 8) gives exactly `ṡ = r(s)` (eq. 39 without d) as long as ĝ is
+//! above its floor and u is not saturated; the tests check this identity.
+
+use crate::controller::{finish_u, ControlOutput, Controller, Measurement};
+use crate::observer::{AdaptiveObserver, ObserverParams, ObserverState};
+use crate::rbf::Rbf;
+use crate::reaching::ReachingLaw;
+use crate::real::Real;
+use crate::reference::RefSample;
+use crate::switching::Switching;
+
+/// RSMC-NQ-ARBFNN-O: sliding-mode control on the adaptive RBFNN observer (eq. 38).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RsmcNq<T, const N: usize, const M: usize = 0> {
+    /// The observer (eqs. 8–10).
+    pub observer: AdaptiveObserver<T, N, M>,
+    /// λ > 0: slope of the sliding surface (eq. 28).
+    pub lambda: T,
+    /// The reaching law (eq. 35; the paper's exponential law with η, μ).
+    pub reaching: ReachingLaw<T>,
+    /// σ(s) in the reaching law: `Tanh { width: α }` in the paper (eq. 37).
+    pub switching: Switching<T>,
+    /// Optional |u| ≤ u_max (the paper's u_d).
+    pub u_max: Option<T>,
+    /// The observer's state at t = 0.
+    pub initial: ObserverState<T, N, M>,
+}
+
+impl<T: Real> RsmcNq<T, 7> {
+    /// The paper's controller (section 3: λ = 28, η = 0.1, α = 0.1, μ = 5, K1 = 400, K2 = 800,
+    /// D = 0.8, 7 nodes, b = 5) with DESIGN.md's adaptation defaults, x̂(0) = 0, Ŵ1(0) = 0 and
+    /// Ŵ2(0) uniform with ĝ(0) = 1/`j_nominal`.
+    pub fn paper(j_nominal: T) -> Self {
+        let rbf = Rbf::paper();
+        let observer = AdaptiveObserver::new(rbf, ObserverParams::paper());
+        Self {
+            observer,
+            lambda: T::lit(28.0),
+            reaching: ReachingLaw::Exponential {
+                eta: T::lit(0.1),
+                mu: T::lit(5.0),
+            },
+            switching: Switching::Tanh { width: T::lit(0.1) },
+            u_max: None,
+            initial: ObserverState::with_g0(&rbf, [T::zero(); 2], T::one() / j_nominal),
+        }
+    }
+}
+
+impl<T: Real, const N: usize, const M: usize> RsmcNq<T, N, M> {
+    /// The sliding variable `s = λ(x̂1 − x1d) + (x̂2 − ẋ1d)` (eqs. 25–28).
+    #[inline]
+    pub fn sliding_variable(&self, x_hat: [T; 2], r: &RefSample<T>) -> T {
+        self.lambda * (x_hat[0] - r.r) + (x_hat[1] - r.r_dot)
+    }
+}
+
+impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> {
+    type State = ObserverState<T, N, M>;
+
+    fn name(&self) -> &'static str {
+        "RSMC-NQ-ARBFNN-O"
+    }
+
+    fn initial_state(&self) -> Self::State {
+        self.initial
+    }
+
+    #[inline]
+    fn output(&self, x: &Self::State, m: &Measurement<T>, r: &RefSample<T>) -> ControlOutput<T> {
+        let p = &self.observer.params;
+        let est = self.observer.estimates(x);
+        let y_tilde = m.y - x.x_hat[0];
+        let sigma_y = p.robust_switch.apply(y_tilde);
+        let v = -p.d_sum() * sigma_y; // eq. (9): v = v1 + v2
+        let s = self.sliding_variable(x.x_hat, r);
+        let g_floor_active = est.g_hat.is_nan() || est.g_hat < p.g_min;
+        let g_eff = if g_floor_active { p.g_min } else { est.g_hat };
+        // eq. (38)
+        let numerator = -self.lambda * (x.x_hat[1] + p.k1 * y_tilde - r.r_dot) - est.f_hat + v
+            - p.k2 * y_tilde
+            + r.r_ddot
+            + self.reaching.rate(s, &self.switching);
+        let mut out = ControlOutput {
+            s,
+            y_tilde,
+            sigma_y,
+            x_hat: x.x_hat,
+            f_hat: est.f_hat,
+            g_hat: est.g_hat,
+            g_floor_active,
+            ..Default::default()
+        };
+        finish_u(&mut out, numerator / g_eff, self.u_max);
+        out
+    }
+
+    #[inline]
+    fn derivative(
+        &self,
+        x: &Self::State,
+        m: &Measurement<T>,
+        _r: &RefSample<T>,
+        held: &ControlOutput<T>,
+    ) -> Self::State {
+        self.observer.derivative(x, m.y, held.u, held.sigma_y)
+    }
+}
