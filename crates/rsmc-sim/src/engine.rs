@@ -1,0 +1,281 @@
+//! The closed loop: plant + sensor + controller + actuator, in continuous or sampled-data
+//! mode, advanced by the fixed-step RK4 of `rsmc-core`.
+//!
+//! * **Continuous** (`Mode::Continuous`): plant and controller states form one ODE. At the
+//!   start of each step of length `dt` the sensor is sampled, the control law is evaluated,
+//!   and `u`, the noise sample and σ(ỹ) are held over all four RK4 stages (zero-order hold,
+//!   DESIGN.md §1); ỹ itself follows the plant inside the step when the sensor has no
+//!   quantisation or delay (`y = q(t) + n_k`), and is held otherwise.
+//! * **Sampled** (`Mode::Sampled`): every `dt` the controller runs its firmware update
+//!   [`Controller::step`] on the sample; the plant is integrated with `plant_substeps` RK4
+//!   steps in between, `u` held.
+//!
+//! The loop allocates nothing per step: the trace is pre-sized and the metrics are streamed.
+
+use rsmc_core::controller::{ControlOutput, Controller, Discretization, Measurement};
+use rsmc_core::ode::{rk4_step, OdeState};
+use rsmc_core::{Plant, Reference};
+
+use crate::disturbance::Disturbance;
+use crate::metrics::{Metrics, MetricsAccumulator, StepSpec};
+use crate::scenario::Mode;
+use crate::sensor::Sensor;
+use crate::trace::{Trace, TraceRow};
+
+/// Everything around the plant and the controller.
+#[derive(Clone, Debug)]
+pub struct Environment {
+    /// x1d(t).
+    pub reference: Reference<f64>,
+    /// The position sensor.
+    pub sensor: Sensor,
+    /// d(t).
+    pub disturbance: Disturbance,
+    /// Actuator limit |u| ≤ u_max.
+    pub u_max: Option<f64>,
+}
+
+/// Loop settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopConfig {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Step (continuous) or controller period (sampled) (s).
+    pub dt: f64,
+    /// continuous | sampled.
+    pub mode: Mode,
+    /// Plant RK4 steps per controller period (sampled).
+    pub plant_substeps: usize,
+    /// Controller discretisation (sampled).
+    pub discretization: Discretization,
+    /// Keep every n-th step in the trace (0 = keep none but the last).
+    pub output_every: usize,
+    /// Tail window for `rmse_tail` (s).
+    pub metrics_tail: f64,
+    /// |q|, |q̇| above this end the run as failed.
+    pub state_bound: f64,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Status {
+    /// Reached the end time.
+    Completed,
+    /// Stopped early.
+    Failed {
+        /// When (s).
+        t: f64,
+        /// Which signal and why.
+        reason: String,
+    },
+}
+
+/// Per-run counts of conditions worth reporting.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Counters {
+    /// Controller updates.
+    pub steps: u64,
+    /// Updates that divided by g_min instead of ĝ.
+    pub g_floor_steps: u64,
+    /// Updates whose command exceeded a limit (controller or actuator).
+    pub saturated_steps: u64,
+    /// Updates whose law produced a non-finite number (replaced by a finite one).
+    pub nonfinite_steps: u64,
+}
+
+/// The result of one simulation.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// Recorded signals (decimated).
+    pub trace: Trace,
+    /// Performance indices (over every step, not the decimated trace).
+    pub metrics: Metrics,
+    /// Completed or failed.
+    pub status: Status,
+    /// Counts.
+    pub counters: Counters,
+}
+
+fn row<P: Plant<f64>>(
+    plant: &P,
+    xp: &P::State,
+    t: f64,
+    r: &rsmc_core::RefSample<f64>,
+    m: &Measurement<f64>,
+    out: &ControlOutput<f64>,
+    u: f64,
+) -> TraceRow {
+    let j = plant.joint(xp);
+    TraceRow {
+        t,
+        q: j[0],
+        q_d: r.r,
+        e: r.r - j[0],
+        q_dot: j[1],
+        q_dot_d: r.r_dot,
+        y: m.y,
+        x_hat1: out.x_hat[0],
+        x_hat2: out.x_hat[1],
+        f: plant.f(xp),
+        f_hat: out.f_hat,
+        g: plant.g(xp),
+        g_hat: out.g_hat,
+        u,
+        s: out.s,
+        y_tilde: out.y_tilde,
+    }
+}
+
+fn check<P: Plant<f64>, S: OdeState<f64>>(
+    plant: &P,
+    xp: &P::State,
+    xc: &S,
+    bound: f64,
+) -> Option<String> {
+    let j = plant.joint(xp);
+    for (name, v) in [("q", j[0]), ("q_dot", j[1])] {
+        if !v.is_finite() {
+            return Some(format!("{name} became {v}"));
+        }
+        if v.abs() > bound {
+            return Some(format!(
+                "|{name}| = {:.3e} exceeded state_bound = {bound:.3e}",
+                v.abs()
+            ));
+        }
+    }
+    if !xp.all_finite() {
+        return Some("the plant state became non-finite".into());
+    }
+    if !xc.all_finite() {
+        return Some("the controller state (x̂, Ŵ1, Ŵ2) became non-finite".into());
+    }
+    None
+}
+
+/// Simulates the closed loop from plant state `x0` and the controller's initial state.
+pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
+    plant: &P,
+    x0: P::State,
+    ctl: &C,
+    env: &mut Environment,
+    cfg: &LoopConfig,
+) -> RunOutput {
+    let steps = (cfg.duration / cfg.dt).round().max(1.0) as u64;
+    let every = cfg.output_every.max(1) as u64;
+    let mut trace = Trace::with_capacity((steps / every + 2) as usize);
+    let step_spec = env.reference.final_value().map(|final_value| StepSpec {
+        t0: match env.reference {
+            Reference::Step { t0, .. } | Reference::QuinticStep { t0, .. } => t0,
+            Reference::Sine { .. } => 0.0,
+        },
+        final_value,
+    });
+    let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
+    let mut counters = Counters::default();
+    let mut status = Status::Completed;
+
+    let mut xp = x0;
+    let mut xc = ctl.initial_state();
+    let reference = env.reference;
+    let dt = cfg.dt;
+    let sub = cfg.plant_substeps.max(1);
+    let h_plant = dt / sub as f64;
+    let mut last_row = TraceRow::default();
+
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let meas = env.sensor.sample(plant.joint(&xp));
+        let r = reference.sample(t);
+        env.disturbance.begin_step();
+
+        let out = match cfg.mode {
+            Mode::Continuous => ctl.output(&xc, &meas, &r),
+            Mode::Sampled => ctl.step(&mut xc, &meas, &r, dt, cfg.discretization),
+        };
+        let u = match env.u_max {
+            Some(l) => out.u.clamp(-l, l),
+            None => out.u,
+        };
+        counters.steps += 1;
+        counters.g_floor_steps += out.g_floor_active as u64;
+        counters.saturated_steps += (out.saturated || u != out.u) as u64;
+        counters.nonfinite_steps += out.nonfinite as u64;
+
+        last_row = row(plant, &xp, t, &r, &meas, &out, u);
+        if k % every == 0 {
+            trace.rows.push(last_row);
+        }
+        acc.push(t, last_row.q, r.r, u);
+
+        match cfg.mode {
+            Mode::Continuous => {
+                let transparent = env.sensor.is_transparent();
+                let noise = env.sensor.noise();
+                let dist = &env.disturbance;
+                let f = |ts: f64, x: &(P::State, C::State)| {
+                    let m = if transparent {
+                        let j = plant.joint(&x.0);
+                        Measurement {
+                            y: j[0] + noise[0],
+                            q_dot: j[1] + noise[1],
+                        }
+                    } else {
+                        meas
+                    };
+                    (
+                        plant.derivative(&x.0, u, dist.at(ts)),
+                        ctl.derivative(&x.1, &m, &reference.sample(ts), &out),
+                    )
+                };
+                let x = rk4_step(f, t, &(xp, xc), dt);
+                xp = x.0;
+                xc = x.1;
+            }
+            Mode::Sampled => {
+                for i in 0..sub {
+                    let ts = t + i as f64 * h_plant;
+                    let dist = &env.disturbance;
+                    xp = rk4_step(
+                        |tt, x: &P::State| plant.derivative(x, u, dist.at(tt)),
+                        ts,
+                        &xp,
+                        h_plant,
+                    );
+                }
+            }
+        }
+
+        if let Some(reason) = check(plant, &xp, &xc, cfg.state_bound) {
+            status = Status::Failed { t: t + dt, reason };
+            break;
+        }
+    }
+
+    // the final instant: state at t_end (or at the last good step), with the last u held
+    if status == Status::Completed {
+        let t = steps as f64 * dt;
+        let r = reference.sample(t);
+        let j = plant.joint(&xp);
+        let final_row = TraceRow {
+            t,
+            q: j[0],
+            q_d: r.r,
+            e: r.r - j[0],
+            q_dot: j[1],
+            q_dot_d: r.r_dot,
+            f: plant.f(&xp),
+            g: plant.g(&xp),
+            ..last_row
+        };
+        trace.rows.push(final_row);
+        acc.push(t, j[0], r.r, last_row.u);
+    }
+
+    RunOutput {
+        trace,
+        metrics: acc.finish(),
+        status,
+        counters,
+    }
+}

@@ -1,0 +1,87 @@
+//! Errors of the simulation library, each with the exit code the binary reports.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// A problem in a scenario: where it is and what is allowed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioError {
+    /// The scenario's file (or `<built-in NAME>`).
+    pub file: String,
+    /// 1-based line, when it could be located.
+    pub line: Option<usize>,
+    /// Dotted field path, e.g. `controller.observer.k1` (empty for whole-file problems).
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        if self.field.is_empty() {
+            write!(f, ": {}", self.message)
+        } else {
+            write!(f, ": {}: {}", self.field, self.message)
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// Any failure of a library call.
+#[derive(Debug)]
+pub enum Error {
+    /// Bad input: a scenario that does not parse or breaks a range.
+    Scenario(ScenarioError),
+    /// Reading or writing a file failed.
+    Io {
+        /// The path involved.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A simulation could not be completed numerically.
+    Numerical(String),
+}
+
+impl Error {
+    /// The process exit code for this error (documented in the README): 2 bad input,
+    /// 3 numerical failure, 4 I/O failure.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Scenario(_) => 2,
+            Error::Numerical(_) => 3,
+            Error::Io { .. } => 4,
+        }
+    }
+
+    /// Wraps an I/O error with its path.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Scenario(e) => write!(f, "{e}"),
+            Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
+            Error::Numerical(m) => write!(f, "numerical failure: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+impl From<ScenarioError> for Error {
+    fn from(e: ScenarioError) -> Self {
+        Error::Scenario(e)
+    }
+}

@@ -1,0 +1,203 @@
+//! Running a scenario: the dispatch from a scenario to the typed simulation.
+
+use serde::Serialize;
+
+use crate::adaptive::simulate_adaptive;
+use crate::engine::{simulate, RunOutput, Status};
+use crate::scenario::{ControllerKind, Scenario, SolverKind, SwitchKind};
+use crate::setup;
+
+/// A finished (or failed) run of one scenario.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// The scenario as run, with every default written out.
+    pub scenario: Scenario,
+    /// The controller's display name.
+    pub controller: String,
+    /// Trace, metrics, status, counters.
+    pub output: RunOutput,
+    /// What the reader of the result should know (solver substitutions, floors, limits).
+    pub notes: Vec<String>,
+}
+
+/// The flat summary written as `metrics.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Controller name.
+    pub controller: &'a str,
+    /// "completed" or "failed".
+    pub status: &'static str,
+    /// Failure reason, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+    /// Indices.
+    #[serde(flatten)]
+    pub metrics: crate::metrics::Metrics,
+    /// Controller updates.
+    pub steps: u64,
+    /// Updates with ĝ floored.
+    pub g_floor_steps: u64,
+    /// Updates with u limited.
+    pub saturated_steps: u64,
+    /// Notes.
+    pub notes: &'a [String],
+}
+
+impl RunResult {
+    /// `true` when the run reached its end time.
+    pub fn completed(&self) -> bool {
+        self.output.status == Status::Completed
+    }
+
+    /// The flat summary of this run.
+    pub fn summary(&self) -> Summary<'_> {
+        let c = &self.output.counters;
+        Summary {
+            scenario: &self.scenario.name,
+            controller: &self.controller,
+            status: if self.completed() {
+                "completed"
+            } else {
+                "failed"
+            },
+            failure: match &self.output.status {
+                Status::Failed { t, reason } => Some(format!("at t = {t:.6} s: {reason}")),
+                Status::Completed => None,
+            },
+            metrics: self.output.metrics,
+            steps: c.steps,
+            g_floor_steps: c.g_floor_steps,
+            saturated_steps: c.saturated_steps,
+            notes: &self.notes,
+        }
+    }
+
+    /// `metrics.json` text.
+    pub fn metrics_json(&self) -> String {
+        serde_json::to_string_pretty(&self.summary())
+            .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
+    }
+}
+
+macro_rules! dispatch_nodes {
+    ($n:expr, $filtered:expr, $f:ident, $($arg:expr),*) => {
+        match ($n, $filtered) {
+            (3, false) => $f::<3, 0>($($arg),*),
+            (3, true) => $f::<3, 3>($($arg),*),
+            (5, false) => $f::<5, 0>($($arg),*),
+            (5, true) => $f::<5, 5>($($arg),*),
+            (7, false) => $f::<7, 0>($($arg),*),
+            (7, true) => $f::<7, 7>($($arg),*),
+            (9, false) => $f::<9, 0>($($arg),*),
+            (9, true) => $f::<9, 9>($($arg),*),
+            (11, false) => $f::<11, 0>($($arg),*),
+            (11, true) => $f::<11, 11>($($arg),*),
+            (13, false) => $f::<13, 0>($($arg),*),
+            (13, true) => $f::<13, 13>($($arg),*),
+            (15, false) => $f::<15, 0>($($arg),*),
+            (15, true) => $f::<15, 15>($($arg),*),
+            (21, false) => $f::<21, 0>($($arg),*),
+            (21, true) => $f::<21, 21>($($arg),*),
+            (n, _) => unreachable!("node count {n} passed validation but is not dispatched"),
+        }
+    };
+}
+
+fn run_rsmc<const N: usize, const M: usize>(sc: &Scenario, notes: &mut Vec<String>) -> RunOutput {
+    let plant = setup::plant(sc);
+    let ctl = setup::rsmc::<N, M>(sc);
+    let mut env = setup::environment(sc);
+    let cfg = setup::loop_config(sc);
+    match sc.simulation.solver {
+        SolverKind::Rk4 => simulate(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg),
+        SolverKind::Adaptive => {
+            let m = &sc.simulation;
+            let (out, note) = simulate_adaptive(
+                &plant,
+                setup::plant_x0(sc),
+                &ctl,
+                &env,
+                &cfg,
+                m.smooth_eps,
+                m.rtol,
+                m.atol,
+            );
+            notes.push(note);
+            out
+        }
+    }
+}
+
+/// Runs a validated scenario.
+pub fn run(sc: &Scenario) -> RunResult {
+    let sc = sc.resolved();
+    let mut notes = Vec::new();
+    let (controller, output) = match sc.controller_kind() {
+        ControllerKind::RsmcNq => {
+            let rbf = sc.controller.rbf.clone().unwrap_or_default();
+            let obs = sc.controller.observer.clone().unwrap_or_default();
+            if obs.robust_switch == SwitchKind::Tanh && sc.simulation.solver == SolverKind::Rk4 {
+                notes.push(format!(
+                    "robust term: sign(ỹ) smoothed to tanh(ỹ/{:e}) in observer and control law",
+                    obs.robust_eps
+                ));
+            }
+            let out = dispatch_nodes!(rbf.nodes, obs.regressor_filter, run_rsmc, &sc, &mut notes);
+            ("RSMC-NQ-ARBFNN-O".to_string(), out)
+        }
+        ControllerKind::Smc => {
+            let plant = setup::plant(&sc);
+            let mut env = setup::environment(&sc);
+            let cfg = setup::loop_config(&sc);
+            let ctl = setup::smc(&sc);
+            (
+                "SMC".to_string(),
+                simulate(&plant, setup::plant_x0(&sc), &ctl, &mut env, &cfg),
+            )
+        }
+        ControllerKind::Pid => {
+            let plant = setup::plant(&sc);
+            let mut env = setup::environment(&sc);
+            let cfg = setup::loop_config(&sc);
+            let ctl = setup::pid(&sc);
+            (
+                "PID".to_string(),
+                simulate(&plant, setup::plant_x0(&sc), &ctl, &mut env, &cfg),
+            )
+        }
+    };
+    let c = &output.counters;
+    if c.g_floor_steps > 0 {
+        notes.push(format!(
+            "ĝ floor active: the law divided by g_min in {} of {} updates ({:.2} %)",
+            c.g_floor_steps,
+            c.steps,
+            100.0 * c.g_floor_steps as f64 / c.steps.max(1) as f64
+        ));
+    }
+    if c.saturated_steps > 0 {
+        notes.push(format!(
+            "u limited in {} of {} updates ({:.2} %)",
+            c.saturated_steps,
+            c.steps,
+            100.0 * c.saturated_steps as f64 / c.steps.max(1) as f64
+        ));
+    }
+    if c.nonfinite_steps > 0 {
+        notes.push(format!(
+            "the control law produced a non-finite value in {} updates (replaced by a finite one)",
+            c.nonfinite_steps
+        ));
+    }
+    if let Status::Failed { t, reason } = &output.status {
+        notes.push(format!("FAILED at t = {t:.6} s: {reason}"));
+    }
+    RunResult {
+        scenario: sc,
+        controller,
+        output,
+        notes,
+    }
+}

@@ -1,0 +1,124 @@
+//! The position sensor: white noise (seeded), quantisation and a delay of whole samples.
+
+use std::collections::VecDeque;
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64Mcg;
+use rsmc_core::Measurement;
+
+use crate::scenario::SensorCfg;
+
+/// A sampled joint sensor.
+#[derive(Clone, Debug)]
+pub struct Sensor {
+    noise_std: f64,
+    velocity_noise_std: f64,
+    quantization: f64,
+    delay: usize,
+    rng: Pcg64Mcg,
+    buffer: VecDeque<Measurement<f64>>,
+    last_noise: [f64; 2],
+}
+
+impl Sensor {
+    /// A sensor from its scenario section.
+    pub fn new(cfg: &SensorCfg) -> Self {
+        Self {
+            noise_std: cfg.noise_std,
+            velocity_noise_std: cfg.velocity_noise_std,
+            quantization: cfg.quantization,
+            delay: cfg.delay_samples,
+            rng: Pcg64Mcg::seed_from_u64(cfg.seed),
+            buffer: VecDeque::with_capacity(cfg.delay_samples + 1),
+            last_noise: [0.0; 2],
+        }
+    }
+
+    /// A perfect sensor.
+    pub fn ideal() -> Self {
+        Self::new(&SensorCfg::default())
+    }
+
+    /// `true` without quantisation and delay: then the measurement inside a continuous-time
+    /// step is `q(t) + n_k` with the step's noise sample `n_k` held (see [`Self::noise`]).
+    pub fn is_transparent(&self) -> bool {
+        self.quantization == 0.0 && self.delay == 0
+    }
+
+    /// The noise sample `[n_q, n_q̇]` drawn by the last [`Self::sample`].
+    pub fn noise(&self) -> [f64; 2] {
+        self.last_noise
+    }
+
+    /// Takes one sample of the joint `[q, q̇]`.
+    pub fn sample(&mut self, joint: [f64; 2]) -> Measurement<f64> {
+        let mut n = [0.0; 2];
+        if self.noise_std > 0.0 {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            n[0] = self.noise_std * z;
+        }
+        if self.velocity_noise_std > 0.0 {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            n[1] = self.velocity_noise_std * z;
+        }
+        self.last_noise = n;
+        let mut y = joint[0] + n[0];
+        if self.quantization > 0.0 {
+            y = (y / self.quantization).round() * self.quantization;
+        }
+        let m = Measurement {
+            y,
+            q_dot: joint[1] + n[1],
+        };
+        if self.delay == 0 {
+            return m;
+        }
+        if self.buffer.is_empty() {
+            // before the first `delay` samples exist, the sensor repeats the first one
+            self.buffer.extend(std::iter::repeat_n(m, self.delay));
+        }
+        self.buffer.push_back(m);
+        self.buffer.pop_front().unwrap_or(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn delay_and_quantisation() {
+        let mut s = Sensor::new(&SensorCfg {
+            quantization: 0.01,
+            delay_samples: 2,
+            ..Default::default()
+        });
+        let ys: Vec<f64> = [0.123, 0.2, 0.3, 0.4]
+            .iter()
+            .map(|&q| s.sample([q, 0.0]).y)
+            .collect();
+        assert!((ys[0] - 0.12).abs() < 1e-12 && (ys[1] - 0.12).abs() < 1e-12);
+        assert!((ys[2] - 0.12).abs() < 1e-12 && (ys[3] - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn noise_is_seeded_and_has_its_std() {
+        let cfg = SensorCfg {
+            noise_std: 1e-3,
+            seed: 7,
+            ..Default::default()
+        };
+        let draw = |cfg: &SensorCfg| {
+            let mut s = Sensor::new(cfg);
+            (0..20_000)
+                .map(|_| s.sample([0.0, 0.0]).y)
+                .collect::<Vec<_>>()
+        };
+        let a = draw(&cfg);
+        assert_eq!(a, draw(&cfg));
+        let var = a.iter().map(|x| x * x).sum::<f64>() / a.len() as f64;
+        // sample std of 20 000 normals: relative standard error 1/sqrt(2n) = 0.5 %; allow 3 %
+        assert!((var.sqrt() / 1e-3 - 1.0).abs() < 0.03, "std {}", var.sqrt());
+    }
+}
