@@ -96,13 +96,19 @@ pub trait Controller<T: Real> {
 }
 
 /// How [`Controller::step`] discretises the controller's own dynamics over one tick.
+///
+/// Forward Euler is the default: it is the discrete-time observer driven by consistent
+/// samples (x̂_k against y_k). RK4 with the sample held evaluates its later stages against a
+/// measurement that is up to one period old, which biases ỹ by about −q̇·dt/2 and makes the
+/// loop lag: on the paper's step case at 1 kHz the rise time grows by 26 % with RK4 and by
+/// 0.2 % with Euler, against the continuous-time loop (`rsmc-sim` tests `solvers.rs`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Discretization {
-    /// Classical RK4 with the measurement held (4 derivative evaluations).
+    /// Forward Euler (1 derivative evaluation).
     #[default]
-    Rk4,
-    /// Forward Euler (1 derivative evaluation): cheapest, first order.
     Euler,
+    /// Classical RK4 with the measurement held (4 derivative evaluations).
+    Rk4,
 }
 
 /// A controller with its state and tick period: the object a firmware loop owns.
@@ -126,14 +132,14 @@ pub struct Sampled<T: Real, C: Controller<T>> {
 }
 
 impl<T: Real, C: Controller<T>> Sampled<T, C> {
-    /// Wraps `controller` at its initial state with period `dt` and RK4.
+    /// Wraps `controller` at its initial state with period `dt` and forward Euler.
     pub fn new(controller: C, dt: T) -> Self {
         let state = controller.initial_state();
         Self {
             controller,
             state,
             dt,
-            method: Discretization::Rk4,
+            method: Discretization::Euler,
         }
     }
 

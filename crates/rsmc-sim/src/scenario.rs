@@ -44,7 +44,7 @@ pub struct Scenario {
 
 /// The single-link robot (eqs. 1–3).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct PlantCfg {
     /// Moment of inertia J (kg·m²), > 0.
     #[serde(rename = "J")]
@@ -393,15 +393,16 @@ pub enum SolverKind {
     Adaptive,
 }
 
-/// Controller discretisation in sampled mode.
+/// Controller discretisation in sampled mode (see `rsmc_core::controller::Discretization`
+/// for why forward Euler is the default).
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum DiscretizationKind {
-    /// RK4 with held inputs.
+    /// Forward Euler: the discrete observer on consistent samples.
     #[default]
-    Rk4,
-    /// Forward Euler.
     Euler,
+    /// RK4 with the sample held over the stages.
+    Rk4,
 }
 
 /// Solver and output settings.
@@ -416,12 +417,13 @@ pub struct SimulationCfg {
     pub dt: f64,
     /// Plant RK4 steps per controller period (sampled).
     pub plant_substeps: usize,
-    /// Controller update in sampled mode: rk4 | euler.
+    /// Controller update in sampled mode: euler | rk4.
     pub discretization: DiscretizationKind,
     /// Keep every n-th step in the trace.
     pub output_every: usize,
-    /// Tail window for the steady-state RMSE (s).
-    pub metrics_tail: f64,
+    /// Tail window for the steady-state RMSE (s); default min(2 s, duration/5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metrics_tail: Option<f64>,
     /// Adaptive solver: relative tolerance.
     pub rtol: f64,
     /// Adaptive solver: absolute tolerance.
@@ -439,9 +441,9 @@ impl Default for SimulationCfg {
             solver: SolverKind::Rk4,
             dt: 1e-4,
             plant_substeps: 10,
-            discretization: DiscretizationKind::Rk4,
+            discretization: DiscretizationKind::Euler,
             output_every: 10,
-            metrics_tail: 2.0,
+            metrics_tail: None,
             rtol: 1e-8,
             atol: 1e-10,
             smooth_eps: 1e-4,
@@ -575,6 +577,8 @@ impl Scenario {
                 r.transition.get_or_insert(1.0);
             }
         }
+        let tail = (0.2 * s.duration).min(2.0);
+        s.simulation.metrics_tail.get_or_insert(tail);
         let d = &mut s.disturbance;
         match d.kind {
             DisturbanceKind::None => {}

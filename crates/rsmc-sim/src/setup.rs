@@ -73,7 +73,7 @@ pub fn loop_config(sc: &Scenario) -> LoopConfig {
             DiscretizationKind::Euler => Discretization::Euler,
         },
         output_every: m.output_every,
-        metrics_tail: m.metrics_tail,
+        metrics_tail: m.metrics_tail.unwrap_or((0.2 * sc.duration).min(2.0)),
         state_bound: m.state_bound,
     }
 }

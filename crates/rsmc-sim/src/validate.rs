@@ -201,13 +201,15 @@ pub fn validate(sc: &Scenario, src: &str, file: &str) -> R {
             "= 0: must be >= 1 (keep every n-th step)".into(),
         ));
     }
-    v.num(
-        "simulation",
-        "metrics_tail",
-        m.metrics_tail,
-        m.metrics_tail > 0.0 && m.metrics_tail <= sc.duration,
-        &format!("in (0, duration = {}] s", sc.duration),
-    )?;
+    if let Some(tail) = m.metrics_tail {
+        v.num(
+            "simulation",
+            "metrics_tail",
+            tail,
+            tail > 0.0 && tail <= sc.duration,
+            &format!("in (0, duration = {}] s", sc.duration),
+        )?;
+    }
     v.num(
         "simulation",
         "rtol",

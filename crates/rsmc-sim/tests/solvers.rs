@@ -1,0 +1,117 @@
+//! The fixed-step RK4 loop against an independent adaptive solver, and the sampled-data mode
+//! against the continuous one, on the paper's step case.
+
+use std::path::Path;
+
+use rsmc_sim::scenario::{DiscretizationKind, Mode, SolverKind};
+use rsmc_sim::{run, Metrics, Scenario};
+
+fn paper_step(duration: f64) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-step.toml");
+    let mut sc = Scenario::from_file(&p).unwrap();
+    sc.duration = duration;
+    sc.simulation.metrics_tail = Some(0.5);
+    sc
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+fn report(tag: &str, a: &Metrics, b: &Metrics) -> [f64; 4] {
+    let d = [
+        rel(a.rise_time_s.unwrap(), b.rise_time_s.unwrap()),
+        rel(a.settling_time_s.unwrap(), b.settling_time_s.unwrap()),
+        rel(a.iae, b.iae),
+        rel(a.ise, b.ise),
+    ];
+    eprintln!("{tag}: relative differences rise/settling/IAE/ISE = {d:?}");
+    d
+}
+
+#[test]
+fn rk4_agrees_with_adaptive_dop853() {
+    let rk4 = run(&paper_step(3.0));
+    let mut sc = paper_step(3.0);
+    sc.simulation.solver = SolverKind::Adaptive;
+    sc.simulation.smooth_eps = 1e-6;
+    sc.simulation.rtol = 1e-10;
+    sc.simulation.atol = 1e-12;
+    let ad = run(&sc);
+    assert!(rk4.completed() && ad.completed(), "{:?}", ad.notes);
+    assert!(
+        ad.notes.iter().any(|n| n.contains("tanh(ỹ/1e-6)")),
+        "the substitution is stated"
+    );
+    let d = report("rk4 vs adaptive", &rk4.output.metrics, &ad.output.metrics);
+    // The two differ by the zero-order hold of u over dt = 1e-4 s (RK4 loop) and the
+    // boundary layer of tanh(ỹ/1e-6) (oracle); measured ≈ 3e-4 … 1.1e-3. 2.5e-3 bounds that
+    // with margin, and is 20× below the 5 % tolerance the reproduction is judged by.
+    for (name, x) in ["rise", "settling", "IAE", "ISE"].iter().zip(d) {
+        assert!(x < 2.5e-3, "{name}: relative difference {x:e}");
+    }
+    assert!(rk4.output.metrics.steady_state_error < 2e-5);
+    assert!(ad.output.metrics.steady_state_error < 2e-5);
+}
+
+#[test]
+fn rk4_converges_with_the_step() {
+    let a = run(&paper_step(2.0));
+    let mut sc = paper_step(2.0);
+    sc.simulation.dt = 5e-5;
+    let b = run(&sc);
+    let d = report("dt 1e-4 vs 5e-5", &a.output.metrics, &b.output.metrics);
+    // the hold of u is first order in dt: halving dt moves the metrics by O(μ dt) ≈ 5e-4
+    for x in d {
+        assert!(x < 2e-3, "relative difference {x:e}");
+    }
+}
+
+fn sampled(duration: f64, dt: f64, disc: DiscretizationKind) -> Scenario {
+    let mut sc = paper_step(duration);
+    sc.simulation.mode = Mode::Sampled;
+    sc.simulation.dt = dt;
+    sc.simulation.plant_substeps = 10;
+    sc.simulation.discretization = disc;
+    sc.simulation.output_every = 1;
+    sc
+}
+
+#[test]
+fn sampled_data_at_1khz_stays_close_to_continuous() {
+    let cont = run(&paper_step(3.0));
+    let samp = run(&sampled(3.0, 1e-3, DiscretizationKind::Euler));
+    assert!(samp.completed());
+    let d = report(
+        "sampled 1 kHz (Euler) vs continuous",
+        &samp.output.metrics,
+        &cont.output.metrics,
+    );
+    // Measured 0.07 % … 0.23 %: the 1-ms hold of y and u against a 0.44-s rise; 1 % bound.
+    for x in d {
+        assert!(x < 0.01, "relative difference {x:e}");
+    }
+    assert!(samp.output.metrics.overshoot_pct.unwrap() < 0.5);
+    assert!(samp.output.metrics.steady_state_error < 1e-4);
+}
+
+/// Why the firmware update defaults to forward Euler: RK4 with the sample held over its
+/// stages compares x̂1 at t + dt/2 with y(t), a lagged measurement, and slows the loop.
+#[test]
+fn held_sample_rk4_lags_where_euler_does_not() {
+    let cont = run(&paper_step(3.0)).output.metrics;
+    let euler = run(&sampled(3.0, 1e-3, DiscretizationKind::Euler))
+        .output
+        .metrics;
+    let rk4 = run(&sampled(3.0, 1e-3, DiscretizationKind::Rk4))
+        .output
+        .metrics;
+    let (c, e, r) = (
+        cont.rise_time_s.unwrap(),
+        euler.rise_time_s.unwrap(),
+        rk4.rise_time_s.unwrap(),
+    );
+    eprintln!("rise: continuous {c:.4}, sampled Euler {e:.4}, sampled RK4 {r:.4}");
+    assert!(rel(r, c) > 0.1, "RK4 with a held sample lags by > 10 %");
+    assert!(rel(e, c) < 0.01, "Euler stays within 1 %");
+}
