@@ -81,18 +81,27 @@ impl<const N: usize, const M: usize> ODE<f64, Vec<f64>> for Loop<'_, N, M> {
     }
 }
 
+/// Settings of the adaptive oracle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveOptions {
+    /// ε of tanh(ỹ/ε), which replaces sign(ỹ).
+    pub eps: f64,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+}
+
 /// Solves the loop adaptively; samples every `cfg.dt` for the trace and the metrics.
-/// `eps` is the width of tanh(ỹ/ε); `rtol`, `atol` the solver tolerances.
 pub fn simulate_adaptive<const N: usize, const M: usize>(
     plant: &SingleLink<f64>,
     x0: [f64; 2],
     ctl: &RsmcNq<f64, N, M>,
     env: &Environment,
     cfg: &LoopConfig,
-    eps: f64,
-    rtol: f64,
-    atol: f64,
+    opts: AdaptiveOptions,
 ) -> (RunOutput, String) {
+    let AdaptiveOptions { eps, rtol, atol } = opts;
     let mut smooth = *ctl;
     smooth.observer.params.robust_switch = Switching::Tanh { width: eps };
     let ode = Loop {

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::adaptive::simulate_adaptive;
+use crate::adaptive::{simulate_adaptive, AdaptiveOptions};
 use crate::engine::{simulate, RunOutput, Status};
 use crate::scenario::{ControllerKind, Scenario, SolverKind, SwitchKind};
 use crate::setup;
@@ -120,9 +120,11 @@ fn run_rsmc<const N: usize, const M: usize>(sc: &Scenario, notes: &mut Vec<Strin
                 &ctl,
                 &env,
                 &cfg,
-                m.smooth_eps,
-                m.rtol,
-                m.atol,
+                AdaptiveOptions {
+                    eps: m.smooth_eps,
+                    rtol: m.rtol,
+                    atol: m.atol,
+                },
             );
             notes.push(note);
             out

@@ -228,6 +228,21 @@ pub fn validate(sc: &Scenario, src: &str, file: &str) -> R {
                 "= \"adaptive\": needs mode = \"continuous\"".into(),
             ));
         }
+        let sn = &sc.sensor;
+        if sn.noise_std > 0.0
+            || sn.velocity_noise_std > 0.0
+            || sn.quantization > 0.0
+            || sn.delay_samples > 0
+            || sc.disturbance.kind == DisturbanceKind::WhiteNoise
+        {
+            return Err(v.err(
+                "simulation",
+                "solver",
+                "= \"adaptive\": needs a noise-free, unquantised, undelayed sensor and no \
+                 white-noise disturbance (use solver = \"rk4\" for those)"
+                    .into(),
+            ));
+        }
         if sc.controller_kind() != ControllerKind::RsmcNq {
             return Err(v.err(
                 "simulation",

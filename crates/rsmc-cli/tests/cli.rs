@@ -1,0 +1,208 @@
+//! Drives the real `rsmc` binary: run, compare, reproduce, bad input, output safety.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rsmc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rsmc"))
+        .args(args)
+        .output()
+        .expect("the rsmc binary runs")
+}
+
+fn scenario(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rsmc-cli-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn run_writes_trace_metrics_and_plots() {
+    let out = tmp("run");
+    let o = rsmc(&[
+        "run",
+        &scenario("paper-step.toml"),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in [
+        "trace.csv",
+        "metrics.json",
+        "scenario.toml",
+        "response.png",
+        "response.svg",
+        "control.png",
+        "control.svg",
+        "estimates.png",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for key in [
+        "rise_time_s",
+        "settling_time_s",
+        "overshoot_pct",
+        "steady_state_error",
+        "iae",
+        "ise",
+        "itae",
+        "rmse",
+        "max_abs_u",
+        "u_total_variation_per_s",
+    ] {
+        assert!(m[key].is_number(), "metrics.json lacks {key}");
+    }
+    let rise = m["rise_time_s"].as_f64().unwrap();
+    assert!((rise - 0.4656).abs() / 0.4656 < 0.10, "rise {rise}");
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert!(
+        trace.starts_with("t,q,q_d,e,q_dot,q_dot_d,y,x_hat1,x_hat2,f,f_hat,g,g_hat,u,s,y_tilde\n")
+    );
+    assert_eq!(
+        trace.lines().count(),
+        1 + 10_001,
+        "1 kHz rows over 10 s plus the header"
+    );
+    // a second run into the same directory is refused without --force ...
+    let again = rsmc(&[
+        "run",
+        &scenario("paper-step.toml"),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(4), "{}", text(&again));
+    assert!(text(&again).contains("--force"));
+    // ... and allowed with it
+    let forced = rsmc(&[
+        "run",
+        &scenario("paper-step-smc.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--no-plots",
+    ]);
+    assert!(forced.status.success(), "{}", text(&forced));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn compare_overlays_and_tabulates() {
+    let out = tmp("compare");
+    let o = rsmc(&[
+        "compare",
+        &scenario("paper-step.toml"),
+        &scenario("paper-step-smc.toml"),
+        &scenario("pid-step.toml"),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+    for c in ["RSMC-NQ-ARBFNN-O", "SMC", "PID"] {
+        assert!(csv.contains(c), "{c} missing in\n{csv}");
+        assert!(text(&o).contains(c));
+    }
+    assert!(out.join("compare.png").is_file() && out.join("compare.svg").is_file());
+    assert!(out.join("metrics.md").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn reproduce_writes_table_figures_and_report() {
+    let out = tmp("reproduce");
+    let o = rsmc(&["reproduce", "--out", out.to_str().unwrap()]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("Table 1") && t.contains("RSMC-NQ-ARBFNN-O") && t.contains("SMC"));
+    assert!(!t.contains("[FAIL]"), "an acceptance check failed:\n{t}");
+    let csv = std::fs::read_to_string(out.join("table1.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some(
+            "source,controller,rise_s,settling_s,steady_state_error_rad,overshoot_pct,rmse,iae,ise"
+        )
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 4);
+    assert!(rows[0].starts_with("paper,RSMC-NQ-ARBFNN-O,4.656e-1,7.69e-1,"));
+    assert!(rows[2].starts_with("rsmc,RSMC-NQ-ARBFNN-O,"));
+    assert!(rows[3].starts_with("rsmc,SMC,"));
+    for i in 1..=7 {
+        assert!(out.join(format!("fig{i}.png")).is_file(), "fig{i}.png");
+        assert!(out.join(format!("fig{i}.svg")).is_file(), "fig{i}.svg");
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("<svg") && !html.contains("<img"),
+        "figures are inline SVG"
+    );
+    for phrase in [
+        "RMSE fits no single definition",
+        "ISE ≤ max|e|·IAE",
+        "m = 2 kg",
+    ] {
+        assert!(html.contains(phrase), "report lacks: {phrase}");
+    }
+    assert!(out.join("report.md").is_file() && out.join("table1.md").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn bad_scenario_is_rejected_with_exit_code_2() {
+    let dir = tmp("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "name = \"x\"\nduration = 1.0\n[reference]\nkind = \"step\"\n[controller]\nlambda = -3\n",
+    )
+    .unwrap();
+    let o = rsmc(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        msg.contains("bad.toml:6: controller.lambda: = -3: must be > 0"),
+        "{msg}"
+    );
+    assert!(!dir.join("o").exists(), "nothing is written for bad input");
+    // a directory in place of a file
+    let o = rsmc(&["run", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is a directory"));
+    // compare checks every file before running any
+    let o = rsmc(&[
+        "compare",
+        &scenario("paper-step.toml"),
+        bad.to_str().unwrap(),
+        "--out",
+        dir.join("c").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!dir.join("c").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
