@@ -11,7 +11,7 @@ use crate::paper::{
 use crate::table::{esc, sig, Table};
 
 fn pct(a: f64, b: f64) -> String {
-    format!("{:+.1} %", 100.0 * (a - b) / b)
+    format!("{:+.2} %", 100.0 * (a - b) / b)
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -99,7 +99,8 @@ pub fn findings(runs: &BTreeMap<String, RunResult>) -> Vec<(String, String)> {
         "The payload case (m = 2 kg) is faster here than in the paper".into(),
         format!(
             "The paper reports a rise time of 0.8001 s and a settling time of 1.2808 s with \
-             m = 2 kg. Ours are {} s and {} s ({} and {}). The closed-form identity \
+             m = 2 kg. Ours are {} s and {} s ({} and {}): the settling time agrees, the rise \
+             time does not. The closed-form identity \
              ṡ = −η tanh(s/α) − μ s does not depend on m: the observer absorbs the heavier \
              gravity term through ỹ, K1, K2 and the robust term, and the law cancels it, so the \
              rise time cannot double unless something the paper does not state limits u (the \
