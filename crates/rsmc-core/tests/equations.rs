@@ -144,3 +144,29 @@ fn pid_with_filter() {
     assert!(close(out.u, PID_U));
     assert_all_close("pid_dot", &c.derivative(&x, &m, &r, &out), &PID_DERIV);
 }
+
+#[test]
+fn pid_back_calculation_when_saturated() {
+    // Same point as above with |u| ≤ 1: u_command = −145 is clipped to −1 and the integrator
+    // is driven by Kt (u − u_command) = 10 · 144 on top of Ki e = 6.
+    let mut c = Pid::<f64>::baseline();
+    c.u_max = Some(1.0);
+    let m = Measurement {
+        y: 0.04,
+        q_dot: 0.0,
+    };
+    let r = RefSample {
+        r: 0.1,
+        ..Default::default()
+    };
+    let x = [0.2, -0.01];
+    let out = c.output(&x, &m, &r);
+    assert_eq!(out.u, -1.0);
+    assert!(out.saturated && close(out.u_command, PID_U));
+    let d = c.derivative(&x, &m, &r, &out);
+    assert!(
+        close(d[0], PID_DERIV[0] + 10.0 * (-1.0 - PID_U)),
+        "İ = {}",
+        d[0]
+    );
+}

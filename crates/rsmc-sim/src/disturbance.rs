@@ -61,3 +61,44 @@ impl Disturbance {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg(kind: DisturbanceKind) -> DisturbanceCfg {
+        DisturbanceCfg {
+            kind,
+            value: Some(2.0),
+            t0: Some(1.0),
+            omega: Some(3.0),
+            seed: Some(5),
+        }
+    }
+
+    #[test]
+    fn shapes() {
+        assert_eq!(
+            Disturbance::new(&cfg(DisturbanceKind::Constant)).at(0.3),
+            2.0
+        );
+        let step = Disturbance::new(&cfg(DisturbanceKind::Step));
+        assert_eq!((step.at(0.99), step.at(1.0)), (0.0, 2.0));
+        let sine = Disturbance::new(&cfg(DisturbanceKind::Sine));
+        assert!((sine.at(0.5) - 2.0 * 1.5f64.sin()).abs() < 1e-15);
+        assert_eq!(Disturbance::none().at(3.0), 0.0);
+    }
+
+    #[test]
+    fn white_noise_is_held_and_seeded() {
+        let mut a = Disturbance::new(&cfg(DisturbanceKind::WhiteNoise));
+        let mut b = Disturbance::new(&cfg(DisturbanceKind::WhiteNoise));
+        a.begin_step();
+        b.begin_step();
+        assert_eq!(a.at(0.0), a.at(0.7), "held over the step");
+        assert_eq!(a.at(0.0), b.at(0.0), "same seed, same sample");
+        let first = a.at(0.0);
+        a.begin_step();
+        assert_ne!(first, a.at(0.0));
+    }
+}

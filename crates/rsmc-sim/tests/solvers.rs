@@ -115,3 +115,44 @@ fn held_sample_rk4_lags_where_euler_does_not() {
     assert!(rel(r, c) > 0.1, "RK4 with a held sample lags by > 10 %");
     assert!(rel(e, c) < 0.01, "Euler stays within 1 %");
 }
+
+/// A step disturbance of 2 rad/s² (a torque of 1 N·m with J = 0.5) at t = 1.5 s is rejected:
+/// the observer's high-gain injection and the law absorb it, and the error stays below 1e-4 rad.
+#[test]
+fn step_disturbance_is_rejected() {
+    use rsmc_sim::scenario::DisturbanceKind;
+    let clean = run(&paper_step(3.0));
+    let mut sc = paper_step(3.0);
+    sc.disturbance.kind = DisturbanceKind::Step;
+    sc.disturbance.value = Some(2.0);
+    sc.disturbance.t0 = Some(1.5);
+    let r = run(&sc);
+    assert!(r.completed());
+    let diff = |pred: fn(f64) -> bool, f: fn(&rsmc_sim::trace::TraceRow) -> f64| {
+        r.output
+            .trace
+            .rows
+            .iter()
+            .zip(&clean.output.trace.rows)
+            .filter(|(a, _)| pred(a.t))
+            .map(|(a, b)| (f(a) - f(b)).abs())
+            .fold(0.0, f64::max)
+    };
+    // before t0 the runs are identical; after it u must change by about J·d = 1 N·m
+    assert_eq!(diff(|t| t < 1.5, |x| x.q), 0.0);
+    let du = diff(|t| t > 2.0, |x| x.u);
+    eprintln!("max |Δu| after the disturbance: {du:.3} N·m");
+    assert!(
+        du > 0.5,
+        "the disturbance reaches the plant and the law answers it"
+    );
+    let e_after = r
+        .output
+        .trace
+        .rows
+        .iter()
+        .filter(|x| x.t > 1.5)
+        .map(|x| x.e.abs())
+        .fold(0.0, f64::max);
+    assert!(e_after < 1e-4, "max |e| after the disturbance {e_after:e}");
+}
