@@ -10,7 +10,7 @@
 //! * [`Controller::step`]: output and then one discrete update of its own state over `dt`
 //!   with the measurement held — the call a firmware loop makes at every tick.
 
-use crate::ode::{euler_step, rk4_step, OdeState};
+use crate::ode::{rk4_step_with_k1, OdeState};
 use crate::real::{finite_or_zero, Real};
 use crate::reference::RefSample;
 
@@ -74,8 +74,23 @@ pub trait Controller<T: Real> {
         held: &ControlOutput<T>,
     ) -> Self::State;
 
+    /// The output and the derivative at the same state and measurement — the first stage of
+    /// an integration step. Controllers override it to share work between the two (the RSMC
+    /// evaluates h(x̂) once).
+    #[inline]
+    fn output_and_derivative(
+        &self,
+        x: &Self::State,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+    ) -> (ControlOutput<T>, Self::State) {
+        let out = self.output(x, m, r);
+        let d = self.derivative(x, m, r, &out);
+        (out, d)
+    }
+
     /// Firmware update: computes the output from `x`, then advances `x` over `dt` with `m`,
-    /// `r` and the output held (RK4 or forward Euler).
+    /// `r` and the output held (forward Euler or RK4).
     #[inline]
     fn step(
         &self,
@@ -85,11 +100,16 @@ pub trait Controller<T: Real> {
         dt: T,
         method: Discretization,
     ) -> ControlOutput<T> {
-        let out = self.output(x, m, r);
-        let f = |_t: T, s: &Self::State| self.derivative(s, m, r, &out);
+        let (out, k1) = self.output_and_derivative(x, m, r);
         *x = match method {
-            Discretization::Rk4 => rk4_step(f, T::zero(), x, dt),
-            Discretization::Euler => euler_step(f, T::zero(), x, dt),
+            Discretization::Euler => x.axpy(dt, &k1),
+            Discretization::Rk4 => rk4_step_with_k1(
+                |_t: T, s: &Self::State| self.derivative(s, m, r, &out),
+                T::zero(),
+                x,
+                dt,
+                &k1,
+            ),
         };
         out
     }

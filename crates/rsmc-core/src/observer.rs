@@ -223,10 +223,12 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
         let mut w1_dot = [T::zero(); N];
         let mut w2_dot = [T::zero(); N];
         let mut h_bar_dot = [T::zero(); M];
+        let (a1, b1) = (y_tilde, p.kappa1 * abs_y);
+        let (a2, b2) = (y_tilde * u, p.kappa2 * abs_y);
         for i in 0..N {
             let phi = if M == N { x.h_bar[i] } else { h[i] };
-            w1_dot[i] = p.f1[i] * (phi * y_tilde - p.kappa1 * abs_y * x.w1[i]);
-            w2_dot[i] = p.f2[i] * (phi * y_tilde * u - p.kappa2 * abs_y * x.w2[i]);
+            w1_dot[i] = p.f1[i] * (phi * a1 - b1 * x.w1[i]);
+            w2_dot[i] = p.f2[i] * (phi * a2 - b2 * x.w2[i]);
         }
         if M == N {
             for i in 0..M {

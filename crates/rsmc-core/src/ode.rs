@@ -84,6 +84,23 @@ pub fn rk4_step<T: Real, S: OdeState<T>>(f: impl Fn(T, &S) -> S, t: T, x: &S, h:
     x.rk4_combine(h, &k1, &k2, &k3, &k4)
 }
 
+/// As [`rk4_step`], with the first stage `k1 = f(t, x)` already computed by the caller
+/// (a controller that evaluated its law at `x` shares that work with the first stage).
+#[inline]
+pub fn rk4_step_with_k1<T: Real, S: OdeState<T>>(
+    f: impl Fn(T, &S) -> S,
+    t: T,
+    x: &S,
+    h: T,
+    k1: &S,
+) -> S {
+    let half = h * T::lit(0.5);
+    let k2 = f(t + half, &x.axpy(half, k1));
+    let k3 = f(t + half, &x.axpy(half, &k2));
+    let k4 = f(t + h, &x.axpy(h, &k3));
+    x.rk4_combine(h, k1, &k2, &k3, &k4)
+}
+
 /// One forward-Euler step (the cheapest firmware update).
 #[inline]
 pub fn euler_step<T: Real, S: OdeState<T>>(f: impl Fn(T, &S) -> S, t: T, x: &S, h: T) -> S {

@@ -2,6 +2,20 @@
 //!
 //! `h_j(x) = exp(−‖x − c_j‖² / (2 b²))`, `j = 1 … N`, with `x ∈ ℝ²` (the observer state x̂)
 //! and the network outputs `f̂ = Ŵ1ᵀ h`, `ĝ = Ŵ2ᵀ h`.
+//!
+//! **Grid layouts in two `exp` calls.** When the centres are equally spaced and the same in
+//! both coordinates (`c_1j = c_2j = c0 + jΔ`, the paper's layout), with `k = 1/(2b²)` and
+//! `S = x1 + x2`:
+//!
+//! ```text
+//! ‖x − c_j‖² = x1² + x2² − 2 c_j S + 2 c_j²
+//! h_j = exp(−k(x1² + x2²) + 2k c0 S) · exp(2kΔ S)^j · exp(−2k c_j²)
+//!     =            A              ·      ρ^j      ·      γ_j
+//! ```
+//!
+//! so `h` costs two `exp` and 2N multiplications (`γ_j` is precomputed) instead of N `exp`.
+//! The relative error grows like j·ε (≈ 1e-15 for N = 7 in f64, checked in the tests). Where
+//! the factors could overflow (|x| far outside the centres) the direct formula is used.
 
 use crate::real::Real;
 
@@ -14,6 +28,8 @@ pub struct Rbf<T, const N: usize> {
     pub b: T,
     /// Cached `1 / (2 b²)`.
     inv_two_b2: T,
+    /// Factorisation of a grid layout: `(c0, Δ, γ_j = exp(−2k c_j²))`.
+    grid: Option<(T, T, [T; N])>,
 }
 
 impl<T: Real, const N: usize> Rbf<T, N> {
@@ -24,6 +40,7 @@ impl<T: Real, const N: usize> Rbf<T, N> {
             centres,
             b,
             inv_two_b2: T::one() / (T::lit(2.0) * b * b),
+            grid: None,
         }
     }
 
@@ -40,12 +57,27 @@ impl<T: Real, const N: usize> Rbf<T, N> {
             };
             *c = [v, v];
         }
-        Self::new(centres, b)
+        let mut net = Self::new(centres, b);
+        if N >= 2 {
+            let k = net.inv_two_b2;
+            let delta = (hi - lo) / T::lit((N - 1) as f64);
+            let mut gamma = [T::zero(); N];
+            for (g, c) in gamma.iter_mut().zip(centres.iter()) {
+                *g = (-T::lit(2.0) * k * c[0] * c[0]).exp();
+            }
+            net.grid = Some((lo, delta, gamma));
+        }
+        net
     }
 
-    /// The regressor `h(x) = [h_1(x) … h_N(x)]` (eq. 7).
+    /// `true` when [`Self::h`] uses the two-`exp` grid factorisation.
+    pub fn is_factored(&self) -> bool {
+        self.grid.is_some()
+    }
+
+    /// The regressor by the direct formula, N `exp` calls (reference for the factorisation).
     #[inline]
-    pub fn h(&self, x: [T; 2]) -> [T; N] {
+    pub fn h_direct(&self, x: [T; 2]) -> [T; N] {
         let mut out = [T::zero(); N];
         for (o, c) in out.iter_mut().zip(self.centres.iter()) {
             let d1 = x[0] - c[0];
@@ -53,6 +85,42 @@ impl<T: Real, const N: usize> Rbf<T, N> {
             *o = (-(d1 * d1 + d2 * d2) * self.inv_two_b2).exp();
         }
         out
+    }
+
+    /// The regressor `h(x) = [h_1(x) … h_N(x)]` (eq. 7).
+    #[inline]
+    pub fn h(&self, x: [T; 2]) -> [T; N] {
+        if let Some((c0, delta, gamma)) = &self.grid {
+            let k = self.inv_two_b2;
+            let s = x[0] + x[1];
+            let two_k = k + k;
+            let a_arg = -k * (x[0] * x[0] + x[1] * x[1]) + two_k * *c0 * s;
+            let rho_arg = two_k * *delta * s;
+            // keep ρ^N and A inside the exponent range of the type (f32: ±87)
+            let limit = T::lit(60.0);
+            let n = T::lit(N as f64);
+            if a_arg.abs() < limit && (rho_arg * n).abs() < limit {
+                let a = a_arg.exp();
+                let rho = rho_arg.exp();
+                let rho2 = rho * rho;
+                let mut out = [T::zero(); N];
+                // two interleaved chains (even and odd powers of ρ) halve the latency chain
+                let (mut even, mut odd) = (a, a * rho);
+                let mut j = 0;
+                while j + 1 < N {
+                    out[j] = even * gamma[j];
+                    out[j + 1] = odd * gamma[j + 1];
+                    even = even * rho2;
+                    odd = odd * rho2;
+                    j += 2;
+                }
+                if j < N {
+                    out[j] = even * gamma[j];
+                }
+                return out;
+            }
+        }
+        self.h_direct(x)
     }
 }
 
@@ -63,14 +131,20 @@ impl<T: Real> Rbf<T, 7> {
     }
 }
 
-/// `Σ w_j h_j`.
+/// `Σ w_j h_j`, with two partial sums (halves the chain of dependent additions).
 #[inline]
 pub fn dot<T: Real, const N: usize>(w: &[T; N], h: &[T; N]) -> T {
-    let mut acc = T::zero();
-    for i in 0..N {
-        acc = acc + w[i] * h[i];
+    let (mut a, mut b) = (T::zero(), T::zero());
+    let mut i = 0;
+    while i + 1 < N {
+        a = a + w[i] * h[i];
+        b = b + w[i + 1] * h[i + 1];
+        i += 2;
     }
-    acc
+    if i < N {
+        a = a + w[i] * h[i];
+    }
+    a + b
 }
 
 #[cfg(test)]
@@ -85,6 +159,34 @@ mod tests {
             assert!((c[0] - expect).abs() < 1e-15 && (c[1] - expect).abs() < 1e-15);
         }
         assert_eq!(net.b, 5.0);
+    }
+
+    #[test]
+    fn factorisation_matches_the_direct_formula() {
+        let net = Rbf::<f64, 7>::paper();
+        assert!(net.is_factored());
+        let mut worst = 0.0f64;
+        for i in 0..=80 {
+            for j in 0..=80 {
+                let x = [-4.0 + 0.1 * i as f64, -4.0 + 0.1 * j as f64];
+                let (a, b) = (net.h(x), net.h_direct(x));
+                for (p, q) in a.iter().zip(b.iter()) {
+                    worst = worst.max(((p - q) / q).abs());
+                }
+            }
+        }
+        // j·ε growth over 7 products plus the rounding of two exp arguments of size ≤ 2
+        assert!(worst < 1e-14, "worst relative error {worst:e}");
+        let net32 = Rbf::<f32, 7>::paper();
+        let (a, b) = (net32.h([0.3, -1.2]), net32.h_direct([0.3, -1.2]));
+        for (p, q) in a.iter().zip(b.iter()) {
+            assert!(((p - q) / q).abs() < 1e-5);
+        }
+        // far outside the centres the direct formula takes over: no inf·0
+        let far = net.h([1e200, -3e200]);
+        assert!(far.iter().all(|v| *v == 0.0));
+        let far = net.h([300.0, 300.0]);
+        assert!(far.iter().all(|v| v.is_finite()));
     }
 
     #[test]

@@ -14,7 +14,7 @@
 //! above its floor and u is not saturated; the tests check this identity.
 
 use crate::controller::{finish_u, ControlOutput, Controller, Measurement};
-use crate::observer::{AdaptiveObserver, ObserverParams, ObserverState};
+use crate::observer::{AdaptiveObserver, Estimates, ObserverParams, ObserverState};
 use crate::rbf::Rbf;
 use crate::reaching::ReachingLaw;
 use crate::real::Real;
@@ -80,8 +80,48 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
 
     #[inline]
     fn output(&self, x: &Self::State, m: &Measurement<T>, r: &RefSample<T>) -> ControlOutput<T> {
-        let p = &self.observer.params;
+        self.output_with(x, &self.observer.estimates(x), m, r)
+    }
+
+    #[inline]
+    fn output_and_derivative(
+        &self,
+        x: &Self::State,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+    ) -> (ControlOutput<T>, Self::State) {
+        // h(x̂) once for both the law and the first stage of the observer update
         let est = self.observer.estimates(x);
+        let out = self.output_with(x, &est, m, r);
+        let d = self
+            .observer
+            .derivative_with(x, &est, m.y, out.u, out.sigma_y);
+        (out, d)
+    }
+
+    #[inline]
+    fn derivative(
+        &self,
+        x: &Self::State,
+        m: &Measurement<T>,
+        _r: &RefSample<T>,
+        held: &ControlOutput<T>,
+    ) -> Self::State {
+        self.observer.derivative(x, m.y, held.u, held.sigma_y)
+    }
+}
+
+impl<T: Real, const N: usize, const M: usize> RsmcNq<T, N, M> {
+    /// The control law (eq. 38) with the network outputs already evaluated at `x`.
+    #[inline]
+    pub fn output_with(
+        &self,
+        x: &ObserverState<T, N, M>,
+        est: &Estimates<T, N>,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+    ) -> ControlOutput<T> {
+        let p = &self.observer.params;
         let y_tilde = m.y - x.x_hat[0];
         let sigma_y = p.robust_switch.apply(y_tilde);
         let v = -p.d_sum() * sigma_y; // eq. (9): v = v1 + v2
@@ -105,16 +145,5 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
         };
         finish_u(&mut out, numerator / g_eff, self.u_max);
         out
-    }
-
-    #[inline]
-    fn derivative(
-        &self,
-        x: &Self::State,
-        m: &Measurement<T>,
-        _r: &RefSample<T>,
-        held: &ControlOutput<T>,
-    ) -> Self::State {
-        self.observer.derivative(x, m.y, held.u, held.sigma_y)
     }
 }

@@ -13,7 +13,7 @@
 //! The loop allocates nothing per step: the trace is pre-sized and the metrics are streamed.
 
 use rsmc_core::controller::{ControlOutput, Controller, Discretization, Measurement};
-use rsmc_core::ode::{rk4_step, OdeState};
+use rsmc_core::ode::{rk4_step, rk4_step_with_k1, OdeState};
 use rsmc_core::{Plant, Reference};
 
 use crate::disturbance::Disturbance;
@@ -153,6 +153,18 @@ fn check<P: Plant<f64>, S: OdeState<f64>>(
     None
 }
 
+/// The cheap per-step test: q and q̇ finite and inside the bound (NaN fails `<=`). The full
+/// scan of every state component ([`check`]) runs every `FULL_CHECK_EVERY` steps, at the end,
+/// and whenever the cheap test fails; a non-finite controller state reaches u, and so q,
+/// within a step anyway.
+#[inline]
+fn quick_ok<P: Plant<f64>>(plant: &P, xp: &P::State, bound: f64) -> bool {
+    let j = plant.joint(xp);
+    j[0].abs() <= bound && j[1].abs() <= bound
+}
+
+const FULL_CHECK_EVERY: u64 = 64;
+
 /// Simulates the closed loop from plant state `x0` and the controller's initial state.
 pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     plant: &P,
@@ -181,7 +193,8 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     let dt = cfg.dt;
     let sub = cfg.plant_substeps.max(1);
     let h_plant = dt / sub as f64;
-    let mut last_row = TraceRow::default();
+    let mut last = (ControlOutput::default(), Measurement::default(), 0.0);
+    let mut countdown = 0u64;
 
     for k in 0..steps {
         let t = k as f64 * dt;
@@ -189,9 +202,14 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         let r = reference.sample(t);
         env.disturbance.begin_step();
 
-        let out = match cfg.mode {
-            Mode::Continuous => ctl.output(&xc, &meas, &r),
-            Mode::Sampled => ctl.step(&mut xc, &meas, &r, dt, cfg.discretization),
+        // The law at the sample. In continuous mode its first-stage derivative comes with it
+        // (shared h(x̂)); in sampled mode the controller advances itself (firmware update).
+        let (out, dc1) = match cfg.mode {
+            Mode::Continuous => {
+                let (o, d) = ctl.output_and_derivative(&xc, &meas, &r);
+                (o, Some(d))
+            }
+            Mode::Sampled => (ctl.step(&mut xc, &meas, &r, dt, cfg.discretization), None),
         };
         let u = match env.u_max {
             Some(l) => out.u.clamp(-l, l),
@@ -202,14 +220,15 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         counters.saturated_steps += (out.saturated || u != out.u) as u64;
         counters.nonfinite_steps += out.nonfinite as u64;
 
-        last_row = row(plant, &xp, t, &r, &meas, &out, u);
-        if k % every == 0 {
-            trace.rows.push(last_row);
+        if countdown == 0 {
+            trace.rows.push(row(plant, &xp, t, &r, &meas, &out, u));
+            countdown = every;
         }
-        acc.push(t, last_row.q, r.r, u);
+        countdown -= 1;
+        acc.push(t, plant.joint(&xp)[0], r.r, u);
 
-        match cfg.mode {
-            Mode::Continuous => {
+        match (cfg.mode, dc1) {
+            (Mode::Continuous, Some(dc1)) => {
                 let transparent = env.sensor.is_transparent();
                 let noise = env.sensor.noise();
                 let dist = &env.disturbance;
@@ -228,11 +247,12 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
                         ctl.derivative(&x.1, &m, &reference.sample(ts), &out),
                     )
                 };
-                let x = rk4_step(f, t, &(xp, xc), dt);
+                let k1 = (plant.derivative(&xp, u, dist.at(t)), dc1);
+                let x = rk4_step_with_k1(f, t, &(xp, xc), dt, &k1);
                 xp = x.0;
                 xc = x.1;
             }
-            Mode::Sampled => {
+            _ => {
                 for i in 0..sub {
                     let ts = t + i as f64 * h_plant;
                     let dist = &env.disturbance;
@@ -245,31 +265,24 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
                 }
             }
         }
+        last = (out, meas, u);
 
-        if let Some(reason) = check(plant, &xp, &xc, cfg.state_bound) {
-            status = Status::Failed { t: t + dt, reason };
-            break;
+        let full = (k + 1) % FULL_CHECK_EVERY == 0 || k + 1 == steps;
+        if full || !quick_ok(plant, &xp, cfg.state_bound) {
+            if let Some(reason) = check(plant, &xp, &xc, cfg.state_bound) {
+                status = Status::Failed { t: t + dt, reason };
+                break;
+            }
         }
     }
 
-    // the final instant: state at t_end (or at the last good step), with the last u held
+    // the final instant: state at t_end, with the last sample's law values held
     if status == Status::Completed {
         let t = steps as f64 * dt;
         let r = reference.sample(t);
-        let j = plant.joint(&xp);
-        let final_row = TraceRow {
-            t,
-            q: j[0],
-            q_d: r.r,
-            e: r.r - j[0],
-            q_dot: j[1],
-            q_dot_d: r.r_dot,
-            f: plant.f(&xp),
-            g: plant.g(&xp),
-            ..last_row
-        };
-        trace.rows.push(final_row);
-        acc.push(t, j[0], r.r, last_row.u);
+        let (out, meas, u) = last;
+        trace.rows.push(row(plant, &xp, t, &r, &meas, &out, u));
+        acc.push(t, plant.joint(&xp)[0], r.r, u);
     }
 
     RunOutput {

@@ -1,0 +1,146 @@
+//! Benchmarks of the hot path, from one RBF evaluation to the whole 10-s paper step case.
+//! Run: `cargo bench -p rsmc-sim --bench hot_loop` (docs/performance.md has the results).
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rsmc_core::controller::{Controller, Measurement};
+use rsmc_core::ode::rk4_step_with_k1;
+use rsmc_core::{Plant, Rbf, Real, RefSample, RsmcNq, Sampled, SingleLink};
+use rsmc_sim::Scenario;
+
+fn x_hat<T: Real>() -> [T; 2] {
+    [T::lit(0.07), T::lit(-0.2)]
+}
+
+fn rbf(c: &mut Criterion) {
+    let net = Rbf::<f64, 7>::paper();
+    c.bench_function("rbf_h/f64/factored", |b| {
+        b.iter(|| net.h(black_box(x_hat())))
+    });
+    c.bench_function("rbf_h/f64/direct", |b| {
+        b.iter(|| net.h_direct(black_box(x_hat())))
+    });
+    let net32 = Rbf::<f32, 7>::paper();
+    c.bench_function("rbf_h/f32/factored", |b| {
+        b.iter(|| net32.h(black_box(x_hat())))
+    });
+}
+
+fn observer_and_law(c: &mut Criterion) {
+    let ctl = RsmcNq::<f64, 7>::paper(0.5);
+    let x = ctl.initial_state();
+    let m = Measurement {
+        y: 0.071,
+        q_dot: 0.0,
+    };
+    let r = RefSample {
+        r: 0.1,
+        ..Default::default()
+    };
+    c.bench_function("observer_derivative/f64", |b| {
+        b.iter(|| {
+            ctl.observer
+                .derivative(black_box(&x), black_box(0.071), 1.3, 1.0)
+        })
+    });
+    c.bench_function("controller_output/f64", |b| {
+        b.iter(|| ctl.output(black_box(&x), black_box(&m), black_box(&r)))
+    });
+}
+
+/// One RK4 step of the full closed loop (plant 2 + x̂ 2 + Ŵ1 7 + Ŵ2 7 = 18 states), as the
+/// engine takes it: the law and the first stage share h(x̂), u and σ(ỹ) are held.
+fn closed_loop_step(c: &mut Criterion) {
+    let plant = SingleLink::<f64>::textbook();
+    let ctl = RsmcNq::<f64, 7>::paper(0.5);
+    let r = RefSample {
+        r: 0.1,
+        ..Default::default()
+    };
+    let x0 = ([0.03, 0.2], ctl.initial_state());
+    c.bench_function("closed_loop_rk4_step/f64", |b| {
+        b.iter(|| {
+            let x = black_box(&x0);
+            let m = Measurement {
+                y: x.0[0],
+                q_dot: x.0[1],
+            };
+            let (out, dc1) = ctl.output_and_derivative(&x.1, &m, &r);
+            let k1 = (plant.derivative(&x.0, out.u, 0.0), dc1);
+            rk4_step_with_k1(
+                |_t, s: &([f64; 2], _)| {
+                    let ms = Measurement {
+                        y: s.0[0],
+                        q_dot: s.0[1],
+                    };
+                    (
+                        plant.derivative(&s.0, out.u, 0.0),
+                        ctl.derivative(&s.1, &ms, &r, &out),
+                    )
+                },
+                0.0,
+                x,
+                1e-4,
+                &k1,
+            )
+        })
+    });
+}
+
+fn firmware_tick(c: &mut Criterion) {
+    let m64 = Measurement {
+        y: 0.071,
+        q_dot: 0.0,
+    };
+    let r64 = RefSample {
+        r: 0.1,
+        ..Default::default()
+    };
+    let mut t64 = Sampled::new(RsmcNq::<f64, 7>::paper(0.5), 1e-3);
+    c.bench_function("sampled_update/f64/euler", |b| {
+        b.iter(|| t64.tick(black_box(&m64), black_box(&r64)))
+    });
+    let m32 = Measurement {
+        y: 0.071f32,
+        q_dot: 0.0,
+    };
+    let r32 = RefSample {
+        r: 0.1f32,
+        ..Default::default()
+    };
+    let mut t32 = Sampled::new(RsmcNq::<f32, 7>::paper(0.5), 1e-3);
+    c.bench_function("sampled_update/f32/euler", |b| {
+        b.iter(|| t32.tick(black_box(&m32), black_box(&r32)))
+    });
+    t32.method = rsmc_core::controller::Discretization::Rk4;
+    c.bench_function("sampled_update/f32/rk4", |b| {
+        b.iter(|| t32.tick(black_box(&m32), black_box(&r32)))
+    });
+}
+
+fn whole_run(c: &mut Criterion) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-step.toml");
+    let sc = Scenario::from_file(&p).unwrap();
+    let mut g = c.benchmark_group("paper_step_10s");
+    g.sample_size(20);
+    for dt in [1e-4, 1e-3] {
+        let mut s = sc.clone();
+        s.simulation.dt = dt;
+        g.bench_function(format!("dt={dt:e}"), |b| {
+            b.iter(|| rsmc_sim::run(black_box(&s)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    rbf,
+    observer_and_law,
+    closed_loop_step,
+    firmware_tick,
+    whole_run
+);
+criterion_main!(benches);
