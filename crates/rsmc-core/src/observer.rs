@@ -19,7 +19,7 @@
 //! `max(ĝ, g_min)` and report when they did.
 
 use crate::ode::OdeState;
-use crate::rbf::{dot, Rbf};
+use crate::rbf::{dot, dot2, Rbf};
 use crate::real::Real;
 use crate::switching::Switching;
 
@@ -177,11 +177,8 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
     #[inline]
     pub fn estimates(&self, x: &ObserverState<T, N, M>) -> Estimates<T, N> {
         let h = self.rbf.h(x.x_hat);
-        Estimates {
-            f_hat: dot(&x.w1, &h),
-            g_hat: dot(&x.w2, &h),
-            h,
-        }
+        let (f_hat, g_hat) = dot2(&x.w1, &x.w2, &h);
+        Estimates { h, f_hat, g_hat }
     }
 
     /// The derivative of the observer state (eqs. 8–10) for measurement `y`, input `u` and the

@@ -131,6 +131,25 @@ impl<T: Real> Rbf<T, 7> {
     }
 }
 
+/// `(Σ a_j h_j, Σ b_j h_j)` in one pass, two partial sums each (f̂ and ĝ together).
+#[inline]
+pub fn dot2<T: Real, const N: usize>(a: &[T; N], b: &[T; N], h: &[T; N]) -> (T, T) {
+    let (mut a0, mut a1, mut b0, mut b1) = (T::zero(), T::zero(), T::zero(), T::zero());
+    let mut i = 0;
+    while i + 1 < N {
+        a0 = a0 + a[i] * h[i];
+        b0 = b0 + b[i] * h[i];
+        a1 = a1 + a[i + 1] * h[i + 1];
+        b1 = b1 + b[i + 1] * h[i + 1];
+        i += 2;
+    }
+    if i < N {
+        a0 = a0 + a[i] * h[i];
+        b0 = b0 + b[i] * h[i];
+    }
+    (a0 + a1, b0 + b1)
+}
+
 /// `Σ w_j h_j`, with two partial sums (halves the chain of dependent additions).
 #[inline]
 pub fn dot<T: Real, const N: usize>(w: &[T; N], h: &[T; N]) -> T {

@@ -70,8 +70,8 @@ pub struct MetricsAccumulator {
     max_abs_u: f64,
     tv_u: f64,
     t_first: f64,
-    // step response
-    y0: Option<f64>,
+    // step response: q(t0) and 1/(x1d_final − q(t0))
+    y0: Option<(f64, f64)>,
     prev_y: Option<(f64, f64)>,
     t10: Option<f64>,
     t90: Option<f64>,
@@ -149,12 +149,19 @@ impl MetricsAccumulator {
         if t < st.t0 {
             return;
         }
-        let y0 = *self.y0.get_or_insert(q);
-        let a = st.final_value - y0;
-        if a == 0.0 {
-            return;
+        let (y0, inv_a) = match self.y0 {
+            Some(v) => v,
+            None => {
+                let a = st.final_value - q;
+                let v = (q, if a == 0.0 { 0.0 } else { 1.0 / a });
+                self.y0 = Some(v);
+                v
+            }
+        };
+        if inv_a == 0.0 {
+            return; // no step to measure
         }
-        let rel = (q - y0) / a; // 0 at the start, 1 at the final value
+        let rel = (q - y0) * inv_a; // 0 at the start, 1 at the final value
         self.max_y_rel = self.max_y_rel.max(rel);
         let band = 0.02;
         if let Some((tp, rp)) = self.prev_y {

@@ -19,6 +19,7 @@ pub struct Sensor {
     rng: Pcg64Mcg,
     buffer: VecDeque<Measurement<f64>>,
     last_noise: [f64; 2],
+    ideal: bool,
 }
 
 impl Sensor {
@@ -32,6 +33,10 @@ impl Sensor {
             rng: Pcg64Mcg::seed_from_u64(cfg.seed),
             buffer: VecDeque::with_capacity(cfg.delay_samples + 1),
             last_noise: [0.0; 2],
+            ideal: cfg.noise_std == 0.0
+                && cfg.velocity_noise_std == 0.0
+                && cfg.quantization == 0.0
+                && cfg.delay_samples == 0,
         }
     }
 
@@ -52,7 +57,18 @@ impl Sensor {
     }
 
     /// Takes one sample of the joint `[q, q̇]`.
+    #[inline]
     pub fn sample(&mut self, joint: [f64; 2]) -> Measurement<f64> {
+        if self.ideal {
+            return Measurement {
+                y: joint[0],
+                q_dot: joint[1],
+            };
+        }
+        self.sample_real(joint)
+    }
+
+    fn sample_real(&mut self, joint: [f64; 2]) -> Measurement<f64> {
         let mut n = [0.0; 2];
         if self.noise_std > 0.0 {
             let z: f64 = StandardNormal.sample(&mut self.rng);
