@@ -466,12 +466,17 @@ impl Scenario {
             });
         }
         let sc: Scenario = toml::from_str(src).map_err(|e| {
-            let line = e.span().map(|s| line_of(src, s.start));
-            let msg = e.message().trim().to_string();
+            // a span over the whole document (a missing top-level field) points nowhere
+            let span = e
+                .span()
+                .filter(|s| !(s.start == 0 && (s.end == 0 || s.end >= src.trim_end().len())));
+            let line = span.clone().map(|s| line_of(src, s.start));
+            let field = span.map(|s| field_at(src, s.start)).unwrap_or_default();
+            let msg = e.message().trim().replace('\n', " ");
             ScenarioError {
                 file: file.into(),
                 line,
-                field: String::new(),
+                field,
                 message: msg,
             }
         })?;
@@ -605,6 +610,41 @@ impl Scenario {
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.resolved()).unwrap_or_else(|e| format!("# not serialisable: {e}"))
     }
+}
+
+/// The dotted field whose line holds byte `offset` (`table.key`, or the table of a header line).
+pub(crate) fn field_at(src: &str, offset: usize) -> String {
+    let offset = offset.min(src.len());
+    let mut table = String::new();
+    let mut start = 0;
+    for line in src.split_inclusive('\n') {
+        let end = start + line.len();
+        let text = line.split('#').next().unwrap_or("").trim();
+        if text.starts_with('[') {
+            table = text
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
+        }
+        if offset < end || end == src.len() {
+            if text.starts_with('[') {
+                return table;
+            }
+            return match text.split_once('=') {
+                Some((k, _)) => {
+                    let k = k.trim().trim_matches('"');
+                    if table.is_empty() {
+                        k.to_string()
+                    } else {
+                        format!("{table}.{k}")
+                    }
+                }
+                None => table,
+            };
+        }
+        start = end;
+    }
+    table
 }
 
 /// 1-based line of a byte offset.

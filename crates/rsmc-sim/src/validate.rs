@@ -12,9 +12,17 @@ struct V<'a> {
 
 type R = Result<(), ScenarioError>;
 
+const ANY: &str = "any finite value";
+
 impl V<'_> {
     fn err(&self, table: &str, key: &str, message: String) -> ScenarioError {
+        let sub = if table.is_empty() {
+            key.to_string()
+        } else {
+            format!("{table}.{key}")
+        };
         let line = crate::scenario::locate(self.src, table, key)
+            .or_else(|| crate::scenario::locate(self.src, &sub, ""))
             .or_else(|| crate::scenario::locate(self.src, table, ""));
         let field = if table.is_empty() {
             key.to_string()
@@ -32,11 +40,12 @@ impl V<'_> {
     /// `value` must be finite and satisfy `ok`; `range` says what is allowed.
     fn num(&self, table: &str, key: &str, value: f64, ok: bool, range: &str) -> R {
         if !value.is_finite() {
-            return Err(self.err(
-                table,
-                key,
-                format!("= {value}: must be a finite number, {range}"),
-            ));
+            let msg = if range == ANY {
+                format!("= {value}: must be a finite number")
+            } else {
+                format!("= {value}: must be a finite number, {range}")
+            };
+            return Err(self.err(table, key, msg));
         }
         if !ok {
             return Err(self.err(table, key, format!("= {value}: must be {range}")));
@@ -51,7 +60,7 @@ impl V<'_> {
         self.num(table, key, v, v >= 0.0, ">= 0")
     }
     fn finite(&self, table: &str, key: &str, v: f64) -> R {
-        self.num(table, key, v, true, "any finite value")
+        self.num(table, key, v, true, ANY)
     }
     fn opt(&self, table: &str, key: &str, v: Option<f64>, f: fn(&Self, &str, &str, f64) -> R) -> R {
         match v {
@@ -59,14 +68,15 @@ impl V<'_> {
             None => Ok(()),
         }
     }
-    /// A field that is set but does not apply to `kind`.
+    /// A field that is set but does not apply to `kind = "..."`.
     fn not_for<T>(&self, table: &str, key: &str, v: &Option<T>, kind: &str) -> R {
+        self.not_with(table, key, v, &format!("kind = \"{kind}\""))
+    }
+
+    /// A field that is set but does not apply with the setting `why`.
+    fn not_with<T>(&self, table: &str, key: &str, v: &Option<T>, why: &str) -> R {
         if v.is_some() {
-            return Err(self.err(
-                table,
-                key,
-                format!("does not apply to kind = \"{kind}\"; remove it"),
-            ));
+            return Err(self.err(table, key, format!("does not apply with {why}; remove it")));
         }
         Ok(())
     }
@@ -310,13 +320,13 @@ fn validate_controller(v: &V, sc: &Scenario) -> R {
             ReachingKind::Exponential
         });
         if reaching == ReachingKind::Constant {
-            v.not_for(t, "mu", &c.mu, "constant reaching law")?;
+            v.not_with(t, "mu", &c.mu, "reaching = \"constant\"")?;
         }
         if reaching != ReachingKind::Power {
-            v.not_for(t, "p", &c.p, "non-power reaching law")?;
+            v.not_with(t, "p", &c.p, "a reaching law other than \"power\"")?;
         }
         if c.switching == Some(SwitchKind::Sign) {
-            v.not_for(t, "width", &c.width, "sign switching")?;
+            v.not_with(t, "width", &c.width, "switching = \"sign\"")?;
         }
     }
     if kind != ControllerKind::Smc {

@@ -1,5 +1,5 @@
-//! Every shipped scenario parses and runs; malformed scenarios are rejected with a message
-//! that names the file, the line, the field and the allowed range.
+//! Every shipped scenario parses and round-trips; a minimal one takes the paper's defaults.
+//! Malformed scenarios: `bad_inputs.rs`.
 
 use std::path::{Path, PathBuf};
 
@@ -34,13 +34,6 @@ kind = "step"
 kind = "rsmc_nq"
 "#;
 
-fn err_of(src: &str) -> String {
-    match Scenario::from_toml(src, "bad.toml") {
-        Ok(_) => panic!("accepted:\n{src}"),
-        Err(e) => e.to_string(),
-    }
-}
-
 #[test]
 fn minimal_scenario_takes_the_paper_defaults() {
     let sc = Scenario::from_toml(MINIMAL, "min.toml").unwrap().resolved();
@@ -52,57 +45,4 @@ fn minimal_scenario_takes_the_paper_defaults() {
     let o = c.observer.as_ref().unwrap();
     assert_eq!((o.k1, o.k2, o.d1, o.d2), (400.0, 800.0, 0.8, 0.8));
     assert_eq!(c.rbf.as_ref().unwrap().nodes, 7);
-}
-
-#[test]
-fn errors_name_file_line_field_and_range() {
-    let cases: &[(&str, &str)] = &[
-        // unknown field, with its line
-        (
-            "name = \"t\"\nduration = 1.0\nlambda = 3\n[reference]\nkind = \"step\"\n[controller]\n",
-            "bad.toml:3: unknown field `lambda`",
-        ),
-        // range, with the line of the field
-        (
-            "name = \"t\"\nduration = 1.0\n[reference]\nkind = \"step\"\n[controller]\nkind = \"rsmc_nq\"\nlambda = -1.0\n",
-            "bad.toml:7: controller.lambda: = -1: must be > 0",
-        ),
-        (
-            "name = \"t\"\nduration = 1.0\n[plant]\nJ = 0.0\n[reference]\nkind = \"step\"\n[controller]\n",
-            "bad.toml:4: plant.J: = 0: must be > 0",
-        ),
-        (
-            "name = \"t\"\nduration = 1.0\n[reference]\nkind = \"step\"\n[controller]\n[controller.observer]\nk2 = -800.0\n",
-            "bad.toml:7: controller.observer.k2: = -800: must be > 0 (A − K Cᵀ is Hurwitz iff K1 > 0 and K2 > 0)",
-        ),
-        (
-            "name = \"t\"\nduration = 1.0\n[reference]\nkind = \"step\"\n[controller]\n[simulation]\ndt = 2.0\n",
-            "bad.toml:7: simulation.dt: = 2: must be in (0, duration = 1) s",
-        ),
-        (
-            "name = \"t\"\nduration = 1.0\n[reference]\nkind = \"step\"\nomega = 2.0\n[controller]\n",
-            "bad.toml:5: reference.omega: does not apply to kind = \"step\"; remove it",
-        ),
-        (
-            "name = \"t\"\nduration = 1.0\n[reference]\nkind = \"step\"\n[controller]\n[controller.rbf]\nnodes = 4\n",
-            "bad.toml:7: controller.rbf.nodes: = 4: must be one of [3, 5, 7, 9, 11, 13, 15, 21]",
-        ),
-        (
-            "name = \"t\"\nduration = nan\n[reference]\nkind = \"step\"\n[controller]\n",
-            "bad.toml:2: duration: = NaN: must be a finite number, in (0, 1e7] s",
-        ),
-        ("", "bad.toml: the file is empty"),
-        (
-            "name = \"t\"\nduration = \"long\"\n[reference]\nkind = \"step\"\n[controller]\n",
-            "bad.toml:2: invalid type: string \"long\", expected f64",
-        ),
-        (
-            "name = \"t\"\nduration = 1.0\n[reference]\nkind = \"ramp\"\n[controller]\n",
-            "bad.toml:4: unknown variant `ramp`, expected one of `step`, `sine`, `quintic_step`",
-        ),
-    ];
-    for (src, want) in cases {
-        let got = err_of(src);
-        assert!(got.starts_with(want), "\n got: {got}\nwant: {want}…");
-    }
 }
