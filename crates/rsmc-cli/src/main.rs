@@ -1,6 +1,6 @@
 //! `rsmc`: robust sliding-mode control with an adaptive RBFNN observer — run, compare and
 //! reproduce. Exit codes: 0 success, 2 bad input, 3 numerical failure (a run diverged),
-//! 4 I/O failure.
+//! 4 I/O failure, 130 interrupted (Ctrl-C).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -63,8 +63,50 @@ fn fail(e: &rsmc_sim::Error) -> ExitCode {
     ExitCode::from(e.exit_code() as u8)
 }
 
+/// Ctrl-C (or SIGTERM) asks the running command to stop at its next clean point: between
+/// runs, or within a few thousand steps of a long run. A second Ctrl-C exits at once (files
+/// are still complete or absent: every file is written by rename).
+fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| {
+        if rsmc_sim::output::stop_requested() {
+            std::process::exit(130);
+        }
+        eprintln!(
+            "\nrsmc: interrupted; stopping at the next clean point (Ctrl-C again to quit now)"
+        );
+        rsmc_sim::output::request_stop();
+    });
+}
+
+fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
+    let refs: Vec<_> = o.runs.iter().collect();
+    if !refs.is_empty() {
+        print!("{}", table::metrics_table(&refs).plain());
+    }
+    for r in &o.runs {
+        for n in &r.notes {
+            println!("note ({}): {n}", r.scenario.name);
+        }
+    }
+    if o.interrupted {
+        eprintln!(
+            "rsmc: interrupted; what finished is in {} (see manifest.json)",
+            out.display()
+        );
+    } else {
+        println!(
+            "{} run(s), {} failed; wrote {}",
+            o.runs.len(),
+            o.failed(),
+            out.display()
+        );
+    }
+    ExitCode::from(o.exit_code())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    install_interrupt_handler();
     match cli.command {
         Command::Run {
             scenario,
@@ -72,22 +114,7 @@ fn main() -> ExitCode {
             force,
             no_plots,
         } => match commands::run(&scenario, &out, force, !no_plots) {
-            Ok(r) => {
-                print!("{}", table::metrics_table(&[&r]).plain());
-                for n in &r.notes {
-                    println!("note: {n}");
-                }
-                println!("wrote {}", out.display());
-                if r.completed() {
-                    ExitCode::SUCCESS
-                } else {
-                    eprintln!(
-                        "rsmc: the run failed; the trace up to the failure is in {}",
-                        out.display()
-                    );
-                    ExitCode::from(3)
-                }
-            }
+            Ok(o) => report_outcome(&o, &out),
             Err(e) => fail(&e),
         },
         Command::Compare {
@@ -95,29 +122,11 @@ fn main() -> ExitCode {
             out,
             force,
         } => match commands::compare(&scenarios, &out, force) {
-            Ok(runs) => {
-                let refs: Vec<_> = runs.iter().collect();
-                print!("{}", table::metrics_table(&refs).plain());
-                let failed = runs.iter().filter(|r| !r.completed()).count();
-                println!(
-                    "{} runs, {} failed; wrote {}",
-                    runs.len(),
-                    failed,
-                    out.display()
-                );
-                for r in runs.iter().filter(|r| !r.completed()) {
-                    println!("failed: {}: {}", r.scenario.name, r.notes.join("; "));
-                }
-                if failed > 0 {
-                    ExitCode::from(3)
-                } else {
-                    ExitCode::SUCCESS
-                }
-            }
+            Ok(o) => report_outcome(&o, &out),
             Err(e) => fail(&e),
         },
         Command::Reproduce { out, force } => match paper::reproduce(&out, force) {
-            Ok(rep) => {
+            Ok(Some(rep)) => {
                 println!("Table 1 (paper beside rsmc; RMSE over the whole run):\n");
                 print!("{}", rep.table1.plain());
                 println!("\nAcceptance checks:");
@@ -125,6 +134,9 @@ fn main() -> ExitCode {
                     println!("  [{}] {}", if *ok { "pass" } else { "FAIL" }, text);
                 }
                 let failed: Vec<_> = rep.runs.values().filter(|r| !r.completed()).collect();
+                for r in &failed {
+                    println!("failed: {}: {}", r.scenario.name, r.notes.join("; "));
+                }
                 println!(
                     "\n{} runs, {} failed. Report: {}",
                     rep.runs.len(),
@@ -136,6 +148,13 @@ fn main() -> ExitCode {
                 } else {
                     ExitCode::from(3)
                 }
+            }
+            Ok(None) => {
+                eprintln!(
+                    "rsmc: interrupted; the finished runs are in {} (see manifest.json)",
+                    out.display()
+                );
+                ExitCode::from(130)
             }
             Err(e) => fail(&e),
         },

@@ -3,10 +3,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use rsmc_sim::output::{prepare_dir, write_atomic};
+use rsmc_sim::output::ResultDir;
 use rsmc_sim::{Error, RunResult, Scenario};
 
-use crate::commands::write_run;
+use crate::commands::run_all;
 use crate::figures::{control_panel, response_panels, series, sliding_panel};
 use crate::plot::{figure, Panel, Style, REF};
 use crate::table::{esc, metrics_table, sig, Table};
@@ -259,19 +259,21 @@ pub fn acceptance(rsmc: &RunResult, smc: &RunResult) -> Vec<(String, bool)> {
     ]
 }
 
-/// Runs every experiment and writes the reproduction into `out`.
-pub fn reproduce(out: &Path, force: bool) -> Result<Reproduction, Error> {
+/// Runs every experiment and writes the reproduction into `out`. `None` when interrupted
+/// (the manifest lists the runs that were written).
+pub fn reproduce(out: &Path, force: bool) -> Result<Option<Reproduction>, Error> {
     let scenarios = scenarios()?;
-    prepare_dir(out, force)?;
-    let bar = crate::progress(scenarios.len() as u64 + 2, "reproduce");
-    let mut runs = BTreeMap::new();
-    for sc in &scenarios {
-        bar.set_message(format!("running {}", sc.name));
-        let r = rsmc_sim::run(sc);
-        write_run(&r, &out.join("runs").join(&sc.name), false)?;
-        runs.insert(sc.name.clone(), r);
-        bar.inc(1);
+    let mut dir = ResultDir::create(out, force, "reproduce")?;
+    let (results, interrupted) = run_all(&scenarios, &mut dir, "reproduce", false)?;
+    if interrupted {
+        dir.finish(true)?;
+        return Ok(None);
     }
+    let runs: BTreeMap<String, RunResult> = results
+        .into_iter()
+        .map(|r| (r.scenario.name.clone(), r))
+        .collect();
+    let bar = crate::progress(2, "report");
     bar.set_message("figures");
     let get = |k: &str| {
         runs.get(k)
@@ -282,12 +284,12 @@ pub fn reproduce(out: &Path, force: bool) -> Result<Reproduction, Error> {
     let figs = paper_figures(&runs, out)?;
     bar.inc(1);
 
-    bar.set_message("report");
+    bar.set_message("tables and report");
     let table = table1(step, smc);
     let checks = acceptance(step, smc);
-    write_atomic(&out.join("table1.csv"), table1_csv(step, smc).as_bytes())?;
-    write_atomic(
-        &out.join("table1.md"),
+    dir.write("table1.csv", table1_csv(step, smc).as_bytes())?;
+    dir.write(
+        "table1.md",
         format!(
             "# Table 1: the paper's values beside rsmc's\n\n{}\nRMSE is over the whole run \
              (see report.md on the paper's RMSE). Step case q_d = 0.1 rad, m = 1 kg, \
@@ -297,16 +299,17 @@ pub fn reproduce(out: &Path, force: bool) -> Result<Reproduction, Error> {
         .as_bytes(),
     )?;
     let md = crate::report::markdown(&runs, &table, &checks, &figs);
-    write_atomic(&out.join("report.md"), md.as_bytes())?;
+    dir.write("report.md", md.as_bytes())?;
     let html = crate::report::html(&runs, &table, &checks, &figs);
-    write_atomic(&out.join("report.html"), html.as_bytes())?;
+    dir.write("report.html", html.as_bytes())?;
     bar.inc(1);
     bar.finish_and_clear();
-    Ok(Reproduction {
+    dir.finish(false)?;
+    Ok(Some(Reproduction {
         runs,
         table1: table,
         checks,
-    })
+    }))
 }
 
 /// A written figure: file stem, caption and the SVG text.

@@ -154,9 +154,10 @@ pub fn findings(runs: &BTreeMap<String, RunResult>) -> Vec<(String, String)> {
             "q_d = sin(t) is tracked with a whole-run RMSE of {} rad and {} rad over the last {} \
              s (Figures 4–5). The adaptation law of Ŵ2 (eq. 10) is driven by ỹ·u, which is tiny \
              and sign-changing once the observer has converged, while the e-modification \
-             leakage pulls Ŵ2 to zero: ĝ reaches the floor g_min in {:.1} % of the updates \
-             (m = 2 kg: {:.1} %), and the controller then divides by g_min, which amplifies the \
-             switching term (max |u| {} N·m). The paper does not show ĝ; rsmc plots it \
+             leakage pulls Ŵ2 to zero: ĝ sits at its floor g_min (held there by the projection) \
+             in {:.1} % of the updates (m = 2 kg: {:.1} %), against a true g = 1/J = 2, so the \
+             law divides by a gain 40× too small, which amplifies the switching term \
+             (max |u| {} N·m). The paper does not show ĝ; rsmc plots it \
              (`rsmc run scenarios/paper-sine.toml`, estimates.png) and counts the floor in \
              every metrics.json.",
             sig(sine.rmse),

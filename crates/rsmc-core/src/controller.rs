@@ -43,7 +43,8 @@ pub struct ControlOutput<T> {
     pub f_hat: T,
     /// ĝ before the floor (nominal 1/J for the SMC, NaN for PID).
     pub g_hat: T,
-    /// The controller divided by g_min instead of ĝ.
+    /// ĝ was at its floor: the law divided by g_min instead of ĝ, or the projection moved Ŵ2
+    /// back onto ĝ = g_min at this sample.
     pub g_floor_active: bool,
     /// `u_command` exceeded `u_max`.
     pub saturated: bool,
@@ -89,6 +90,19 @@ pub trait Controller<T: Real> {
         (out, d)
     }
 
+    /// The start of an integration step: projects `x` back onto its admissible set (the RSMC
+    /// keeps ĝ(x̂) ≥ g_min), then evaluates the law and the first-stage derivative. What the
+    /// simulator and [`Self::step`] call at every sample.
+    #[inline]
+    fn begin_step(
+        &self,
+        x: &mut Self::State,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+    ) -> (ControlOutput<T>, Self::State) {
+        self.output_and_derivative(x, m, r)
+    }
+
     /// Firmware update: computes the output from `x`, then advances `x` over `dt` with `m`,
     /// `r` and the output held (forward Euler or RK4).
     #[inline]
@@ -100,7 +114,7 @@ pub trait Controller<T: Real> {
         dt: T,
         method: Discretization,
     ) -> ControlOutput<T> {
-        let (out, k1) = self.output_and_derivative(x, m, r);
+        let (out, k1) = self.begin_step(x, m, r);
         *x = match method {
             Discretization::Euler => x.axpy(dt, &k1),
             Discretization::Rk4 => rk4_step_with_k1(

@@ -181,6 +181,32 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
         Estimates { h, f_hat, g_hat }
     }
 
+    /// The discrete-time half of the ĝ floor: when ĝ(x̂) < g_min, moves Ŵ2 along F2·h onto
+    /// ĝ = g_min (`Ŵ2 ← Ŵ2 + (g_min − ĝ) F2 h / (hᵀF2h)`) and updates `est`. The continuous
+    /// projection in [`Self::derivative_with`] only stops ĝ from falling further; a step of a
+    /// discrete update, or the motion of h with x̂, can still carry it below the floor, and this
+    /// restores it. Returns `true` when it acted.
+    #[inline]
+    pub fn project(&self, x: &mut ObserverState<T, N, M>, est: &mut Estimates<T, N>) -> bool {
+        let p = &self.params;
+        if est.g_hat >= p.g_min {
+            return false;
+        }
+        let mut hfh = T::zero();
+        for i in 0..N {
+            hfh = hfh + est.h[i] * p.f2[i] * est.h[i];
+        }
+        if !(hfh > T::zero()) || !est.g_hat.is_finite() {
+            return false;
+        }
+        let c = (p.g_min - est.g_hat) / hfh;
+        for i in 0..N {
+            x.w2[i] = x.w2[i] + c * p.f2[i] * est.h[i];
+        }
+        est.g_hat = p.g_min;
+        true
+    }
+
     /// The derivative of the observer state (eqs. 8–10) for measurement `y`, input `u` and the
     /// held switching value `sigma_y` = σ(ỹ) of the robust term (eq. 9).
     #[inline]

@@ -100,6 +100,23 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
     }
 
     #[inline]
+    fn begin_step(
+        &self,
+        x: &mut Self::State,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+    ) -> (ControlOutput<T>, Self::State) {
+        let mut est = self.observer.estimates(x);
+        let projected = self.observer.project(x, &mut est);
+        let mut out = self.output_with(x, &est, m, r);
+        out.g_floor_active |= projected;
+        let d = self
+            .observer
+            .derivative_with(x, &est, m.y, out.u, out.sigma_y);
+        (out, d)
+    }
+
+    #[inline]
     fn derivative(
         &self,
         x: &Self::State,

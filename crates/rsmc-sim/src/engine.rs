@@ -61,6 +61,11 @@ pub struct LoopConfig {
 pub enum Status {
     /// Reached the end time.
     Completed,
+    /// Stopped on request (Ctrl-C) at time `t`; the trace up to `t` is kept.
+    Interrupted {
+        /// When (s).
+        t: f64,
+    },
     /// Stopped early.
     Failed {
         /// When (s).
@@ -206,7 +211,7 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         // (shared h(x̂)); in sampled mode the controller advances itself (firmware update).
         let (out, dc1) = match cfg.mode {
             Mode::Continuous => {
-                let (o, d) = ctl.output_and_derivative(&xc, &meas, &r);
+                let (o, d) = ctl.begin_step(&mut xc, &meas, &r);
                 (o, Some(d))
             }
             Mode::Sampled => (ctl.step(&mut xc, &meas, &r, dt, cfg.discretization), None),
@@ -268,6 +273,10 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         last = (out, meas, u);
 
         let full = (k + 1) % FULL_CHECK_EVERY == 0 || k + 1 == steps;
+        if full && (k + 1) % 4096 == 0 && crate::output::stop_requested() {
+            status = Status::Interrupted { t: t + dt };
+            break;
+        }
         if full || !quick_ok(plant, &xp, cfg.state_bound) {
             if let Some(reason) = check(plant, &xp, &xc, cfg.state_bound) {
                 status = Status::Failed { t: t + dt, reason };

@@ -21,5 +21,5 @@ pub mod validate;
 
 pub use error::{Error, ScenarioError};
 pub use metrics::Metrics;
-pub use run::{run, RunResult};
+pub use run::{run, run_guarded, RunResult};
 pub use scenario::Scenario;

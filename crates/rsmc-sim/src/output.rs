@@ -1,9 +1,34 @@
-//! Writing results safely: every file is written to a temporary name in the same directory
-//! and renamed into place, so a reader (or an interrupted run) sees a complete file or none.
+//! Writing results safely, shared by every command that writes files.
+//!
+//! * Every file is written to a temporary name in the same directory and renamed into place
+//!   ([`write_atomic`]): a reader, or an interrupted run, sees a complete file or none.
+//! * An existing non-empty result directory is not reused without `force` ([`ResultDir`]).
+//! * Multi-run commands record each finished unit in `manifest.json` (rewritten atomically
+//!   after every unit), so an interrupted command leaves a list of what is complete — the
+//!   basis for resuming later.
+//! * Interruption (Ctrl-C, SIGTERM) only sets a flag ([`request_stop`]); long loops poll
+//!   [`stop_requested`] between units and the engine every few thousand steps, and stop at a
+//!   clean point.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Asks every running loop to stop at its next clean point (called from a signal handler).
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// `true` once [`request_stop`] was called.
+#[inline]
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::Relaxed)
+}
 
 /// Writes `contents` to `path` atomically (temporary file + rename).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
@@ -14,7 +39,10 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
     let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, contents).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::write(&tmp, contents).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(&tmp, e)
+    })?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
@@ -46,4 +74,132 @@ pub fn prepare_dir(dir: &Path, force: bool) -> Result<(), Error> {
         }
     }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
+}
+
+/// One finished unit of a multi-run command.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Unit {
+    /// The unit's name (its subdirectory under the result directory).
+    pub name: String,
+    /// "completed", "failed" or "interrupted".
+    pub status: String,
+}
+
+/// `manifest.json`: what a command has finished so far.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The command that writes the directory.
+    pub command: String,
+    /// Finished units, in order.
+    pub units: Vec<Unit>,
+    /// `true` once the command wrote everything (tables, figures, reports).
+    pub complete: bool,
+    /// Set when the command stopped on an interrupt.
+    pub interrupted: bool,
+}
+
+/// A result directory of a (multi-run) command.
+#[derive(Debug)]
+pub struct ResultDir {
+    root: PathBuf,
+    manifest: Manifest,
+}
+
+impl ResultDir {
+    /// Creates (or, with `force`, reuses) `root` for `command`.
+    pub fn create(root: &Path, force: bool, command: &str) -> Result<Self, Error> {
+        prepare_dir(root, force)?;
+        let dir = Self {
+            root: root.to_path_buf(),
+            manifest: Manifest {
+                command: command.to_string(),
+                ..Default::default()
+            },
+        };
+        dir.save()?;
+        Ok(dir)
+    }
+
+    /// The directory.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// A path inside the directory.
+    pub fn path(&self, rel: impl AsRef<Path>) -> PathBuf {
+        self.root.join(rel)
+    }
+
+    /// Writes `rel` atomically.
+    pub fn write(&self, rel: impl AsRef<Path>, contents: &[u8]) -> Result<(), Error> {
+        write_atomic(&self.path(rel), contents)
+    }
+
+    /// Records a finished unit and rewrites the manifest.
+    pub fn record(&mut self, name: &str, status: &str) -> Result<(), Error> {
+        self.manifest.units.push(Unit {
+            name: name.to_string(),
+            status: status.to_string(),
+        });
+        self.save()
+    }
+
+    /// Units finished so far.
+    pub fn units(&self) -> &[Unit] {
+        &self.manifest.units
+    }
+
+    /// Marks the command as finished (or interrupted) and rewrites the manifest.
+    pub fn finish(&mut self, interrupted: bool) -> Result<(), Error> {
+        self.manifest.complete = !interrupted;
+        self.manifest.interrupted = interrupted;
+        self.save()
+    }
+
+    fn save(&self) -> Result<(), Error> {
+        let text = serde_json::to_string_pretty(&self.manifest)
+            .map_err(|e| Error::io(self.path("manifest.json"), std::io::Error::other(e)))?;
+        self.write("manifest.json", text.as_bytes())
+    }
+
+    /// Reads the manifest of an existing result directory (for resuming).
+    pub fn read_manifest(root: &Path) -> Result<Manifest, Error> {
+        let p = root.join("manifest.json");
+        let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+        serde_json::from_str(&text).map_err(|e| Error::io(&p, std::io::Error::other(e)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_leaves_no_temporary_and_refuses_reuse() {
+        let d = std::env::temp_dir().join(format!("rsmc-out-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        let mut rd = ResultDir::create(&d, false, "test").unwrap();
+        rd.write("a/b.txt", b"hello").unwrap();
+        rd.record("one", "completed").unwrap();
+        assert_eq!(std::fs::read(d.join("a/b.txt")).unwrap(), b"hello");
+        let names: Vec<_> = std::fs::read_dir(d.join("a"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(names, ["b.txt"], "no temporary file is left");
+        let m = ResultDir::read_manifest(&d).unwrap();
+        assert_eq!(m.units.len(), 1);
+        assert!(!m.complete);
+        rd.finish(false).unwrap();
+        assert!(ResultDir::read_manifest(&d).unwrap().complete);
+        // a non-empty directory is not reused without force
+        assert_eq!(
+            ResultDir::create(&d, false, "test")
+                .unwrap_err()
+                .exit_code(),
+            4
+        );
+        assert!(ResultDir::create(&d, true, "test").is_ok());
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }

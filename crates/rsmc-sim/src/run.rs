@@ -27,7 +27,7 @@ pub struct Summary<'a> {
     pub scenario: &'a str,
     /// Controller name.
     pub controller: &'a str,
-    /// "completed" or "failed".
+    /// "completed", "failed" or "interrupted".
     pub status: &'static str,
     /// Failure reason, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -51,19 +51,25 @@ impl RunResult {
         self.output.status == Status::Completed
     }
 
+    /// "completed", "failed" or "interrupted".
+    pub fn status_word(&self) -> &'static str {
+        match self.output.status {
+            Status::Completed => "completed",
+            Status::Failed { .. } => "failed",
+            Status::Interrupted { .. } => "interrupted",
+        }
+    }
+
     /// The flat summary of this run.
     pub fn summary(&self) -> Summary<'_> {
         let c = &self.output.counters;
         Summary {
             scenario: &self.scenario.name,
             controller: &self.controller,
-            status: if self.completed() {
-                "completed"
-            } else {
-                "failed"
-            },
+            status: self.status_word(),
             failure: match &self.output.status {
                 Status::Failed { t, reason } => Some(format!("at t = {t:.6} s: {reason}")),
+                Status::Interrupted { t } => Some(format!("interrupted at t = {t:.6} s")),
                 Status::Completed => None,
             },
             metrics: self.output.metrics,
@@ -132,6 +138,36 @@ fn run_rsmc<const N: usize, const M: usize>(sc: &Scenario, notes: &mut Vec<Strin
     }
 }
 
+/// Runs a validated scenario, turning a panic inside the run (a bug) into a failed result so
+/// that multi-run commands record it and go on.
+pub fn run_guarded(sc: &Scenario) -> RunResult {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(sc))) {
+        Ok(r) => r,
+        Err(p) => {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            let reason = format!("internal error (please report): {what}");
+            RunResult {
+                scenario: sc.resolved(),
+                controller: format!("{:?}", sc.controller_kind()),
+                output: RunOutput {
+                    trace: Default::default(),
+                    metrics: Default::default(),
+                    status: Status::Failed {
+                        t: f64::NAN,
+                        reason: reason.clone(),
+                    },
+                    counters: Default::default(),
+                },
+                notes: vec![format!("FAILED: {reason}")],
+            }
+        }
+    }
+}
+
 /// Runs a validated scenario.
 pub fn run(sc: &Scenario) -> RunResult {
     let sc = sc.resolved();
@@ -173,7 +209,7 @@ pub fn run(sc: &Scenario) -> RunResult {
     let c = &output.counters;
     if c.g_floor_steps > 0 {
         notes.push(format!(
-            "ĝ floor active: the law divided by g_min in {} of {} updates ({:.2} %)",
+            "ĝ at its floor g_min (held there by the projection, the law dividing by g_min) in {} of {} updates ({:.2} %)",
             c.g_floor_steps,
             c.steps,
             100.0 * c.g_floor_steps as f64 / c.steps.max(1) as f64
@@ -193,8 +229,10 @@ pub fn run(sc: &Scenario) -> RunResult {
             c.nonfinite_steps
         ));
     }
-    if let Status::Failed { t, reason } = &output.status {
-        notes.push(format!("FAILED at t = {t:.6} s: {reason}"));
+    match &output.status {
+        Status::Failed { t, reason } => notes.push(format!("FAILED at t = {t:.6} s: {reason}")),
+        Status::Interrupted { t } => notes.push(format!("interrupted at t = {t:.6} s")),
+        Status::Completed => {}
     }
     RunResult {
         scenario: sc,
