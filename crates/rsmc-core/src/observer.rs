@@ -196,7 +196,7 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
         for i in 0..N {
             hfh = hfh + est.h[i] * p.f2[i] * est.h[i];
         }
-        if !(hfh > T::zero()) || !est.g_hat.is_finite() {
+        if hfh.is_nan() || hfh <= T::zero() || !est.g_hat.is_finite() {
             return false;
         }
         let c = (p.g_min - est.g_hat) / hfh;
