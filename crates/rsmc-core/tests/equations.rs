@@ -170,3 +170,28 @@ fn pid_back_calculation_when_saturated() {
         d[0]
     );
 }
+
+#[test]
+fn discrete_projection_restores_the_floor() {
+    let obs = AdaptiveObserver::<f64, 7>::new(Rbf::paper(), ObserverParams::paper());
+    let mut x = state(B_W2);
+    let mut est = obs.estimates(&x);
+    assert!(est.g_hat < obs.params.g_min);
+    let before = x.w2;
+    assert!(obs.project(&mut x, &mut est));
+    // ĝ is now exactly at the floor, at the same x̂ ...
+    let after = obs.estimates(&x).g_hat;
+    assert!((after - obs.params.g_min).abs() < 1e-15, "ĝ = {after}");
+    assert_eq!(est.g_hat, obs.params.g_min);
+    // ... by a move along F2·h (uniform F2: along h)
+    let moved: Vec<f64> = x.w2.iter().zip(before.iter()).map(|(a, b)| a - b).collect();
+    let ratio = moved[0] / est.h[0];
+    for (m, h) in moved.iter().zip(est.h.iter()) {
+        assert!((m / h - ratio).abs() < 1e-12);
+    }
+    // above the floor nothing changes
+    let mut y = state(A_W2);
+    let mut est_y = obs.estimates(&y);
+    assert!(!obs.project(&mut y, &mut est_y));
+    assert_eq!(y.w2, A_W2);
+}
