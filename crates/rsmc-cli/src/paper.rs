@@ -345,13 +345,7 @@ fn paper_figures(runs: &BTreeMap<String, RunResult>, out: &Path) -> Result<Vec<F
         response_panels(r("paper-step"), step_w),
     )?;
     let sm = r("paper-step-smooth");
-    let eps = sm
-        .scenario
-        .controller
-        .observer
-        .as_ref()
-        .map(|o| o.robust_eps)
-        .unwrap_or(f64::NAN);
+    let eps = robust_eps(sm);
     add(
         "fig2",
         format!(
@@ -537,6 +531,16 @@ fn paper_figures(runs: &BTreeMap<String, RunResult>, out: &Path) -> Result<Vec<F
         ],
     )?;
     Ok(figs)
+}
+
+/// ε of the smoothed robust switch tanh(ỹ/ε) of a run (NaN without an observer).
+pub fn robust_eps(r: &RunResult) -> f64 {
+    r.scenario
+        .controller
+        .observer
+        .as_ref()
+        .map(|o| o.robust_eps)
+        .unwrap_or(f64::NAN)
 }
 
 /// All runs' metrics (for the report).

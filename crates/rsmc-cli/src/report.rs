@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use rsmc_sim::RunResult;
 
 use crate::paper::{
-    all_runs_table, scenario_pre, Figure, EXPERIMENTS, PAPER_M2_RISE_S, PAPER_M2_SETTLING_S,
-    PAPER_RSMC, PAPER_SMC,
+    all_runs_table, robust_eps, scenario_pre, Figure, EXPERIMENTS, PAPER_M2_RISE_S,
+    PAPER_M2_SETTLING_S, PAPER_RSMC, PAPER_SMC,
 };
 use crate::table::{esc, sig, Table};
 
@@ -117,13 +117,7 @@ pub fn findings(runs: &BTreeMap<String, RunResult>) -> Vec<(String, String)> {
         ),
     ));
 
-    let eps = runs["paper-step-smooth"]
-        .scenario
-        .controller
-        .observer
-        .as_ref()
-        .map(|o| o.robust_eps)
-        .unwrap_or(f64::NAN);
+    let eps = robust_eps(&runs["paper-step-smooth"]);
     out.push((
         "Chattering: the smooth control signal needs a smoothed robust switch".into(),
         format!(

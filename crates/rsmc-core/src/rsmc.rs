@@ -90,13 +90,7 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
         m: &Measurement<T>,
         r: &RefSample<T>,
     ) -> (ControlOutput<T>, Self::State) {
-        // h(x̂) once for both the law and the first stage of the observer update
-        let est = self.observer.estimates(x);
-        let out = self.output_with(x, &est, m, r);
-        let d = self
-            .observer
-            .derivative_with(x, &est, m.y, out.u, out.sigma_y);
-        (out, d)
+        self.law_and_first_stage(x, &self.observer.estimates(x), m, r)
     }
 
     #[inline]
@@ -108,11 +102,8 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
     ) -> (ControlOutput<T>, Self::State) {
         let mut est = self.observer.estimates(x);
         let projected = self.observer.project(x, &mut est);
-        let mut out = self.output_with(x, &est, m, r);
+        let (mut out, d) = self.law_and_first_stage(x, &est, m, r);
         out.g_floor_active |= projected;
-        let d = self
-            .observer
-            .derivative_with(x, &est, m.y, out.u, out.sigma_y);
         (out, d)
     }
 
@@ -129,6 +120,23 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
 }
 
 impl<T: Real, const N: usize, const M: usize> RsmcNq<T, N, M> {
+    /// The law and the observer derivative at `x`, sharing the network outputs `est`
+    /// (h(x̂) evaluated once for both).
+    #[inline]
+    fn law_and_first_stage(
+        &self,
+        x: &ObserverState<T, N, M>,
+        est: &Estimates<T, N>,
+        m: &Measurement<T>,
+        r: &RefSample<T>,
+    ) -> (ControlOutput<T>, ObserverState<T, N, M>) {
+        let out = self.output_with(x, est, m, r);
+        let d = self
+            .observer
+            .derivative_with(x, est, m.y, out.u, out.sigma_y);
+        (out, d)
+    }
+
     /// The control law (eq. 38) with the network outputs already evaluated at `x`.
     #[inline]
     pub fn output_with(

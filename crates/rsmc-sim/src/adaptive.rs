@@ -9,7 +9,7 @@
 use differential_equations::prelude::*;
 use rsmc_core::controller::{Controller, Measurement};
 use rsmc_core::observer::ObserverState;
-use rsmc_core::{Plant, Reference, RsmcNq, SingleLink, Switching};
+use rsmc_core::{Plant, RsmcNq, SingleLink, Switching};
 
 use crate::engine::{Counters, Environment, LoopConfig, RunOutput, Status};
 use crate::metrics::{MetricsAccumulator, StepSpec};
@@ -120,13 +120,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
         .method(method)
         .solve();
 
-    let step_spec = env.reference.final_value().map(|final_value| StepSpec {
-        t0: match env.reference {
-            Reference::Step { t0, .. } | Reference::QuinticStep { t0, .. } => t0,
-            Reference::Sine { .. } => 0.0,
-        },
-        final_value,
-    });
+    let step_spec = StepSpec::of(&env.reference);
     let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
     let mut trace = Trace::default();
     let mut counters = Counters::default();

@@ -181,13 +181,7 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     let steps = (cfg.duration / cfg.dt).round().max(1.0) as u64;
     let every = cfg.output_every.max(1) as u64;
     let mut trace = Trace::with_capacity((steps / every + 2) as usize);
-    let step_spec = env.reference.final_value().map(|final_value| StepSpec {
-        t0: match env.reference {
-            Reference::Step { t0, .. } | Reference::QuinticStep { t0, .. } => t0,
-            Reference::Sine { .. } => 0.0,
-        },
-        final_value,
-    });
+    let step_spec = StepSpec::of(&env.reference);
     let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
     let mut counters = Counters::default();
     let mut status = Status::Completed;

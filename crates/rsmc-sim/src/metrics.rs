@@ -88,6 +88,20 @@ pub struct StepSpec {
     pub final_value: f64,
 }
 
+impl StepSpec {
+    /// The step of a reference, if it has a final value (steps; a sine has none).
+    pub fn of(reference: &rsmc_core::Reference<f64>) -> Option<Self> {
+        use rsmc_core::Reference;
+        reference.final_value().map(|final_value| StepSpec {
+            t0: match *reference {
+                Reference::Step { t0, .. } | Reference::QuinticStep { t0, .. } => t0,
+                Reference::Sine { .. } => 0.0,
+            },
+            final_value,
+        })
+    }
+}
+
 impl MetricsAccumulator {
     /// An accumulator for a run of `duration` seconds with the given tail window and step.
     pub fn new(duration: f64, tail: f64, step: Option<StepSpec>) -> Self {

@@ -207,12 +207,14 @@ pub fn run(sc: &Scenario) -> RunResult {
         }
     };
     let c = &output.counters;
+    let share = |n: u64| 100.0 * n as f64 / c.steps.max(1) as f64;
     if c.g_floor_steps > 0 {
         notes.push(format!(
-            "ĝ at its floor g_min (held there by the projection, the law dividing by g_min) in {} of {} updates ({:.2} %)",
+            "ĝ at its floor g_min (held there by the projection, the law dividing by g_min) \
+             in {} of {} updates ({:.2} %)",
             c.g_floor_steps,
             c.steps,
-            100.0 * c.g_floor_steps as f64 / c.steps.max(1) as f64
+            share(c.g_floor_steps)
         ));
     }
     if c.saturated_steps > 0 {
@@ -220,7 +222,7 @@ pub fn run(sc: &Scenario) -> RunResult {
             "u limited in {} of {} updates ({:.2} %)",
             c.saturated_steps,
             c.steps,
-            100.0 * c.saturated_steps as f64 / c.steps.max(1) as f64
+            share(c.saturated_steps)
         ));
     }
     if c.nonfinite_steps > 0 {
