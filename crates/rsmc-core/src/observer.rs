@@ -174,7 +174,7 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
     }
 
     /// f̂, ĝ and h at the state's x̂ (eq. 7).
-    #[inline]
+    #[inline(always)]
     pub fn estimates(&self, x: &ObserverState<T, N, M>) -> Estimates<T, N> {
         let h = self.rbf.h(x.x_hat);
         let (f_hat, g_hat) = dot2(&x.w1, &x.w2, &h);
@@ -209,7 +209,7 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
 
     /// The derivative of the observer state (eqs. 8–10) for measurement `y`, input `u` and the
     /// held switching value `sigma_y` = σ(ỹ) of the robust term (eq. 9).
-    #[inline]
+    #[inline(always)]
     pub fn derivative(
         &self,
         x: &ObserverState<T, N, M>,
@@ -222,7 +222,7 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
     }
 
     /// As [`Self::derivative`], reusing estimates already computed at this same state.
-    #[inline]
+    #[inline(always)]
     pub fn derivative_with(
         &self,
         x: &ObserverState<T, N, M>,

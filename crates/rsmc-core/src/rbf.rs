@@ -88,7 +88,7 @@ impl<T: Real, const N: usize> Rbf<T, N> {
     }
 
     /// The regressor `h(x) = [h_1(x) … h_N(x)]` (eq. 7).
-    #[inline]
+    #[inline(always)]
     pub fn h(&self, x: [T; 2]) -> [T; N] {
         if let Some((c0, delta, gamma)) = &self.grid {
             let k = self.inv_two_b2;
