@@ -102,20 +102,18 @@ impl<T: Real, const N: usize> Rbf<T, N> {
             if a_arg.abs() < limit && (rho_arg * n).abs() < limit {
                 let a = a_arg.exp();
                 let rho = rho_arg.exp();
-                let rho2 = rho * rho;
-                let mut out = [T::zero(); N];
-                // two interleaved chains (even and odd powers of ρ) halve the latency chain
-                let (mut even, mut odd) = (a, a * rho);
-                let mut j = 0;
-                while j + 1 < N {
-                    out[j] = even * gamma[j];
-                    out[j + 1] = odd * gamma[j + 1];
-                    even = even * rho2;
-                    odd = odd * rho2;
-                    j += 2;
+                // ρ^j by a product tree (depth ⌈log2 j⌉ instead of a chain of j products):
+                // one trajectory is latency-bound, so short dependency chains are what count
+                let mut pw = [T::one(); N];
+                if N > 1 {
+                    pw[1] = rho;
                 }
-                if j < N {
-                    out[j] = even * gamma[j];
+                for j in 2..N {
+                    pw[j] = pw[j / 2] * pw[j - j / 2];
+                }
+                let mut out = [T::zero(); N];
+                for j in 0..N {
+                    out[j] = (a * gamma[j]) * pw[j];
                 }
                 return out;
             }
@@ -131,39 +129,46 @@ impl<T: Real> Rbf<T, 7> {
     }
 }
 
-/// `(Σ a_j h_j, Σ b_j h_j)` in one pass, two partial sums each (f̂ and ĝ together).
+/// `(Σ a_j h_j, Σ b_j h_j)` in one pass, each summed as a pairwise tree (f̂ and ĝ together).
 #[inline]
 pub fn dot2<T: Real, const N: usize>(a: &[T; N], b: &[T; N], h: &[T; N]) -> (T, T) {
-    let (mut a0, mut a1, mut b0, mut b1) = (T::zero(), T::zero(), T::zero(), T::zero());
-    let mut i = 0;
-    while i + 1 < N {
-        a0 = a0 + a[i] * h[i];
-        b0 = b0 + b[i] * h[i];
-        a1 = a1 + a[i + 1] * h[i + 1];
-        b1 = b1 + b[i + 1] * h[i + 1];
-        i += 2;
+    let mut pa = [T::zero(); N];
+    let mut pb = [T::zero(); N];
+    for i in 0..N {
+        pa[i] = a[i] * h[i];
+        pb[i] = b[i] * h[i];
     }
-    if i < N {
-        a0 = a0 + a[i] * h[i];
-        b0 = b0 + b[i] * h[i];
-    }
-    (a0 + a1, b0 + b1)
+    (tree_sum(pa), tree_sum(pb))
 }
 
-/// `Σ w_j h_j`, with two partial sums (halves the chain of dependent additions).
+/// Pairwise sum of an array: depth ⌈log2 N⌉ additions instead of N − 1 in a chain.
+#[inline(always)]
+pub fn tree_sum<T: Real, const N: usize>(mut v: [T; N]) -> T {
+    if N == 0 {
+        return T::zero();
+    }
+    let mut len = N;
+    while len > 1 {
+        let half = len / 2;
+        for i in 0..half {
+            v[i] = v[2 * i] + v[2 * i + 1];
+        }
+        if len % 2 == 1 {
+            v[half] = v[len - 1];
+        }
+        len = half + len % 2;
+    }
+    v[0]
+}
+
+/// `Σ w_j h_j`, summed as a pairwise tree.
 #[inline]
 pub fn dot<T: Real, const N: usize>(w: &[T; N], h: &[T; N]) -> T {
-    let (mut a, mut b) = (T::zero(), T::zero());
-    let mut i = 0;
-    while i + 1 < N {
-        a = a + w[i] * h[i];
-        b = b + w[i + 1] * h[i + 1];
-        i += 2;
+    let mut p = [T::zero(); N];
+    for i in 0..N {
+        p[i] = w[i] * h[i];
     }
-    if i < N {
-        a = a + w[i] * h[i];
-    }
-    a + b
+    tree_sum(p)
 }
 
 #[cfg(test)]
@@ -178,6 +183,16 @@ mod tests {
             assert!((c[0] - expect).abs() < 1e-15 && (c[1] - expect).abs() < 1e-15);
         }
         assert_eq!(net.b, 5.0);
+    }
+
+    #[test]
+    fn tree_sum_adds_everything() {
+        assert_eq!(tree_sum([1.0f64, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]), 28.0);
+        assert_eq!(tree_sum([1.0f64, 2.0, 3.0]), 6.0);
+        assert_eq!(tree_sum([5.0f64]), 5.0);
+        assert_eq!(tree_sum::<f64, 0>([]), 0.0);
+        let v: [f64; 21] = core::array::from_fn(|i| i as f64);
+        assert_eq!(tree_sum(v), 210.0);
     }
 
     #[test]
