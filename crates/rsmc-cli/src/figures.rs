@@ -93,7 +93,14 @@ pub fn estimate_panels(r: &RunResult, window: (f64, f64)) -> Vec<Panel> {
             y_label: "f (rad/s²)".into(),
             series: vec![
                 series(tr, "f (true)", |r| r.f, REF, Style::Dashed, window),
-                series(tr, "f̂", |r| r.f_hat, 1, Style::Solid, window),
+                series(
+                    tr,
+                    "f_hat (RBF, Ŵ1ᵀh)",
+                    |r| r.f_hat,
+                    1,
+                    Style::Solid,
+                    window,
+                ),
             ],
         },
         Panel {
@@ -101,7 +108,7 @@ pub fn estimate_panels(r: &RunResult, window: (f64, f64)) -> Vec<Panel> {
             y_label: "g (1/(kg·m²))".into(),
             series: vec![
                 series(tr, "g (true)", |r| r.g, REF, Style::Dashed, window),
-                series(tr, "ĝ", |r| r.g_hat, 2, Style::Solid, window),
+                series(tr, "ĝ (RBF, Ŵ2ᵀh)", |r| r.g_hat, 2, Style::Solid, window),
             ],
         },
     ]

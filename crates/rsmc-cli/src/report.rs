@@ -142,8 +142,18 @@ pub fn findings(runs: &BTreeMap<String, RunResult>) -> Vec<(String, String)> {
         100.0 * c.g_floor_steps as f64 / c.steps.max(1) as f64
     };
     let sine = m("paper-sine");
+    // how well the network learned f over the second half of the sine run
+    let (f_err, f_rms) = {
+        let rows = &runs["paper-sine"].output.trace.rows;
+        let half = runs["paper-sine"].scenario.duration / 2.0;
+        let tail: Vec<_> = rows.iter().filter(|r| r.t >= half).collect();
+        let n = tail.len().max(1) as f64;
+        let err = (tail.iter().map(|r| (r.f - r.f_hat).powi(2)).sum::<f64>() / n).sqrt();
+        let rms = (tail.iter().map(|r| r.f * r.f).sum::<f64>() / n).sqrt();
+        (err, rms)
+    };
     out.push((
-        "Sine tracking: small errors, but ĝ sinks to its floor".into(),
+        "Sine tracking: small errors, but the network does not learn f or g".into(),
         format!(
             "q_d = sin(t) is tracked with a whole-run RMSE of {} rad and {} rad over the last {} \
              s (Figures 4–5). The adaptation law of Ŵ2 (eq. 10) is driven by ỹ·u, which is tiny \
@@ -151,7 +161,11 @@ pub fn findings(runs: &BTreeMap<String, RunResult>) -> Vec<(String, String)> {
              leakage pulls Ŵ2 to zero: ĝ sits at its floor g_min (held there by the projection) \
              in {:.1} % of the updates (m = 2 kg: {:.1} %), against a true g = 1/J = 2, so the \
              law divides by a gain 40× too small, which amplifies the switching term \
-             (max |u| {} N·m). The paper does not show ĝ; rsmc plots it \
+             (max |u| {} N·m). Nor does f̂ learn f: over the second half of the run the RMS of \
+             f − f̂ is {} rad/s² against an RMS of f of {} rad/s², because the adaptation is \
+             driven by ỹ, which the high-gain observer (K1 = 400, K2 = 800) and the robust term \
+             keep near 1e-5. The tracking comes from the observer's injection and the robust \
+             term, not from the network. The paper shows neither f̂ nor ĝ; rsmc plots both \
              (`rsmc run scenarios/paper-sine.toml`, estimates.png) and counts the floor in \
              every metrics.json.",
             sig(sine.rmse),
@@ -160,6 +174,8 @@ pub fn findings(runs: &BTreeMap<String, RunResult>) -> Vec<(String, String)> {
             floor("paper-sine"),
             floor("paper-sine-m2"),
             sig(sine.max_abs_u),
+            sig(f_err),
+            sig(f_rms),
         ),
     ));
 
