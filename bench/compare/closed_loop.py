@@ -34,12 +34,17 @@ def initial_state():
     return [0.0, 0.0, 0.0, 0.0] + [0.0] * N + [w2] * N
 
 
+def estimates(x):
+    """h(x_hat), f_hat = W1'h, g_hat = W2'h (eq. 7)."""
+    h = h_of(x[2], x[3])
+    f_hat = sum(a * b for a, b in zip(x[4:4 + N], h))
+    g_hat = sum(a * b for a, b in zip(x[4 + N:4 + 2 * N], h))
+    return h, f_hat, g_hat
+
+
 def law(x, sigma_of):
     q, xh1, xh2 = x[0], x[2], x[3]
-    w1, w2 = x[4:4 + N], x[4 + N:4 + 2 * N]
-    h = h_of(xh1, xh2)
-    f_hat = sum(a * b for a, b in zip(w1, h))
-    g_hat = sum(a * b for a, b in zip(w2, h))
+    _, f_hat, g_hat = estimates(x)
     yt = q - xh1
     sig = sigma_of(yt)
     v = -DSUM * sig
@@ -53,9 +58,7 @@ def law(x, sigma_of):
 def deriv(x, u, sig):
     q, qd, xh1, xh2 = x[0], x[1], x[2], x[3]
     w1, w2 = x[4:4 + N], x[4 + N:4 + 2 * N]
-    h = h_of(xh1, xh2)
-    f_hat = sum(a * b for a, b in zip(w1, h))
-    g_hat = sum(a * b for a, b in zip(w2, h))
+    h, f_hat, g_hat = estimates(x)
     yt = q - xh1
     ay = abs(yt)
     w1d = [F1 * (hi * yt - KAP1 * ay * wi) for hi, wi in zip(h, w1)]

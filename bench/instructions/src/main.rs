@@ -9,8 +9,7 @@
 use std::hint::black_box;
 
 use rsmc_core::controller::{Controller, Discretization, Measurement};
-use rsmc_core::ode::rk4_step_with_k1;
-use rsmc_core::{Plant, Real, RefSample, RsmcNq, Sampled, SingleLink};
+use rsmc_core::{closed_loop_rk4_step, Real, RefSample, RsmcNq, Sampled, SingleLink};
 
 fn ticks<T: Real>(n: usize, method: Discretization) -> T {
     let mut ctl = Sampled::new(RsmcNq::<T, 7>::paper(T::lit(0.5)), T::lit(1e-3));
@@ -45,28 +44,7 @@ fn loop_steps(n: usize) -> f64 {
     };
     let mut x = ([0.0, 0.0], ctl.initial_state());
     for _ in 0..n {
-        let m = Measurement {
-            y: x.0[0],
-            q_dot: x.0[1],
-        };
-        let (out, dc1) = ctl.output_and_derivative(&x.1, &m, &r);
-        let k1 = (plant.derivative(&x.0, out.u, 0.0), dc1);
-        x = rk4_step_with_k1(
-            |_t, s: &([f64; 2], _)| {
-                let ms = Measurement {
-                    y: s.0[0],
-                    q_dot: s.0[1],
-                };
-                (
-                    plant.derivative(&s.0, out.u, 0.0),
-                    ctl.derivative(&s.1, &ms, &r, &out),
-                )
-            },
-            0.0,
-            &x,
-            1e-4,
-            &k1,
-        );
+        closed_loop_rk4_step(&plant, &ctl, &mut x, &r, 1e-4);
     }
     x.0[0]
 }

@@ -15,12 +15,14 @@
 //! | controllers | [`controller`], [`rsmc`], [`smc`], [`pid`] | eqs. (25)–(38) |
 //! | reference trajectories | [`reference`] | — |
 //! | fixed-step integration of controller states | [`ode`] | — |
+//! | one step of plant + controller | [`closed_loop`] | — |
 #![no_std]
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 // Index loops over several equal-length arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod closed_loop;
 pub mod controller;
 pub mod observer;
 pub mod ode;
@@ -34,6 +36,7 @@ pub mod rsmc;
 pub mod smc;
 pub mod switching;
 
+pub use closed_loop::closed_loop_rk4_step;
 pub use controller::{ControlOutput, Controller, Measurement, Sampled};
 pub use observer::{AdaptiveObserver, ObserverParams, ObserverState};
 pub use ode::OdeState;

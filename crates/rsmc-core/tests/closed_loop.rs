@@ -1,11 +1,11 @@
-//! The paper's step case closed around the core alone (plant + RSMC-NQ, RK4 with the
-//! zero-order hold of u and sign(ỹ) over each step, as DESIGN.md §1 prescribes), in f64 and
+//! The paper's step case closed around the core alone (plant + RSMC-NQ through
+//! `closed_loop_rk4_step`: RK4 with the zero-order hold of u and sign(ỹ) over each step, as
+//! DESIGN.md §1 prescribes), in f64 and
 //! f32. Catches a flipped sign of `v` in eq. (38): that leaves a steady-state error of several
 //! mrad instead of ≈ 0.
 
-use rsmc_core::controller::{Controller, Measurement};
-use rsmc_core::ode::rk4_step;
-use rsmc_core::{Plant, Real, Reference, RsmcNq, SingleLink};
+use rsmc_core::controller::Controller;
+use rsmc_core::{closed_loop_rk4_step, Real, Reference, RsmcNq, SingleLink};
 
 /// Runs `duration` seconds at step `dt`; returns |e(t_end)| and max q.
 fn run<T: Real>(duration: f64, dt: f64) -> (f64, f64) {
@@ -20,28 +20,8 @@ fn run<T: Real>(duration: f64, dt: f64) -> (f64, f64) {
     let steps = (duration / dt).round() as usize;
     let mut q_max = f64::MIN;
     for k in 0..steps {
-        let t = T::lit(k as f64 * dt);
-        let r = reference.sample(t);
-        let m = Measurement {
-            y: x.0[0],
-            q_dot: x.0[1],
-        };
-        let held = ctl.output(&x.1, &m, &r);
-        x = rk4_step(
-            |ts, s: &([T; 2], _)| {
-                let ms = Measurement {
-                    y: s.0[0],
-                    q_dot: s.0[1],
-                };
-                (
-                    plant.derivative(&s.0, held.u, T::zero()),
-                    ctl.derivative(&s.1, &ms, &reference.sample(ts), &held),
-                )
-            },
-            t,
-            &x,
-            h,
-        );
+        let r = reference.sample(T::lit(k as f64 * dt));
+        closed_loop_rk4_step(&plant, &ctl, &mut x, &r, h);
         q_max = q_max.max(x.0[0].to_f64_lossless());
     }
     ((x.0[0].to_f64_lossless() - 0.1).abs(), q_max)

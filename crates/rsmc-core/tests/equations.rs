@@ -128,9 +128,8 @@ fn classic_smc_baseline() {
     assert!(close(out.u, SMC_U) && close(out.s, SMC_S));
 }
 
-#[test]
-fn pid_with_filter() {
-    let c = Pid::<f64>::baseline();
+/// The PID test point of the fixture: I = 0.2, z = −0.01, y = 0.04, r = 0.1.
+fn pid_point() -> ([f64; 2], Measurement<f64>, RefSample<f64>) {
     let m = Measurement {
         y: 0.04,
         q_dot: 0.0,
@@ -139,7 +138,13 @@ fn pid_with_filter() {
         r: 0.1,
         ..Default::default()
     };
-    let x = [0.2, -0.01];
+    ([0.2, -0.01], m, r)
+}
+
+#[test]
+fn pid_with_filter() {
+    let c = Pid::<f64>::baseline();
+    let (x, m, r) = pid_point();
     let out = c.output(&x, &m, &r);
     assert!(close(out.u, PID_U));
     assert_all_close("pid_dot", &c.derivative(&x, &m, &r, &out), &PID_DERIV);
@@ -151,15 +156,7 @@ fn pid_back_calculation_when_saturated() {
     // is driven by Kt (u − u_command) = 10 · 144 on top of Ki e = 6.
     let mut c = Pid::<f64>::baseline();
     c.u_max = Some(1.0);
-    let m = Measurement {
-        y: 0.04,
-        q_dot: 0.0,
-    };
-    let r = RefSample {
-        r: 0.1,
-        ..Default::default()
-    };
-    let x = [0.2, -0.01];
+    let (x, m, r) = pid_point();
     let out = c.output(&x, &m, &r);
     assert_eq!(out.u, -1.0);
     assert!(out.saturated && close(out.u_command, PID_U));

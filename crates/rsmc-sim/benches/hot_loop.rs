@@ -6,8 +6,7 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rsmc_core::controller::{Controller, Measurement};
-use rsmc_core::ode::rk4_step_with_k1;
-use rsmc_core::{Plant, Rbf, Real, RefSample, RsmcNq, Sampled, SingleLink};
+use rsmc_core::{closed_loop_rk4_step, Rbf, Real, RefSample, RsmcNq, Sampled, SingleLink};
 use rsmc_sim::Scenario;
 
 fn x_hat<T: Real>() -> [T; 2] {
@@ -62,29 +61,9 @@ fn closed_loop_step(c: &mut Criterion) {
     let x0 = ([0.03, 0.2], ctl.initial_state());
     c.bench_function("closed_loop_rk4_step/f64", |b| {
         b.iter(|| {
-            let x = black_box(&x0);
-            let m = Measurement {
-                y: x.0[0],
-                q_dot: x.0[1],
-            };
-            let (out, dc1) = ctl.output_and_derivative(&x.1, &m, &r);
-            let k1 = (plant.derivative(&x.0, out.u, 0.0), dc1);
-            rk4_step_with_k1(
-                |_t, s: &([f64; 2], _)| {
-                    let ms = Measurement {
-                        y: s.0[0],
-                        q_dot: s.0[1],
-                    };
-                    (
-                        plant.derivative(&s.0, out.u, 0.0),
-                        ctl.derivative(&s.1, &ms, &r, &out),
-                    )
-                },
-                0.0,
-                x,
-                1e-4,
-                &k1,
-            )
+            let mut x = *black_box(&x0);
+            closed_loop_rk4_step(&plant, &ctl, &mut x, &r, 1e-4);
+            x
         })
     });
 }
