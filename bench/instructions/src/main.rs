@@ -9,7 +9,9 @@
 use std::hint::black_box;
 
 use rsmc_core::controller::{Controller, Discretization, Measurement};
-use rsmc_core::{closed_loop_rk4_step, Real, RefSample, RsmcNq, Sampled, SingleLink};
+use rsmc_core::{
+    closed_loop_rk4_step, IdealInputs, Real, RefSample, Reference, RsmcNq, Sampled, SingleLink,
+};
 
 fn ticks<T: Real>(n: usize, method: Discretization) -> T {
     let mut ctl = Sampled::new(RsmcNq::<T, 7>::paper(T::lit(0.5)), T::lit(1e-3));
@@ -38,13 +40,22 @@ fn ticks<T: Real>(n: usize, method: Discretization) -> T {
 fn loop_steps(n: usize) -> f64 {
     let plant = SingleLink::<f64>::textbook();
     let ctl = RsmcNq::<f64, 7>::paper(0.5);
-    let r = RefSample {
-        r: 0.1,
-        ..Default::default()
-    };
+    let inputs = (
+        IdealInputs {
+            reference: Reference::Step {
+                amplitude: 0.1,
+                t0: 0.0,
+            },
+        },
+        &plant,
+    );
     let mut x = ([0.0, 0.0], ctl.initial_state());
-    for _ in 0..n {
-        closed_loop_rk4_step(&plant, &ctl, &mut x, &r, 1e-4);
+    for k in 0..n {
+        let m0 = Measurement {
+            y: x.0[0],
+            q_dot: x.0[1],
+        };
+        closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, k as f64 * 1e-4, 1e-4);
     }
     x.0[0]
 }

@@ -1,21 +1,22 @@
-//! `rsmc run` and `rsmc compare`.
+//! `rsmc run`, `rsmc compare` and `rsmc params`.
 
 use std::path::{Path, PathBuf};
 
 use rsmc_sim::output::{stop_requested, write_atomic, ResultDir};
+use rsmc_sim::report::{metrics_csv, metrics_table};
 use rsmc_sim::{Error, RunResult, Scenario};
 
 use crate::figures::{compare_figure, run_figures};
-use crate::table::{metrics_csv, metrics_table};
 
 /// Writes a run's `trace.csv`, `metrics.json`, `scenario.toml` (resolved) and figures into
-/// `dir`; returns the figure stems.
+/// `dir`; returns the figure stems. After an interrupt the figures are skipped: the data
+/// comes first, and the command has a second to stop.
 pub fn write_run(r: &RunResult, dir: &Path, plots: bool) -> Result<Vec<String>, Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     write_atomic(&dir.join("trace.csv"), r.output.trace.to_csv().as_bytes())?;
     write_atomic(&dir.join("metrics.json"), r.metrics_json().as_bytes())?;
     write_atomic(&dir.join("scenario.toml"), r.scenario.to_toml().as_bytes())?;
-    if plots {
+    if plots && !stop_requested() {
         run_figures(r, dir)
     } else {
         Ok(vec![])
@@ -48,15 +49,26 @@ impl Outcome {
     }
 }
 
-/// `rsmc run SCENARIO --out DIR`. A failed or interrupted run is written too (trace up to the
-/// stop, `metrics.json` with its status).
-pub fn run(path: &Path, out: &Path, force: bool, plots: bool) -> Result<Outcome, Error> {
-    let sc = Scenario::from_file(path)?;
+/// `rsmc run SCENARIO --out DIR [--set PATH=VALUE ...]`. A failed or interrupted run is
+/// written too (trace up to the stop, `metrics.json` with its status).
+pub fn run(
+    path: &Path,
+    sets: &[String],
+    out: &Path,
+    force: bool,
+    plots: bool,
+) -> Result<Outcome, Error> {
+    let mut sc = Scenario::from_file(path)?;
+    apply_sets(&mut sc, sets, path)?;
     let mut dir = ResultDir::create(out, force, "run")?;
     let r = rsmc_sim::run_guarded(&sc);
-    write_run(&r, dir.root(), plots)?;
+    let written = write_run(&r, dir.root(), plots);
+    let interrupted = stop_requested() || matches!(written, Err(Error::Interrupted));
+    match written {
+        Ok(_) | Err(Error::Interrupted) => {}
+        Err(e) => return Err(e),
+    }
     dir.record(&sc.name, r.status_word())?;
-    let interrupted = stop_requested();
     dir.finish(interrupted)?;
     Ok(Outcome {
         runs: vec![r],
@@ -64,8 +76,30 @@ pub fn run(path: &Path, out: &Path, force: bool, plots: bool) -> Result<Outcome,
     })
 }
 
-/// Runs `scenarios` one after the other into `dir/runs/NN-NAME/`, recording each in the
-/// manifest; stops between runs on Ctrl-C. A run that fails is recorded and the others go on.
+/// Applies `PATH=VALUE` overrides; an error names the scenario file, the path, the value
+/// and the allowed range.
+pub fn apply_sets(sc: &mut Scenario, sets: &[String], file: &Path) -> Result<(), Error> {
+    for s in sets {
+        let Some((path, value)) = s.split_once('=') else {
+            return Err(rsmc_sim::ScenarioError {
+                file: format!("--set {s}"),
+                line: None,
+                field: String::new(),
+                message: "expected PATH=VALUE, e.g. --set controller.observer.k1=300".into(),
+            }
+            .into());
+        };
+        sc.set_text(path.trim(), value).map_err(|mut e| {
+            e.file = format!("{} (--set)", file.display());
+            Error::from(e)
+        })?;
+    }
+    Ok(())
+}
+
+/// Runs `scenarios` one after the other into `dir/runs/NN-NAME/` (or `runs/NAME/`),
+/// recording each in the manifest; stops between runs on Ctrl-C. A run that fails is
+/// recorded and the others go on.
 pub fn run_all(
     scenarios: &[Scenario],
     dir: &mut ResultDir,
@@ -110,23 +144,78 @@ pub fn compare(paths: &[PathBuf], out: &Path, force: bool) -> Result<Outcome, Er
         .map(|p| Scenario::from_file(p))
         .collect::<Result<Vec<_>, _>>()?;
     let mut dir = ResultDir::create(out, force, "compare")?;
-    let (results, interrupted) = run_all(&scenarios, &mut dir, "compare", true)?;
+    let (results, mut interrupted) = run_all(&scenarios, &mut dir, "compare", true)?;
     if !interrupted {
         let refs: Vec<&RunResult> = results.iter().collect();
-        compare_figure(&refs, &dir.path("compare"))?;
-        dir.write("metrics.csv", metrics_csv(&refs).as_bytes())?;
-        let failed = results.iter().filter(|r| !r.completed()).count();
-        let md = format!(
-            "# Comparison\n\n{}\n{} runs, {} failed.\n",
-            metrics_table(&refs).markdown(),
-            results.len(),
-            failed
-        );
-        dir.write("metrics.md", md.as_bytes())?;
+        match compare_figure(&refs, &dir.path("compare")) {
+            Ok(_) => {}
+            Err(Error::Interrupted) => interrupted = true,
+            Err(e) => return Err(e),
+        }
+        if !interrupted {
+            dir.write("metrics.csv", metrics_csv(&refs).as_bytes())?;
+            let md = crate::render::render(
+                "compare.md",
+                minijinja::context! {
+                    metrics => minijinja::value::Serde(metrics_table(&refs)),
+                    runs => results.len(),
+                    failed => results.iter().filter(|r| !r.completed()).count(),
+                },
+            )?;
+            dir.write("metrics.md", md.as_bytes())?;
+        }
     }
     dir.finish(interrupted)?;
     Ok(Outcome {
         runs: results,
         interrupted,
     })
+}
+
+/// `rsmc params [SCENARIO]`: every parameter path of the scenario (the paper's step case by
+/// default) with its type, value, default, range, unit and source; JSON with `json`.
+pub fn params(scenario: Option<&Path>, json: bool) -> Result<String, Error> {
+    let sc = match scenario {
+        Some(p) => Scenario::from_file(p)?,
+        None => rsmc_sim::paper::Experiment::Step.scenario()?,
+    };
+    let list = rsmc_sim::params::list(&sc);
+    if json {
+        return serde_json::to_string_pretty(&list)
+            .map(|s| s + "\n")
+            .map_err(|e| Error::io("stdout", std::io::Error::other(e)));
+    }
+    let show = |v: &Option<rsmc_sim::Value>| match v {
+        Some(v) => v.to_string(),
+        None => "(required)".into(),
+    };
+    let table = rsmc_sim::report::Table {
+        header: ["path", "type", "value", "default", "range", "unit", "source"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        rows: list
+            .iter()
+            .map(|p| {
+                vec![
+                    p.path.to_string(),
+                    p.ty.name().to_string(),
+                    p.value.to_string(),
+                    show(&p.default),
+                    p.range.clone(),
+                    p.unit.to_string(),
+                    p.source.to_string(),
+                ]
+            })
+            .collect(),
+    };
+    Ok(format!(
+        "{}: {} parameters (set any with `rsmc run {} --set PATH=VALUE`)\n\n{}",
+        sc.name,
+        list.len(),
+        scenario
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "SCENARIO".into()),
+        crate::render::plain_table(&table)
+    ))
 }

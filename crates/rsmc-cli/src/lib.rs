@@ -1,12 +1,12 @@
-//! The `rsmc` command-line tool: commands, figures and reports over `rsmc-sim`.
+//! The `rsmc` command-line tool: commands, figures and report rendering over `rsmc-sim`.
 #![warn(missing_docs)]
 
 pub mod commands;
 pub mod figures;
-pub mod paper;
+pub mod interrupt;
 pub mod plot;
-pub mod report;
-pub mod table;
+pub mod render;
+pub mod reproduce;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 

@@ -1,12 +1,13 @@
-//! `rsmc`: robust sliding-mode control with an adaptive RBFNN observer — run, compare and
-//! reproduce. Exit codes: 0 success, 2 bad input, 3 numerical failure (a run diverged),
-//! 4 I/O failure, 130 interrupted (Ctrl-C).
+//! `rsmc`: robust sliding-mode control with an adaptive RBFNN observer — run, compare,
+//! reproduce, and list parameters. Exit codes: 0 success, 2 bad input, 3 numerical failure
+//! (a run diverged), 4 I/O failure, 130 interrupted (Ctrl-C, SIGTERM).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use rsmc_cli::{commands, paper, table};
+use rsmc_cli::render::plain_table;
+use rsmc_cli::{commands, interrupt, reproduce};
 
 #[derive(Parser)]
 #[command(
@@ -25,6 +26,10 @@ enum Command {
     Run {
         /// The scenario file (TOML).
         scenario: PathBuf,
+        /// Override a parameter by its path, e.g. --set controller.observer.k1=300 (repeatable;
+        /// `rsmc params` lists the paths).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
         /// Output directory.
         #[arg(long, default_value = "results/run")]
         out: PathBuf,
@@ -56,6 +61,15 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// List every parameter path of a scenario (default: the paper's step case) with its type,
+    /// value, default, range, unit and source.
+    Params {
+        /// The scenario file (TOML).
+        scenario: Option<PathBuf>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn fail(e: &rsmc_sim::Error) -> ExitCode {
@@ -63,25 +77,13 @@ fn fail(e: &rsmc_sim::Error) -> ExitCode {
     ExitCode::from(e.exit_code() as u8)
 }
 
-/// Ctrl-C (or SIGTERM) asks the running command to stop at its next clean point: between
-/// runs, or within a few thousand steps of a long run. A second Ctrl-C exits at once (files
-/// are still complete or absent: every file is written by rename).
-fn install_interrupt_handler() {
-    let _ = ctrlc::set_handler(|| {
-        if rsmc_sim::output::stop_requested() {
-            std::process::exit(130);
-        }
-        eprintln!(
-            "\nrsmc: interrupted; stopping at the next clean point (Ctrl-C again to quit now)"
-        );
-        rsmc_sim::output::request_stop();
-    });
-}
-
 fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
     let refs: Vec<_> = o.runs.iter().collect();
     if !refs.is_empty() {
-        print!("{}", table::metrics_table(&refs).plain());
+        print!(
+            "{}",
+            plain_table(&rsmc_sim::report::metrics_table(&refs))
+        );
     }
     for r in &o.runs {
         for n in &r.notes {
@@ -106,14 +108,15 @@ fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    install_interrupt_handler();
+    interrupt::install();
     match cli.command {
         Command::Run {
             scenario,
+            sets,
             out,
             force,
             no_plots,
-        } => match commands::run(&scenario, &out, force, !no_plots) {
+        } => match commands::run(&scenario, &sets, &out, force, !no_plots) {
             Ok(o) => report_outcome(&o, &out),
             Err(e) => fail(&e),
         },
@@ -125,25 +128,31 @@ fn main() -> ExitCode {
             Ok(o) => report_outcome(&o, &out),
             Err(e) => fail(&e),
         },
-        Command::Reproduce { out, force } => match paper::reproduce(&out, force) {
+        Command::Params { scenario, json } => match commands::params(scenario.as_deref(), json) {
+            Ok(text) => {
+                print!("{text}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e),
+        },
+        Command::Reproduce { out, force } => match reproduce::reproduce(&out, force) {
             Ok(Some(rep)) => {
                 println!("Table 1 (paper beside rsmc; RMSE over the whole run):\n");
-                print!("{}", rep.table1.plain());
+                print!("{}", plain_table(&rep.report.table1));
                 println!("\nAcceptance checks:");
-                for (text, ok) in &rep.checks {
-                    println!("  [{}] {}", if *ok { "pass" } else { "FAIL" }, text);
+                for c in &rep.report.checks {
+                    println!("  [{}] {}", if c.passed { "pass" } else { "FAIL" }, c.text);
                 }
-                let failed: Vec<_> = rep.runs.values().filter(|r| !r.completed()).collect();
-                for r in &failed {
-                    println!("failed: {}: {}", r.scenario.name, r.notes.join("; "));
+                for f in &rep.report.failures {
+                    println!("failed: {f}");
                 }
                 println!(
                     "\n{} runs, {} failed. Report: {}",
-                    rep.runs.len(),
-                    failed.len(),
+                    rep.study.runs.len(),
+                    rep.report.failures.len(),
                     out.join("report.html").display()
                 );
-                if failed.is_empty() {
+                if rep.report.failures.is_empty() {
                     ExitCode::SUCCESS
                 } else {
                     ExitCode::from(3)

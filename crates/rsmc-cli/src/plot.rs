@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::prelude::*;
-use rsmc_sim::output::write_atomic;
+use rsmc_sim::output::{finish_temporary, temporary_for, write_atomic};
 use rsmc_sim::Error;
 
 /// Line styles.
@@ -88,31 +88,57 @@ fn register_font() {
     });
 }
 
-fn bounds(panel: &Panel) -> (f64, f64, f64, f64) {
+/// Values beyond this magnitude are not drawn: a diverged run's 1e308 would leave no
+/// resolution for anything else, and plotters' tick search does not finish on such axes.
+pub const DRAW_LIMIT: f64 = 1e12;
+
+/// A point that can be drawn: finite and within [`DRAW_LIMIT`].
+pub fn drawable(p: &(f64, f64)) -> bool {
+    p.0.is_finite() && p.1.is_finite() && p.0.abs() <= DRAW_LIMIT && p.1.abs() <= DRAW_LIMIT
+}
+
+/// An axis range that covers `[lo, hi]` with a margin and is never empty, inverted or too
+/// narrow for f64 to resolve (plotters would search forever for tick marks).
+pub fn axis_range(lo: f64, hi: f64, pad_fraction: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) || lo > hi {
+        return (-1.0, 1.0);
+    }
+    let magnitude = lo.abs().max(hi.abs());
+    let span = (hi - lo).max(1e-9 * magnitude).max(1e-12);
+    let mid = 0.5 * (lo + hi);
+    let half = 0.5 * span * (1.0 + 2.0 * pad_fraction);
+    (mid - half, mid + half)
+}
+
+/// The axis ranges of a panel and the number of points left out as not drawable.
+fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64), usize) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut hidden = 0;
     for s in &panel.series {
-        for &(x, y) in &s.points {
-            if x.is_finite() && y.is_finite() {
-                x0 = x0.min(x);
-                x1 = x1.max(x);
-                y0 = y0.min(y);
-                y1 = y1.max(y);
+        for p in &s.points {
+            if drawable(p) {
+                x0 = x0.min(p.0);
+                x1 = x1.max(p.0);
+                y0 = y0.min(p.1);
+                y1 = y1.max(p.1);
+            } else if !p.1.is_nan() {
+                hidden += 1;
             }
         }
     }
     if x0 > x1 {
-        return (0.0, 1.0, -1.0, 1.0);
+        return ((0.0, 1.0), (-1.0, 1.0), hidden);
     }
-    if x1 - x0 <= 0.0 {
-        x1 = x0 + 1.0;
-    }
-    let span = y1 - y0;
-    let pad = if span > 0.0 {
-        0.06 * span
+    let (xa, xb) = if x1 > x0 { (x0, x1) } else { axis_range(x0, x1, 0.0) };
+    ((xa, xb), axis_range(y0, y1, 0.06), hidden)
+}
+
+fn interrupted() -> Result<(), String> {
+    if rsmc_sim::output::stop_requested() {
+        Err("interrupted".into())
     } else {
-        0.5 * y0.abs().max(1e-9)
-    };
-    (x0, x1, y0 - pad, y1 + pad)
+        Ok(())
+    }
 }
 
 fn draw<DB: DrawingBackend>(
@@ -130,9 +156,18 @@ where
         .map_err(|e| e.to_string())?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (area, panel) in areas.into_iter().zip(panels) {
-        let (x0, x1, y0, y1) = bounds(panel);
+        interrupted()?;
+        let ((x0, x1), (y0, y1), hidden) = bounds(panel);
+        let caption = if hidden > 0 {
+            format!(
+                "{} ({hidden} values beyond ±{DRAW_LIMIT:e} not drawn)",
+                panel.title
+            )
+        } else {
+            panel.title.clone()
+        };
         let mut chart = ChartBuilder::on(&area)
-            .caption(&panel.title, ("sans-serif", 16))
+            .caption(&caption, ("sans-serif", 16))
             .margin(8)
             .x_label_area_size(36)
             .y_label_area_size(70)
@@ -148,8 +183,9 @@ where
             .draw()
             .map_err(|e| e.to_string())?;
         for s in &panel.series {
+            interrupted()?;
             let color = PALETTE[s.color % PALETTE.len()];
-            let pts = s.points.iter().copied().filter(|p| p.1.is_finite());
+            let pts = s.points.iter().copied().filter(drawable);
             let legend_style = match s.style {
                 Style::Solid => color.stroke_width(2),
                 Style::Dashed => color.stroke_width(2),
@@ -179,6 +215,14 @@ where
     Ok(())
 }
 
+fn draw_error(stem: &Path, e: String) -> Error {
+    if e == "interrupted" {
+        Error::Interrupted
+    } else {
+        Error::io(stem, std::io::Error::other(e))
+    }
+}
+
 /// Writes `stem.png` and `stem.svg`; returns the SVG text.
 pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Result<String, Error> {
     register_font();
@@ -191,23 +235,45 @@ pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
         x_label,
         panels,
     )
-    .map_err(|e| Error::io(stem, std::io::Error::other(e)))?;
+    .map_err(|e| draw_error(stem, e))?;
     let svg_path = stem.with_extension("svg");
     write_atomic(&svg_path, svg.as_bytes())?;
 
-    // PNG: drawn to a temporary file beside the target, then renamed into place.
+    // PNG: drawn to a registered temporary beside the target, then renamed into place.
     let png_path = stem.with_extension("png");
-    let tmp = stem.with_extension(format!("png.tmp-{}.png", std::process::id()));
+    let tmp = temporary_for(&png_path);
     let drawn = draw(
         BitMapBackend::new(&tmp, size).into_drawing_area(),
         title,
         x_label,
         panels,
-    );
-    if let Err(e) = drawn {
+    )
+    .map_err(|e| draw_error(&png_path, e))
+    .and_then(|_| std::fs::rename(&tmp, &png_path).map_err(|e| Error::io(&png_path, e)));
+    if drawn.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(&png_path, std::io::Error::other(e)));
     }
-    std::fs::rename(&tmp, &png_path).map_err(|e| Error::io(&png_path, e))?;
-    Ok(svg)
+    finish_temporary(&tmp);
+    drawn.map(|_| svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_ranges_are_never_empty_or_unresolvable() {
+        for (lo, hi) in [
+            (0.0, 0.0),
+            (0.1, 0.1 + 1e-17),
+            (1e12, 1e12),
+            (-1e12, 1e12),
+            (f64::NAN, 1.0),
+            (3.0, -3.0),
+        ] {
+            let (a, b) = axis_range(lo, hi, 0.06);
+            assert!(a.is_finite() && b.is_finite() && b > a, "{lo}..{hi} -> {a}..{b}");
+            assert!((b - a) >= 1e-9 * a.abs().max(b.abs()), "{lo}..{hi} resolvable");
+        }
+    }
 }

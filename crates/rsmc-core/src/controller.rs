@@ -31,17 +31,17 @@ pub struct ControlOutput<T> {
     pub u: T,
     /// The command before saturation (finite).
     pub u_command: T,
-    /// The sliding variable s (eq. 28), or the PID error.
+    /// The sliding variable s (eq. 28); NaN for the PID, which has none.
     pub s: T,
-    /// ỹ = y − x̂1 (0 for controllers without an observer).
+    /// ỹ = y − x̂1; NaN for controllers without an observer.
     pub y_tilde: T,
     /// σ(ỹ): the robust term's switch, held until the next sample.
     pub sigma_y: T,
-    /// x̂ (the measured [q, q̇] for controllers without an observer).
+    /// x̂; NaN for controllers without an observer.
     pub x_hat: [T; 2],
-    /// f̂ (the nominal model's f for the model-based SMC, NaN for PID).
+    /// f̂ = Ŵ1ᵀh; NaN for controllers without a network.
     pub f_hat: T,
-    /// ĝ before the floor (nominal 1/J for the SMC, NaN for PID).
+    /// ĝ = Ŵ2ᵀh before the floor; NaN for controllers without a network.
     pub g_hat: T,
     /// ĝ was at its floor: the law divided by g_min instead of ĝ, or the projection moved Ŵ2
     /// back onto ĝ = g_min at this sample.

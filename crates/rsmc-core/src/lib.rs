@@ -36,7 +36,7 @@ pub mod rsmc;
 pub mod smc;
 pub mod switching;
 
-pub use closed_loop::closed_loop_rk4_step;
+pub use closed_loop::{closed_loop_rk4_step, IdealInputs, LoopInputs};
 pub use controller::{ControlOutput, Controller, Measurement, Sampled};
 pub use observer::{AdaptiveObserver, ObserverParams, ObserverState};
 pub use ode::OdeState;

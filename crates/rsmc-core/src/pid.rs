@@ -76,9 +76,11 @@ impl<T: Real> Controller<T> for Pid<T> {
     fn output(&self, x: &PidState<T>, m: &Measurement<T>, r: &RefSample<T>) -> ControlOutput<T> {
         let e = r.r - m.y;
         let d = self.kd * (self.x_of(m, r) - x[1]) / self.tau;
+        // No sliding variable, observer or network: those fields are NaN.
         let mut out = ControlOutput {
-            s: e,
-            x_hat: [m.y, m.q_dot],
+            s: T::nan(),
+            y_tilde: T::nan(),
+            x_hat: [T::nan(); 2],
             f_hat: T::nan(),
             g_hat: T::nan(),
             ..Default::default()

@@ -57,11 +57,14 @@ impl<T: Real> Controller<T> for ClassicSmc<T> {
         let f_nom = self.model.f_of(m.y);
         let raw = self.model.j
             * (-self.lambda * e_dot + r.r_ddot - f_nom + self.reaching.rate(s, &self.switching));
+        // No observer and no network: the estimate fields are NaN, not the measured states
+        // or the nominal model under the estimates' names.
         let mut out = ControlOutput {
             s,
-            x_hat: [m.y, m.q_dot],
-            f_hat: f_nom,
-            g_hat: T::one() / self.model.j,
+            y_tilde: T::nan(),
+            x_hat: [T::nan(); 2],
+            f_hat: T::nan(),
+            g_hat: T::nan(),
             ..Default::default()
         };
         finish_u(&mut out, raw, self.u_max);

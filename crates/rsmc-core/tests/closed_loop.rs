@@ -1,11 +1,10 @@
 //! The paper's step case closed around the core alone (plant + RSMC-NQ through
 //! `closed_loop_rk4_step`: RK4 with the zero-order hold of u and sign(ỹ) over each step, as
-//! DESIGN.md §1 prescribes), in f64 and
-//! f32. Catches a flipped sign of `v` in eq. (38): that leaves a steady-state error of several
+//! docs/model.md §4 prescribes), in f64 and f32. Catches a flipped sign of `v` in eq. (38): that leaves a steady-state error of several
 //! mrad instead of ≈ 0.
 
 use rsmc_core::controller::Controller;
-use rsmc_core::{closed_loop_rk4_step, Real, Reference, RsmcNq, SingleLink};
+use rsmc_core::{closed_loop_rk4_step, IdealInputs, Measurement, Real, Reference, RsmcNq, SingleLink};
 
 /// Runs `duration` seconds at step `dt`; returns |e(t_end)| and max q.
 fn run<T: Real>(duration: f64, dt: f64) -> (f64, f64) {
@@ -19,9 +18,13 @@ fn run<T: Real>(duration: f64, dt: f64) -> (f64, f64) {
     let h = T::lit(dt);
     let steps = (duration / dt).round() as usize;
     let mut q_max = f64::MIN;
+    let inputs = (IdealInputs { reference }, &plant);
     for k in 0..steps {
-        let r = reference.sample(T::lit(k as f64 * dt));
-        closed_loop_rk4_step(&plant, &ctl, &mut x, &r, h);
+        let m0 = Measurement {
+            y: x.0[0],
+            q_dot: x.0[1],
+        };
+        closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, T::lit(k as f64 * dt), h);
         q_max = q_max.max(x.0[0].to_f64_lossless());
     }
     ((x.0[0].to_f64_lossless() - 0.1).abs(), q_max)

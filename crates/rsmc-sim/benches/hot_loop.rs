@@ -6,7 +6,9 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rsmc_core::controller::{Controller, Measurement};
-use rsmc_core::{closed_loop_rk4_step, Rbf, Real, RefSample, RsmcNq, Sampled, SingleLink};
+use rsmc_core::{
+    closed_loop_rk4_step, IdealInputs, Rbf, Real, RefSample, Reference, RsmcNq, Sampled, SingleLink,
+};
 use rsmc_sim::Scenario;
 
 fn x_hat<T: Real>() -> [T; 2] {
@@ -54,15 +56,21 @@ fn observer_and_law(c: &mut Criterion) {
 fn closed_loop_step(c: &mut Criterion) {
     let plant = SingleLink::<f64>::textbook();
     let ctl = RsmcNq::<f64, 7>::paper(0.5);
-    let r = RefSample {
-        r: 0.1,
-        ..Default::default()
-    };
+    let inputs = (
+        IdealInputs {
+            reference: Reference::Step {
+                amplitude: 0.1,
+                t0: 0.0,
+            },
+        },
+        &plant,
+    );
     let x0 = ([0.03, 0.2], ctl.initial_state());
+    let m0 = Measurement { y: 0.03, q_dot: 0.2 };
     c.bench_function("closed_loop_rk4_step/f64", |b| {
         b.iter(|| {
             let mut x = *black_box(&x0);
-            closed_loop_rk4_step(&plant, &ctl, &mut x, &r, 1e-4);
+            closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, 0.5, 1e-4);
             x
         })
     });

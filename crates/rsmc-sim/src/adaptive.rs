@@ -124,11 +124,25 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
     let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
     let mut trace = Trace::default();
     let mut counters = Counters::default();
-    let every = cfg.output_every.max(1);
+    let every = cfg.output_every.get();
     let (status, note) = match result {
         Ok(sol) => {
-            let n = sol.t.len();
-            for (i, (t, y)) in sol.t.iter().zip(sol.y.iter()).enumerate() {
+            // the solver reports the end time twice when the last even step lands on it
+            let mut last_t = f64::NEG_INFINITY;
+            let samples: Vec<(f64, &Vec<f64>)> = sol
+                .t
+                .iter()
+                .zip(sol.y.iter())
+                .filter(|(t, _)| {
+                    let new = **t > last_t;
+                    last_t = last_t.max(**t);
+                    new
+                })
+                .map(|(t, y)| (*t, y))
+                .collect();
+            let n = samples.len();
+            for (i, &(t, y)) in samples.iter().enumerate() {
+                let t = &t;
                 let (xp, xc) = unpack::<N, M>(y);
                 let (u, out) = ode.u_of(*t, &xp, &xc);
                 let r = env.reference.sample(*t);

@@ -4,60 +4,90 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
 
-use crate::scenario::{DisturbanceCfg, DisturbanceKind};
+/// The shape of d(t) (rad/s²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Shape {
+    /// d = 0 (the paper).
+    #[default]
+    None,
+    /// d = value.
+    Constant {
+        /// Level (rad/s²).
+        value: f64,
+    },
+    /// d = value for t ≥ t0.
+    Step {
+        /// Level (rad/s²).
+        value: f64,
+        /// Step time (s).
+        t0: f64,
+    },
+    /// d = value · sin(omega t).
+    Sine {
+        /// Amplitude (rad/s²).
+        value: f64,
+        /// ω (rad/s).
+        omega: f64,
+    },
+    /// White noise of standard deviation `std`, drawn once per step and held, seeded.
+    WhiteNoise {
+        /// Standard deviation (rad/s²).
+        std: f64,
+        /// Seed of the generator.
+        seed: u64,
+    },
+}
 
 /// A disturbance signal. White noise is drawn once per step ([`Self::begin_step`]) and held.
 #[derive(Clone, Debug)]
 pub struct Disturbance {
-    kind: DisturbanceKind,
-    value: f64,
-    t0: f64,
-    omega: f64,
+    shape: Shape,
     rng: Pcg64Mcg,
     held: f64,
 }
 
 impl Disturbance {
-    /// From the scenario section (defaults filled by [`crate::Scenario::resolved`]).
-    pub fn new(cfg: &DisturbanceCfg) -> Self {
+    /// A disturbance of the given shape.
+    pub fn new(shape: Shape) -> Self {
+        let seed = match shape {
+            Shape::WhiteNoise { seed, .. } => seed,
+            _ => 0,
+        };
         Self {
-            kind: cfg.kind,
-            value: cfg.value.unwrap_or(0.0),
-            t0: cfg.t0.unwrap_or(0.0),
-            omega: cfg.omega.unwrap_or(1.0),
-            rng: Pcg64Mcg::seed_from_u64(cfg.seed.unwrap_or(0)),
+            shape,
+            rng: Pcg64Mcg::seed_from_u64(seed),
             held: 0.0,
         }
     }
 
     /// d = 0.
     pub fn none() -> Self {
-        Self::new(&DisturbanceCfg::default())
+        Self::new(Shape::None)
     }
 
     /// Draws the white-noise sample of the step that starts now.
     pub fn begin_step(&mut self) {
-        if self.kind == DisturbanceKind::WhiteNoise {
+        if let Shape::WhiteNoise { std, .. } = self.shape {
             let z: f64 = StandardNormal.sample(&mut self.rng);
-            self.held = self.value * z;
+            self.held = std * z;
         }
     }
 
     /// d(t).
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
-        match self.kind {
-            DisturbanceKind::None => 0.0,
-            DisturbanceKind::Constant => self.value,
-            DisturbanceKind::Step => {
-                if t >= self.t0 {
-                    self.value
+        match self.shape {
+            Shape::None => 0.0,
+            Shape::Constant { value } => value,
+            Shape::Step { value, t0 } => {
+                if t >= t0 {
+                    value
                 } else {
                     0.0
                 }
             }
-            DisturbanceKind::Sine => self.value * (self.omega * t).sin(),
-            DisturbanceKind::WhiteNoise => self.held,
+            Shape::Sine { value, omega } => value * (omega * t).sin(),
+            Shape::WhiteNoise { .. } => self.held,
         }
     }
 }
@@ -66,33 +96,27 @@ impl Disturbance {
 mod tests {
     use super::*;
 
-    fn cfg(kind: DisturbanceKind) -> DisturbanceCfg {
-        DisturbanceCfg {
-            kind,
-            value: Some(2.0),
-            t0: Some(1.0),
-            omega: Some(3.0),
-            seed: Some(5),
-        }
-    }
-
     #[test]
     fn shapes() {
-        assert_eq!(
-            Disturbance::new(&cfg(DisturbanceKind::Constant)).at(0.3),
-            2.0
-        );
-        let step = Disturbance::new(&cfg(DisturbanceKind::Step));
+        assert_eq!(Disturbance::new(Shape::Constant { value: 2.0 }).at(0.3), 2.0);
+        let step = Disturbance::new(Shape::Step {
+            value: 2.0,
+            t0: 1.0,
+        });
         assert_eq!((step.at(0.99), step.at(1.0)), (0.0, 2.0));
-        let sine = Disturbance::new(&cfg(DisturbanceKind::Sine));
+        let sine = Disturbance::new(Shape::Sine {
+            value: 2.0,
+            omega: 3.0,
+        });
         assert!((sine.at(0.5) - 2.0 * 1.5f64.sin()).abs() < 1e-15);
         assert_eq!(Disturbance::none().at(3.0), 0.0);
     }
 
     #[test]
     fn white_noise_is_held_and_seeded() {
-        let mut a = Disturbance::new(&cfg(DisturbanceKind::WhiteNoise));
-        let mut b = Disturbance::new(&cfg(DisturbanceKind::WhiteNoise));
+        let noise = Shape::WhiteNoise { std: 2.0, seed: 5 };
+        let mut a = Disturbance::new(noise);
+        let mut b = Disturbance::new(noise);
         a.begin_step();
         b.begin_step();
         assert_eq!(a.at(0.0), a.at(0.7), "held over the step");

@@ -4,23 +4,36 @@
 //! * **Continuous** (`Mode::Continuous`): plant and controller states form one ODE. At the
 //!   start of each step of length `dt` the sensor is sampled, the control law is evaluated,
 //!   and `u`, the noise sample and σ(ỹ) are held over all four RK4 stages (zero-order hold,
-//!   DESIGN.md §1); ỹ itself follows the plant inside the step when the sensor has no
-//!   quantisation or delay (`y = q(t) + n_k`), and is held otherwise.
+//!   docs/model.md §4); ỹ itself follows the plant inside the step when the sensor has no
+//!   quantisation or delay (`y = q(t) + n_k`), and is held otherwise. The step is
+//!   [`rsmc_core::closed_loop_rk4_step`], the one closed-loop integrator of the project.
 //! * **Sampled** (`Mode::Sampled`): every `dt` the controller runs its firmware update
 //!   [`Controller::step`] on the sample; the plant is integrated with `plant_substeps` RK4
 //!   steps in between, `u` held.
 //!
 //! The loop allocates nothing per step: the trace is pre-sized and the metrics are streamed.
 
+use std::num::NonZeroUsize;
+
 use rsmc_core::controller::{ControlOutput, Controller, Discretization, Measurement};
-use rsmc_core::ode::{rk4_step, rk4_step_with_k1, OdeState};
-use rsmc_core::{Plant, Reference};
+use rsmc_core::ode::{rk4_step, OdeState};
+use rsmc_core::{closed_loop_rk4_step, LoopInputs, Plant, RefSample, Reference};
 
 use crate::disturbance::Disturbance;
 use crate::metrics::{Metrics, MetricsAccumulator, StepSpec};
-use crate::scenario::Mode;
 use crate::sensor::Sensor;
 use crate::trace::{Trace, TraceRow};
+
+/// How the loop is simulated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Mode {
+    /// Plant and controller integrated together as one ODE (u and σ(ỹ) held over a step).
+    #[default]
+    Continuous,
+    /// The controller ticks every `dt` via its firmware update; the plant is integrated with
+    /// `plant_substeps` RK4 steps in between, u held.
+    Sampled,
+}
 
 /// Everything around the plant and the controller.
 #[derive(Clone, Debug)]
@@ -48,8 +61,8 @@ pub struct LoopConfig {
     pub plant_substeps: usize,
     /// Controller discretisation (sampled).
     pub discretization: Discretization,
-    /// Keep every n-th step in the trace (0 = keep none but the last).
-    pub output_every: usize,
+    /// Keep every n-th step in the trace (the final instant is always kept).
+    pub output_every: NonZeroUsize,
     /// Tail window for `rmse_tail` (s).
     pub metrics_tail: f64,
     /// |q|, |q̇| above this end the run as failed.
@@ -105,7 +118,7 @@ fn row<P: Plant<f64>>(
     plant: &P,
     xp: &P::State,
     t: f64,
-    r: &rsmc_core::RefSample<f64>,
+    r: &RefSample<f64>,
     m: &Measurement<f64>,
     out: &ControlOutput<f64>,
     u: f64,
@@ -128,6 +141,49 @@ fn row<P: Plant<f64>>(
         u,
         s: out.s,
         y_tilde: out.y_tilde,
+    }
+}
+
+/// The surroundings of one continuous-mode step: the sensor's noise sample held, the
+/// measurement following the plant when the sensor is transparent (else the sample held),
+/// the reference and the disturbance at each stage's time, the actuator limit.
+struct StepInputs<'a, P> {
+    plant: &'a P,
+    reference: &'a Reference<f64>,
+    disturbance: &'a Disturbance,
+    sample: Measurement<f64>,
+    noise: [f64; 2],
+    transparent: bool,
+    u_max: Option<f64>,
+}
+
+impl<P: Plant<f64>> LoopInputs<f64, P::State> for StepInputs<'_, P> {
+    #[inline]
+    fn measure(&self, xp: &P::State) -> Measurement<f64> {
+        if self.transparent {
+            let j = self.plant.joint(xp);
+            Measurement {
+                y: j[0] + self.noise[0],
+                q_dot: j[1] + self.noise[1],
+            }
+        } else {
+            self.sample
+        }
+    }
+    #[inline]
+    fn reference(&self, t: f64) -> RefSample<f64> {
+        self.reference.sample(t)
+    }
+    #[inline]
+    fn disturbance(&self, t: f64) -> f64 {
+        self.disturbance.at(t)
+    }
+    #[inline]
+    fn actuate(&self, u: f64) -> f64 {
+        match self.u_max {
+            Some(l) => u.clamp(-l, l),
+            None => u,
+        }
     }
 }
 
@@ -179,7 +235,7 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     cfg: &LoopConfig,
 ) -> RunOutput {
     let steps = (cfg.duration / cfg.dt).round().max(1.0) as u64;
-    let every = cfg.output_every.max(1) as u64;
+    let every = cfg.output_every.get() as u64;
     let mut trace = Trace::with_capacity((steps / every + 2) as usize);
     let step_spec = StepSpec::of(&env.reference);
     let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
@@ -192,7 +248,7 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     let dt = cfg.dt;
     let sub = cfg.plant_substeps.max(1);
     let h_plant = dt / sub as f64;
-    let mut last = (ControlOutput::default(), Measurement::default(), 0.0);
+    let mut last_u = 0.0;
     let mut countdown = 0u64;
 
     for k in 0..steps {
@@ -200,61 +256,35 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         let meas = env.sensor.sample(plant.joint(&xp));
         let r = reference.sample(t);
         env.disturbance.begin_step();
+        let xp_t = xp;
 
-        // The law at the sample. In continuous mode its first-stage derivative comes with it
-        // (shared h(x̂)); in sampled mode the controller advances itself (firmware update).
-        let (out, dc1) = match cfg.mode {
+        // Continuous: the closed-loop RK4 step (law at the sample, u and σ(ỹ) held). Sampled:
+        // the controller's firmware update, then the plant alone under the held u.
+        let (out, u) = match cfg.mode {
             Mode::Continuous => {
-                let (o, d) = ctl.begin_step(&mut xc, &meas, &r);
-                (o, Some(d))
-            }
-            Mode::Sampled => (ctl.step(&mut xc, &meas, &r, dt, cfg.discretization), None),
-        };
-        let u = match env.u_max {
-            Some(l) => out.u.clamp(-l, l),
-            None => out.u,
-        };
-        counters.steps += 1;
-        counters.g_floor_steps += out.g_floor_active as u64;
-        counters.saturated_steps += (out.saturated || u != out.u) as u64;
-        counters.nonfinite_steps += out.nonfinite as u64;
-
-        if countdown == 0 {
-            trace.rows.push(row(plant, &xp, t, &r, &meas, &out, u));
-            countdown = every;
-        }
-        countdown -= 1;
-        acc.push(t, plant.joint(&xp)[0], r.r, u);
-
-        match (cfg.mode, dc1) {
-            (Mode::Continuous, Some(dc1)) => {
-                let transparent = env.sensor.is_transparent();
-                let noise = env.sensor.noise();
-                let dist = &env.disturbance;
-                let f = |ts: f64, x: &(P::State, C::State)| {
-                    let m = if transparent {
-                        let j = plant.joint(&x.0);
-                        Measurement {
-                            y: j[0] + noise[0],
-                            q_dot: j[1] + noise[1],
-                        }
-                    } else {
-                        meas
-                    };
-                    (
-                        plant.derivative(&x.0, u, dist.at(ts)),
-                        ctl.derivative(&x.1, &m, &reference.sample(ts), &out),
-                    )
+                let inputs = StepInputs {
+                    plant,
+                    reference: &reference,
+                    disturbance: &env.disturbance,
+                    sample: meas,
+                    noise: env.sensor.noise(),
+                    transparent: env.sensor.is_transparent(),
+                    u_max: env.u_max,
                 };
-                let k1 = (plant.derivative(&xp, u, dist.at(t)), dc1);
-                let x = rk4_step_with_k1(f, t, &(xp, xc), dt, &k1);
-                xp = x.0;
-                xc = x.1;
+                let mut x = (xp, xc);
+                let (out, u) = closed_loop_rk4_step(plant, ctl, &inputs, &mut x, &meas, t, dt);
+                (xp, xc) = x;
+                (out, u)
             }
-            _ => {
+            Mode::Sampled => {
+                let out = ctl.step(&mut xc, &meas, &r, dt, cfg.discretization);
+                let u = match env.u_max {
+                    Some(l) => out.u.clamp(-l, l),
+                    None => out.u,
+                };
+                let dist = &env.disturbance;
                 for i in 0..sub {
                     let ts = t + i as f64 * h_plant;
-                    let dist = &env.disturbance;
                     xp = rk4_step(
                         |tt, x: &P::State| plant.derivative(x, u, dist.at(tt)),
                         ts,
@@ -262,9 +292,22 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
                         h_plant,
                     );
                 }
+                (out, u)
             }
+        };
+        counters.steps += 1;
+        counters.g_floor_steps += out.g_floor_active as u64;
+        counters.saturated_steps += (out.saturated || u != out.u) as u64;
+        counters.nonfinite_steps += out.nonfinite as u64;
+
+        // the row of the sample at t: the state before the step, the law's values at it
+        if countdown == 0 {
+            trace.rows.push(row(plant, &xp_t, t, &r, &meas, &out, u));
+            countdown = every;
         }
-        last = (out, meas, u);
+        countdown -= 1;
+        acc.push(t, plant.joint(&xp_t)[0], r.r, u);
+        last_u = u;
 
         let full = (k + 1) % FULL_CHECK_EVERY == 0 || k + 1 == steps;
         if full && (k + 1) % 4096 == 0 && crate::output::stop_requested() {
@@ -278,14 +321,21 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
             }
         }
     }
-
-    // the final instant: state at t_end, with the last sample's law values held
+    // The final instant: the state at t_end with the law evaluated there (its u is what the
+    // controller would command next; the metrics keep the u that was held over the last
+    // step, which is what the plant received).
     if status == Status::Completed {
         let t = steps as f64 * dt;
         let r = reference.sample(t);
-        let (out, meas, u) = last;
-        trace.rows.push(row(plant, &xp, t, &r, &meas, &out, u));
-        acc.push(t, plant.joint(&xp)[0], r.r, u);
+        let meas = env.sensor.sample(plant.joint(&xp));
+        let mut xc_end = xc;
+        let (out, _) = ctl.begin_step(&mut xc_end, &meas, &r);
+        let u_end = match env.u_max {
+            Some(l) => out.u.clamp(-l, l),
+            None => out.u,
+        };
+        trace.rows.push(row(plant, &xp, t, &r, &meas, &out, u_end));
+        acc.push(t, plant.joint(&xp)[0], r.r, last_u);
     }
 
     RunOutput {

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 /// A problem in a scenario: where it is and what is allowed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScenarioError {
-    /// The scenario's file (or `<built-in NAME>`).
+    /// The scenario's file (or `<built-in NAME>`); empty for a scenario changed from code
+    /// (a parameter path set by a study, Python or the page).
     pub file: String,
     /// 1-based line, when it could be located.
     pub line: Option<usize>,
@@ -16,16 +17,42 @@ pub struct ScenarioError {
     pub message: String,
 }
 
+impl ScenarioError {
+    /// A problem with the whole file (no line, no field).
+    pub fn whole_file(file: &str, message: &str) -> Self {
+        Self {
+            file: file.into(),
+            line: None,
+            field: String::new(),
+            message: message.into(),
+        }
+    }
+
+    /// A problem with the parameter at `path`, not tied to a file.
+    pub fn at_path(path: &str, message: impl Into<String>) -> Self {
+        Self {
+            file: String::new(),
+            line: None,
+            field: path.into(),
+            message: message.into(),
+        }
+    }
+}
+
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let Some(l) = self.line {
-            write!(f, ":{l}")?;
+        let mut sep = "";
+        if !self.file.is_empty() {
+            write!(f, "{}", self.file)?;
+            if let Some(l) = self.line {
+                write!(f, ":{l}")?;
+            }
+            sep = ": ";
         }
         if self.field.is_empty() {
-            write!(f, ": {}", self.message)
+            write!(f, "{sep}{}", self.message)
         } else {
-            write!(f, ": {}: {}", self.field, self.message)
+            write!(f, "{sep}{}: {}", self.field, self.message)
         }
     }
 }
@@ -46,16 +73,19 @@ pub enum Error {
     },
     /// A simulation could not be completed numerically.
     Numerical(String),
+    /// The command was asked to stop (Ctrl-C, SIGTERM) and did.
+    Interrupted,
 }
 
 impl Error {
     /// The process exit code for this error (documented in the README): 2 bad input,
-    /// 3 numerical failure, 4 I/O failure.
+    /// 3 numerical failure, 4 I/O failure, 130 interrupted.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Scenario(_) => 2,
             Error::Numerical(_) => 3,
             Error::Io { .. } => 4,
+            Error::Interrupted => 130,
         }
     }
 
@@ -74,6 +104,7 @@ impl fmt::Display for Error {
             Error::Scenario(e) => write!(f, "{e}"),
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Numerical(m) => write!(f, "numerical failure: {m}"),
+            Error::Interrupted => write!(f, "interrupted"),
         }
     }
 }

@@ -7,11 +7,14 @@
 //!   after every unit), so an interrupted command leaves a list of what is complete — the
 //!   basis for resuming later.
 //! * Interruption (Ctrl-C, SIGTERM) only sets a flag ([`request_stop`]); long loops poll
-//!   [`stop_requested`] between units and the engine every few thousand steps, and stop at a
-//!   clean point.
+//!   [`stop_requested`] between units, the engine every few thousand steps and the plots
+//!   between curves, and stop at a clean point. A binary that must stop within a deadline
+//!   whatever it is doing calls [`remove_temporaries`] before it exits: the temporary files
+//!   of writes still in flight are removed, so nothing half-written is left behind.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
@@ -30,23 +33,67 @@ pub fn stop_requested() -> bool {
     STOP.load(Ordering::Relaxed)
 }
 
-/// Writes `contents` to `path` atomically (temporary file + rename).
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
+/// Temporary files being written now.
+static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn track(tmp: &Path, on: bool) {
+    if let Ok(mut list) = IN_FLIGHT.lock() {
+        if on {
+            list.push(tmp.to_path_buf());
+        } else {
+            list.retain(|p| p != tmp);
+        }
+    }
+}
+
+/// Removes the temporary files of writes still in flight (for a process about to exit on a
+/// signal). Safe to call from any thread.
+pub fn remove_temporaries() {
+    let list = match IN_FLIGHT.try_lock() {
+        Ok(l) => l.clone(),
+        Err(_) => return,
+    };
+    for p in list {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+/// A temporary path beside `path`, registered so that [`remove_temporaries`] can clean it
+/// up; call [`finish_temporary`] after renaming or removing it.
+pub fn temporary_for(path: &Path) -> PathBuf {
     let dir = path.parent().unwrap_or_else(|| Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, contents).map_err(|e| {
+    // the original extension last, so that writers that choose a format by extension agree
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}{ext}", std::process::id()));
+    track(&tmp, true);
+    tmp
+}
+
+/// Unregisters a temporary made by [`temporary_for`].
+pub fn finish_temporary(tmp: &Path) {
+    track(tmp, false);
+}
+
+/// Writes `contents` to `path` atomically (temporary file + rename).
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
+    let dir = path.parent().unwrap_or_else(|| Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let tmp = temporary_for(path);
+    let result = std::fs::write(&tmp, contents)
+        .map_err(|e| Error::io(&tmp, e))
+        .and_then(|_| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        Error::io(&tmp, e)
-    })?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
+    }
+    finish_temporary(&tmp);
+    result
 }
 
 /// Prepares an output directory: creates it, or refuses to reuse a non-empty one unless

@@ -4,13 +4,15 @@ use serde::Serialize;
 
 use crate::adaptive::{simulate_adaptive, AdaptiveOptions};
 use crate::engine::{simulate, RunOutput, Status};
-use crate::scenario::{ControllerKind, Scenario, SolverKind, SwitchKind};
+use crate::kinds::{SolverKind, SwitchKind};
+use crate::nodes::{self, WithNodes};
 use crate::setup;
+use crate::spec::{ControllerSpec, RsmcSpec, Scenario};
 
 /// A finished (or failed) run of one scenario.
 #[derive(Clone, Debug)]
 pub struct RunResult {
-    /// The scenario as run, with every default written out.
+    /// The scenario as run (resolved: every parameter decided).
     pub scenario: Scenario,
     /// The controller's display name.
     pub controller: String,
@@ -87,53 +89,40 @@ impl RunResult {
     }
 }
 
-macro_rules! dispatch_nodes {
-    ($n:expr, $filtered:expr, $f:ident, $($arg:expr),*) => {
-        match ($n, $filtered) {
-            (3, false) => $f::<3, 0>($($arg),*),
-            (3, true) => $f::<3, 3>($($arg),*),
-            (5, false) => $f::<5, 0>($($arg),*),
-            (5, true) => $f::<5, 5>($($arg),*),
-            (7, false) => $f::<7, 0>($($arg),*),
-            (7, true) => $f::<7, 7>($($arg),*),
-            (9, false) => $f::<9, 0>($($arg),*),
-            (9, true) => $f::<9, 9>($($arg),*),
-            (11, false) => $f::<11, 0>($($arg),*),
-            (11, true) => $f::<11, 11>($($arg),*),
-            (13, false) => $f::<13, 0>($($arg),*),
-            (13, true) => $f::<13, 13>($($arg),*),
-            (15, false) => $f::<15, 0>($($arg),*),
-            (15, true) => $f::<15, 15>($($arg),*),
-            (21, false) => $f::<21, 0>($($arg),*),
-            (21, true) => $f::<21, 21>($($arg),*),
-            (n, _) => unreachable!("node count {n} passed validation but is not dispatched"),
-        }
-    };
+/// The RSMC run for the node count of its spec.
+struct RsmcRun<'a> {
+    sc: &'a Scenario,
+    spec: &'a RsmcSpec,
+    notes: &'a mut Vec<String>,
 }
 
-fn run_rsmc<const N: usize, const M: usize>(sc: &Scenario, notes: &mut Vec<String>) -> RunOutput {
-    let plant = setup::plant(sc);
-    let ctl = setup::rsmc::<N, M>(sc);
-    let mut env = setup::environment(sc);
-    let cfg = setup::loop_config(sc);
-    match sc.simulation.solver {
-        SolverKind::Rk4 => simulate(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg),
-        SolverKind::Adaptive => {
-            let m = &sc.simulation;
-            let (out, note) = simulate_adaptive(
-                &plant,
-                setup::plant_x0(sc),
-                &ctl,
-                &env,
-                &cfg,
-                AdaptiveOptions {
-                    eps: m.smooth_eps,
-                    rtol: m.rtol,
-                    atol: m.atol,
-                },
-            );
-            notes.push(note);
-            out
+impl WithNodes for RsmcRun<'_> {
+    type Output = RunOutput;
+    fn call<const N: usize, const M: usize>(self) -> RunOutput {
+        let sc = self.sc;
+        let plant = setup::plant(sc);
+        let ctl = setup::rsmc::<N, M>(self.spec);
+        let mut env = setup::environment(sc);
+        let cfg = setup::loop_config(sc);
+        match sc.simulation.solver {
+            SolverKind::Rk4 => simulate(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg),
+            SolverKind::Adaptive => {
+                let m = &sc.simulation;
+                let (out, note) = simulate_adaptive(
+                    &plant,
+                    setup::plant_x0(sc),
+                    &ctl,
+                    &env,
+                    &cfg,
+                    AdaptiveOptions {
+                        eps: m.smooth_eps,
+                        rtol: m.rtol,
+                        atol: m.atol,
+                    },
+                );
+                self.notes.push(note);
+                out
+            }
         }
     }
 }
@@ -150,18 +139,15 @@ pub fn run_guarded(sc: &Scenario) -> RunResult {
                 .or_else(|| p.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
             let reason = format!("internal error (please report): {what}");
+            let mut output = failed_output(reason.clone());
+            output.status = Status::Failed {
+                t: f64::NAN,
+                reason: reason.clone(),
+            };
             RunResult {
-                scenario: sc.resolved(),
-                controller: format!("{:?}", sc.controller_kind()),
-                output: RunOutput {
-                    trace: Default::default(),
-                    metrics: Default::default(),
-                    status: Status::Failed {
-                        t: f64::NAN,
-                        reason: reason.clone(),
-                    },
-                    counters: Default::default(),
-                },
+                scenario: sc.clone(),
+                controller: sc.controller.display_name().to_string(),
+                output,
                 notes: vec![format!("FAILED: {reason}")],
             }
         }
@@ -170,42 +156,45 @@ pub fn run_guarded(sc: &Scenario) -> RunResult {
 
 /// Runs a validated scenario.
 pub fn run(sc: &Scenario) -> RunResult {
-    let sc = sc.resolved();
     let mut notes = Vec::new();
-    let (controller, output) = match sc.controller_kind() {
-        ControllerKind::RsmcNq => {
-            let rbf = sc.controller.rbf.clone().unwrap_or_default();
-            let obs = sc.controller.observer.clone().unwrap_or_default();
+    let output = match &sc.controller {
+        ControllerSpec::RsmcNq(c) => {
+            let obs = &c.observer;
             if obs.robust_switch == SwitchKind::Tanh && sc.simulation.solver == SolverKind::Rk4 {
                 notes.push(format!(
                     "robust term: sign(ỹ) smoothed to tanh(ỹ/{:e}) in observer and control law",
                     obs.robust_eps
                 ));
             }
-            let out = dispatch_nodes!(rbf.nodes, obs.regressor_filter, run_rsmc, &sc, &mut notes);
-            ("RSMC-NQ-ARBFNN-O".to_string(), out)
+            let job = RsmcRun {
+                sc,
+                spec: c,
+                notes: &mut notes,
+            };
+            match nodes::dispatch(c.rbf.nodes, obs.regressor_filter, job) {
+                Some(out) => out,
+                None => failed_output(format!(
+                    "controller.rbf.nodes = {} is not one of {:?}",
+                    c.rbf.nodes,
+                    nodes::SUPPORTED_NODES
+                )),
+            }
         }
-        ControllerKind::Smc => {
-            let plant = setup::plant(&sc);
-            let mut env = setup::environment(&sc);
-            let cfg = setup::loop_config(&sc);
-            let ctl = setup::smc(&sc);
-            (
-                "SMC".to_string(),
-                simulate(&plant, setup::plant_x0(&sc), &ctl, &mut env, &cfg),
-            )
+        ControllerSpec::Smc(c) => {
+            let plant = setup::plant(sc);
+            let mut env = setup::environment(sc);
+            let cfg = setup::loop_config(sc);
+            let ctl = setup::smc(c, plant.gravity);
+            simulate(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg)
         }
-        ControllerKind::Pid => {
-            let plant = setup::plant(&sc);
-            let mut env = setup::environment(&sc);
-            let cfg = setup::loop_config(&sc);
-            let ctl = setup::pid(&sc);
-            (
-                "PID".to_string(),
-                simulate(&plant, setup::plant_x0(&sc), &ctl, &mut env, &cfg),
-            )
+        ControllerSpec::Pid(c) => {
+            let plant = setup::plant(sc);
+            let mut env = setup::environment(sc);
+            let cfg = setup::loop_config(sc);
+            simulate(&plant, setup::plant_x0(sc), c, &mut env, &cfg)
         }
     };
+    let controller = sc.controller.display_name().to_string();
     let c = &output.counters;
     let share = |n: u64| 100.0 * n as f64 / c.steps.max(1) as f64;
     if c.g_floor_steps > 0 {
@@ -237,9 +226,18 @@ pub fn run(sc: &Scenario) -> RunResult {
         Status::Completed => {}
     }
     RunResult {
-        scenario: sc,
+        scenario: sc.clone(),
         controller,
         output,
         notes,
+    }
+}
+
+fn failed_output(reason: String) -> RunOutput {
+    RunOutput {
+        trace: Default::default(),
+        metrics: Default::default(),
+        status: Status::Failed { t: 0.0, reason },
+        counters: Default::default(),
     }
 }

@@ -7,7 +7,21 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
 use rsmc_core::Measurement;
 
-use crate::scenario::SensorCfg;
+
+/// The sensor's settings (plain runtime values; [`crate::spec`] resolves them from a file).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SensorParams {
+    /// Standard deviation of white noise on y (rad), ≥ 0.
+    pub noise_std: f64,
+    /// Standard deviation of white noise on the measured rate (rad/s), ≥ 0.
+    pub velocity_noise_std: f64,
+    /// Seed of the noise generator.
+    pub seed: u64,
+    /// Quantisation step of y (rad), ≥ 0; 0 = off.
+    pub quantization: f64,
+    /// Delay of the measurement in whole samples.
+    pub delay_samples: usize,
+}
 
 /// A sampled joint sensor.
 #[derive(Clone, Debug)]
@@ -23,8 +37,8 @@ pub struct Sensor {
 }
 
 impl Sensor {
-    /// A sensor from its scenario section.
-    pub fn new(cfg: &SensorCfg) -> Self {
+    /// A sensor with the given settings.
+    pub fn new(cfg: &SensorParams) -> Self {
         Self {
             noise_std: cfg.noise_std,
             velocity_noise_std: cfg.velocity_noise_std,
@@ -42,7 +56,7 @@ impl Sensor {
 
     /// A perfect sensor.
     pub fn ideal() -> Self {
-        Self::new(&SensorCfg::default())
+        Self::new(&SensorParams::default())
     }
 
     /// `true` without quantisation and delay: then the measurement inside a continuous-time
@@ -105,7 +119,7 @@ mod tests {
 
     #[test]
     fn delay_and_quantisation() {
-        let mut s = Sensor::new(&SensorCfg {
+        let mut s = Sensor::new(&SensorParams {
             quantization: 0.01,
             delay_samples: 2,
             ..Default::default()
@@ -120,12 +134,12 @@ mod tests {
 
     #[test]
     fn noise_is_seeded_and_has_its_std() {
-        let cfg = SensorCfg {
+        let cfg = SensorParams {
             noise_std: 1e-3,
             seed: 7,
             ..Default::default()
         };
-        let draw = |cfg: &SensorCfg| {
+        let draw = |cfg: &SensorParams| {
             let mut s = Sensor::new(cfg);
             (0..20_000)
                 .map(|_| s.sample([0.0, 0.0]).y)

@@ -1,6 +1,8 @@
 //! The recorded signals of a run, decimated, and their CSV form.
-
-use std::fmt::Write as _;
+//!
+//! Every column with its unit (docs/model.md §6 has the same table). Signals a controller
+//! does not have are NaN in memory and empty in the CSV: the SMC and the PID have no x̂, f̂,
+//! ĝ or ỹ, and the PID has no s.
 
 /// One recorded instant. `u`, `s`, the estimates and ỹ are the values of the control law at
 /// this sample (held until the next).
@@ -20,23 +22,23 @@ pub struct TraceRow {
     pub q_dot_d: f64,
     /// y: the measured position (rad).
     pub y: f64,
-    /// x̂1 (rad).
+    /// x̂1 (rad); NaN without an observer.
     pub x_hat1: f64,
-    /// x̂2 (rad/s).
+    /// x̂2 (rad/s); NaN without an observer.
     pub x_hat2: f64,
-    /// The plant's true f(x).
+    /// The plant's true f(x) (rad/s²).
     pub f: f64,
-    /// f̂.
+    /// f̂ = Ŵ1ᵀh (rad/s²); NaN without a network.
     pub f_hat: f64,
-    /// The plant's true g(x).
+    /// The plant's true g(x) (1/(kg·m²)).
     pub g: f64,
-    /// ĝ.
+    /// ĝ = Ŵ2ᵀh before the floor (1/(kg·m²)); NaN without a network.
     pub g_hat: f64,
     /// u (N·m) as applied.
     pub u: f64,
-    /// s: the sliding variable.
+    /// s, the sliding variable (rad/s); NaN for the PID.
     pub s: f64,
-    /// ỹ = y − x̂1.
+    /// ỹ = y − x̂1 (rad); NaN without an observer.
     pub y_tilde: f64,
 }
 
@@ -46,8 +48,29 @@ pub const COLUMNS: [&str; 16] = [
     "u", "s", "y_tilde",
 ];
 
+/// The unit of each column of [`COLUMNS`].
+pub const UNITS: [&str; 16] = [
+    "s",
+    "rad",
+    "rad",
+    "rad",
+    "rad/s",
+    "rad/s",
+    "rad",
+    "rad",
+    "rad/s",
+    "rad/s²",
+    "rad/s²",
+    "1/(kg·m²)",
+    "1/(kg·m²)",
+    "N·m",
+    "rad/s",
+    "rad",
+];
+
 impl TraceRow {
-    fn values(&self) -> [f64; 16] {
+    /// The row's values in [`COLUMNS`] order.
+    pub fn values(&self) -> [f64; 16] {
         [
             self.t,
             self.q,
@@ -89,23 +112,23 @@ impl Trace {
         self.rows.iter().map(f).collect()
     }
 
-    /// CSV text with a header line; NaN (a signal the controller does not have) is written
-    /// as an empty field.
+    /// CSV text with a header line (through the `csv` crate); a NaN (a signal the controller
+    /// does not have) is an empty field.
     pub fn to_csv(&self) -> String {
-        let mut out = String::with_capacity(self.rows.len() * 16 * 14 + 128);
-        out.push_str(&COLUMNS.join(","));
-        out.push('\n');
+        let mut w = csv::Writer::from_writer(Vec::with_capacity(self.rows.len() * 16 * 16 + 128));
+        let mut cell = String::with_capacity(24);
+        let _ = w.write_record(COLUMNS);
         for r in &self.rows {
-            for (i, v) in r.values().iter().enumerate() {
-                if i > 0 {
-                    out.push(',');
-                }
+            for v in r.values() {
+                cell.clear();
                 if v.is_finite() {
-                    let _ = write!(out, "{v:.9e}");
+                    use std::fmt::Write as _;
+                    let _ = write!(cell, "{v:.9e}");
                 }
+                let _ = w.write_field(&cell);
             }
-            out.push('\n');
+            let _ = w.write_record(None::<&[u8]>);
         }
-        out
+        String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
     }
 }

@@ -309,7 +309,7 @@ const CASES: &[(&str, &str, &str)] = &[
     (
         "zero actuator limit",
         "{B}[actuator]\nu_max = 0.0\n",
-        "bad.toml:8: actuator.u_max: = 0: must be > 0",
+        "bad.toml:8: actuator.u_max: = 0: must be > 0 (inf: no limit)",
     ),
     (
         "duplicate key",

@@ -38,6 +38,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+fn rsmc_spec(sc: &Scenario) -> &rsmc_sim::spec::RsmcSpec {
+    match &sc.controller {
+        rsmc_sim::spec::ControllerSpec::RsmcNq(c) => c,
+        _ => panic!("an RSMC scenario"),
+    }
+}
+
 fn allocations(f: impl FnOnce()) -> usize {
     let before = ALLOCS.with(Cell::get);
     f();
@@ -49,15 +56,17 @@ fn scenario(file: &str, duration: f64) -> Scenario {
         .join("../../scenarios")
         .join(file);
     let mut sc = Scenario::from_file(&p).unwrap();
-    sc.duration = duration;
-    sc.resolved()
+    // the tail window must fit into the shorter run: set it first
+    sc.set("simulation.metrics_tail", duration / 5.0).unwrap();
+    sc.set("duration", duration).unwrap();
+    sc
 }
 
 /// Allocations of `simulate` alone (setup done outside), for a run of `duration` seconds.
 fn loop_allocations(file: &str, duration: f64) -> usize {
     let sc = scenario(file, duration);
     let plant = setup::plant(&sc);
-    let ctl = setup::rsmc::<7, 0>(&sc);
+    let ctl = setup::rsmc::<7, 0>(rsmc_spec(&sc));
     let mut env = setup::environment(&sc);
     let cfg = setup::loop_config(&sc);
     let x0 = setup::plant_x0(&sc);
@@ -85,11 +94,11 @@ fn simulation_loop_allocates_nothing_per_step() {
 #[test]
 fn sampled_mode_allocates_nothing_per_step() {
     let mut sc = scenario("paper-step.toml", 0.01);
-    sc.simulation.mode = rsmc_sim::scenario::Mode::Sampled;
+    sc.set("simulation.mode", "sampled").unwrap();
     sc.simulation.dt = 1e-3;
     let run = |sc: &Scenario| {
         let plant = setup::plant(sc);
-        let ctl = setup::rsmc::<7, 0>(sc);
+        let ctl = setup::rsmc::<7, 0>(rsmc_spec(sc));
         let mut env = setup::environment(sc);
         let cfg = setup::loop_config(sc);
         let x0 = setup::plant_x0(sc);

@@ -16,7 +16,7 @@ fn check(text: &str) -> Result<(), TestCaseError> {
             "resolved form does not parse: {:?}",
             again.err()
         );
-        prop_assert_eq!(again.unwrap().resolved(), sc.resolved());
+        prop_assert_eq!(again.unwrap(), sc);
     }
     Ok(())
 }

@@ -18,7 +18,7 @@ fn every_shipped_scenario_parses() {
             let sc = Scenario::from_file(&p).unwrap_or_else(|e| panic!("{e}"));
             // the resolved form round-trips through TOML
             let again = Scenario::from_toml(&sc.to_toml(), "resolved").unwrap();
-            assert_eq!(again.resolved(), sc.resolved(), "{}", p.display());
+            assert_eq!(again, sc, "{}", p.display());
             n += 1;
         }
     }
@@ -36,13 +36,21 @@ kind = "rsmc_nq"
 
 #[test]
 fn minimal_scenario_takes_the_paper_defaults() {
-    let sc = Scenario::from_toml(MINIMAL, "min.toml").unwrap().resolved();
-    let c = &sc.controller;
+    // (field-by-field equality with the core constructors: spec_model.rs)
+    let sc = Scenario::from_toml(MINIMAL, "min.toml").unwrap();
+    let get = |p: &str| sc.get(p).unwrap().as_f64().unwrap();
     assert_eq!(
-        (c.lambda, c.eta, c.mu, c.width),
-        (Some(28.0), Some(0.1), Some(5.0), Some(0.1))
+        [get("controller.lambda"), get("controller.eta"), get("controller.mu"), get("controller.width")],
+        [28.0, 0.1, 5.0, 0.1]
     );
-    let o = c.observer.as_ref().unwrap();
-    assert_eq!((o.k1, o.k2, o.d1, o.d2), (400.0, 800.0, 0.8, 0.8));
-    assert_eq!(c.rbf.as_ref().unwrap().nodes, 7);
+    assert_eq!(
+        [
+            get("controller.observer.k1"),
+            get("controller.observer.k2"),
+            get("controller.observer.d1"),
+            get("controller.observer.d2")
+        ],
+        [400.0, 800.0, 0.8, 0.8]
+    );
+    assert_eq!(get("controller.rbf.nodes"), 7.0);
 }

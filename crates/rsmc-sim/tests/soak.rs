@@ -7,7 +7,7 @@
 use rsmc_core::controller::{Controller, Discretization};
 use rsmc_core::ode::rk4_step;
 use rsmc_core::{Plant, Reference, RsmcNq, Sampled, SingleLink};
-use rsmc_sim::scenario::SensorCfg;
+use rsmc_sim::sensor::SensorParams;
 use rsmc_sim::sensor::Sensor;
 
 struct Window {
@@ -28,7 +28,7 @@ fn soak(seconds: usize) -> Vec<Window> {
         phase: 0.0,
         offset: 0.0,
     };
-    let mut sensor = Sensor::new(&SensorCfg {
+    let mut sensor = Sensor::new(&SensorParams {
         noise_std: 1e-4,
         seed: 11,
         ..Default::default()

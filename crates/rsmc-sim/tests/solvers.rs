@@ -3,14 +3,13 @@
 
 use std::path::Path;
 
-use rsmc_sim::scenario::{DiscretizationKind, Mode, SolverKind};
 use rsmc_sim::{run, Metrics, Scenario};
 
 fn paper_step(duration: f64) -> Scenario {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-step.toml");
     let mut sc = Scenario::from_file(&p).unwrap();
-    sc.duration = duration;
-    sc.simulation.metrics_tail = Some(0.5);
+    sc.set("duration", duration).unwrap();
+    sc.set("simulation.metrics_tail", 0.5).unwrap();
     sc
 }
 
@@ -33,10 +32,10 @@ fn report(tag: &str, a: &Metrics, b: &Metrics) -> [f64; 4] {
 fn rk4_agrees_with_adaptive_dop853() {
     let rk4 = run(&paper_step(3.0));
     let mut sc = paper_step(3.0);
-    sc.simulation.solver = SolverKind::Adaptive;
-    sc.simulation.smooth_eps = 1e-6;
-    sc.simulation.rtol = 1e-10;
-    sc.simulation.atol = 1e-12;
+    sc.set("simulation.solver", "adaptive").unwrap();
+    sc.set("simulation.smooth_eps", 1e-6).unwrap();
+    sc.set("simulation.rtol", 1e-10).unwrap();
+    sc.set("simulation.atol", 1e-12).unwrap();
     let ad = run(&sc);
     assert!(rk4.completed() && ad.completed(), "{:?}", ad.notes);
     assert!(
@@ -58,7 +57,7 @@ fn rk4_agrees_with_adaptive_dop853() {
 fn rk4_converges_with_the_step() {
     let a = run(&paper_step(2.0));
     let mut sc = paper_step(2.0);
-    sc.simulation.dt = 5e-5;
+    sc.set("simulation.dt", 5e-5).unwrap();
     let b = run(&sc);
     let d = report("dt 1e-4 vs 5e-5", &a.output.metrics, &b.output.metrics);
     // the hold of u is first order in dt: halving dt moves the metrics by O(μ dt) ≈ 5e-4
@@ -67,20 +66,20 @@ fn rk4_converges_with_the_step() {
     }
 }
 
-fn sampled(duration: f64, dt: f64, disc: DiscretizationKind) -> Scenario {
+fn sampled(duration: f64, dt: f64, disc: &str) -> Scenario {
     let mut sc = paper_step(duration);
-    sc.simulation.mode = Mode::Sampled;
-    sc.simulation.dt = dt;
-    sc.simulation.plant_substeps = 10;
-    sc.simulation.discretization = disc;
-    sc.simulation.output_every = 1;
+    sc.set("simulation.mode", "sampled").unwrap();
+    sc.set("simulation.dt", dt).unwrap();
+    sc.set("simulation.plant_substeps", 10usize).unwrap();
+    sc.set("simulation.discretization", disc).unwrap();
+    sc.set("simulation.output_every", 1usize).unwrap();
     sc
 }
 
 #[test]
 fn sampled_data_at_1khz_stays_close_to_continuous() {
     let cont = run(&paper_step(3.0));
-    let samp = run(&sampled(3.0, 1e-3, DiscretizationKind::Euler));
+    let samp = run(&sampled(3.0, 1e-3, "euler"));
     assert!(samp.completed());
     let d = report(
         "sampled 1 kHz (Euler) vs continuous",
@@ -100,10 +99,10 @@ fn sampled_data_at_1khz_stays_close_to_continuous() {
 #[test]
 fn held_sample_rk4_lags_where_euler_does_not() {
     let cont = run(&paper_step(3.0)).output.metrics;
-    let euler = run(&sampled(3.0, 1e-3, DiscretizationKind::Euler))
+    let euler = run(&sampled(3.0, 1e-3, "euler"))
         .output
         .metrics;
-    let rk4 = run(&sampled(3.0, 1e-3, DiscretizationKind::Rk4))
+    let rk4 = run(&sampled(3.0, 1e-3, "rk4"))
         .output
         .metrics;
     let (c, e, r) = (
@@ -120,12 +119,11 @@ fn held_sample_rk4_lags_where_euler_does_not() {
 /// the observer's high-gain injection and the law absorb it, and the error stays below 1e-4 rad.
 #[test]
 fn step_disturbance_is_rejected() {
-    use rsmc_sim::scenario::DisturbanceKind;
     let clean = run(&paper_step(3.0));
     let mut sc = paper_step(3.0);
-    sc.disturbance.kind = DisturbanceKind::Step;
-    sc.disturbance.value = Some(2.0);
-    sc.disturbance.t0 = Some(1.5);
+    sc.set("disturbance.kind", "step").unwrap();
+    sc.set("disturbance.value", 2.0).unwrap();
+    sc.set("disturbance.t0", 1.5).unwrap();
     let r = run(&sc);
     assert!(r.completed());
     let diff = |pred: fn(f64) -> bool, f: fn(&rsmc_sim::trace::TraceRow) -> f64| {
