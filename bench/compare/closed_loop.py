@@ -1,5 +1,5 @@
 """The paper's step case (RSMC-NQ-ARBFNN-O, q_d = 0.1 rad, m = 1 kg) written out in plain
-Python, independently of rsmc, with the same conventions (DESIGN.md §1-2):
+Python, independently of rsmc, with the same conventions (docs/model.md §1-4, §7):
 
 * eq. (38) law on the observer state, v = -(D1 + D2) sign(y~), tanh(s/alpha) reaching law;
 * eqs. (8)-(10) observer with the g_min projection;
@@ -12,7 +12,7 @@ trapezoidal IAE/ISE over every sample).
 """
 import math
 
-# plant (textbook) and controller (paper + DESIGN.md defaults)
+# plant (textbook) and controller (paper + the defaults of docs/model.md §5)
 J, M, L, G = 0.5, 1.0, 1.0, 9.8
 LAM, ETA, ALPHA, MU = 28.0, 0.1, 0.1, 5.0
 K1, K2, DSUM = 400.0, 800.0, 1.6

@@ -12,6 +12,6 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(sc) = Scenario::from_toml(text, "fuzz.toml") {
         let again = Scenario::from_toml(&sc.to_toml(), "resolved.toml")
             .expect("a resolved scenario parses again");
-        assert_eq!(again.resolved(), sc.resolved());
+        assert_eq!(again, sc);
     }
 });

@@ -190,10 +190,12 @@ pub fn params(scenario: Option<&Path>, json: bool) -> Result<String, Error> {
         None => "(required)".into(),
     };
     let table = rsmc_sim::report::Table {
-        header: ["path", "type", "value", "default", "range", "unit", "source"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
+        header: [
+            "path", "type", "value", "default", "range", "unit", "source",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
         rows: list
             .iter()
             .map(|p| {

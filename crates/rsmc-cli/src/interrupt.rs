@@ -10,7 +10,7 @@
 use std::time::Duration;
 
 /// How long a command may take to reach a clean point after the first signal.
-pub const GRACE: Duration = Duration::from_millis(800);
+pub const GRACE: Duration = Duration::from_millis(600);
 
 fn exit_now() -> ! {
     rsmc_sim::output::remove_temporaries();

@@ -80,10 +80,7 @@ fn fail(e: &rsmc_sim::Error) -> ExitCode {
 fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
     let refs: Vec<_> = o.runs.iter().collect();
     if !refs.is_empty() {
-        print!(
-            "{}",
-            plain_table(&rsmc_sim::report::metrics_table(&refs))
-        );
+        print!("{}", plain_table(&rsmc_sim::report::metrics_table(&refs)));
     }
     for r in &o.runs {
         for n in &r.notes {

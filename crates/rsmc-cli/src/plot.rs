@@ -104,8 +104,13 @@ pub fn axis_range(lo: f64, hi: f64, pad_fraction: f64) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let magnitude = lo.abs().max(hi.abs());
-    let span = (hi - lo).max(1e-9 * magnitude).max(1e-12);
     let mid = 0.5 * (lo + hi);
+    if hi == lo {
+        // a constant: half its magnitude either side (or ±1e-9 around zero)
+        let half = 0.5 * magnitude.max(2e-9);
+        return (mid - half, mid + half);
+    }
+    let span = (hi - lo).max(1e-9 * magnitude).max(1e-12);
     let half = 0.5 * span * (1.0 + 2.0 * pad_fraction);
     (mid - half, mid + half)
 }
@@ -129,7 +134,7 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64), usize) {
     if x0 > x1 {
         return ((0.0, 1.0), (-1.0, 1.0), hidden);
     }
-    let (xa, xb) = if x1 > x0 { (x0, x1) } else { axis_range(x0, x1, 0.0) };
+    let (xa, xb) = if x1 > x0 { (x0, x1) } else { (x0, x0 + 1.0) };
     ((xa, xb), axis_range(y0, y1, 0.06), hidden)
 }
 
@@ -272,8 +277,14 @@ mod tests {
             (3.0, -3.0),
         ] {
             let (a, b) = axis_range(lo, hi, 0.06);
-            assert!(a.is_finite() && b.is_finite() && b > a, "{lo}..{hi} -> {a}..{b}");
-            assert!((b - a) >= 1e-9 * a.abs().max(b.abs()), "{lo}..{hi} resolvable");
+            assert!(
+                a.is_finite() && b.is_finite() && b > a,
+                "{lo}..{hi} -> {a}..{b}"
+            );
+            assert!(
+                (b - a) >= 1e-9 * a.abs().max(b.abs()),
+                "{lo}..{hi} resolvable"
+            );
         }
     }
 }

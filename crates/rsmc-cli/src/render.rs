@@ -65,7 +65,11 @@ fn md_cell(s: &str) -> String {
 pub fn markdown_table(t: &Table) -> String {
     let mut s = format!(
         "| {} |\n",
-        t.header.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | ")
+        t.header
+            .iter()
+            .map(|c| md_cell(c))
+            .collect::<Vec<_>>()
+            .join(" | ")
     );
     s.push_str(&format!("|{}\n", "---|".repeat(t.header.len())));
     for r in &t.rows {
@@ -145,7 +149,10 @@ fn table_of(v: &Value) -> Result<Table, minijinja::Error> {
 
 const TEMPLATES: [(&str, &str); 4] = [
     ("reproduce.md", include_str!("../templates/reproduce.md")),
-    ("reproduce.html", include_str!("../templates/reproduce.html")),
+    (
+        "reproduce.html",
+        include_str!("../templates/reproduce.html"),
+    ),
     ("table1.md", include_str!("../templates/table1.md")),
     ("compare.md", include_str!("../templates/compare.md")),
 ];

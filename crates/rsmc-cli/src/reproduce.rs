@@ -33,11 +33,7 @@ pub fn reproduce(out: &Path, force: bool) -> Result<Option<Reproduction>, Error>
         return Ok(None);
     }
     let study = Study {
-        runs: experiments
-            .iter()
-            .map(|(e, _)| *e)
-            .zip(results)
-            .collect(),
+        runs: experiments.iter().map(|(e, _)| *e).zip(results).collect(),
     };
     let bar = crate::progress(2, "report");
     bar.set_message("figures");
@@ -180,7 +176,10 @@ fn paper_figures(study: &Study, out: &Path) -> Result<Vec<Figure>, Error> {
         if let Some(base) = base {
             top.push(series(
                 &base.output.trace,
-                &format!("q, m = {} kg, noise-free", exact(base.scenario.plant.model.m)),
+                &format!(
+                    "q, m = {} kg, noise-free",
+                    exact(base.scenario.plant.model.m)
+                ),
                 |r| r.q,
                 5,
                 Style::Faint,

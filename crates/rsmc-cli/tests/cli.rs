@@ -164,6 +164,15 @@ fn reproduce_writes_table_figures_and_report() {
         assert!(html.contains(phrase), "report lacks: {phrase}");
     }
     assert!(out.join("report.md").is_file() && out.join("table1.md").is_file());
+    // one data model, two formats: Markdown's backticks never reach the HTML
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("`rmse_tail`"));
+    assert!(html.contains("<code>rmse_tail</code>"));
+    let prose: String = html
+        .split("<svg")
+        .map(|part| part.split("</svg>").last().unwrap_or(""))
+        .collect();
+    assert!(!prose.contains('`'), "a backtick in report.html");
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -204,5 +213,105 @@ fn bad_scenario_is_rejected_with_exit_code_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(!dir.join("c").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn params_lists_every_path_and_set_changes_a_run() {
+    // the table and the JSON list the same paths; JSON carries type, value, default, range
+    let o = rsmc(&["params"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let table = String::from_utf8_lossy(&o.stdout).to_string();
+    let o = rsmc(&["params", "--json"]);
+    let list: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let list = list.as_array().unwrap();
+    assert!(list.len() >= 50, "{} paths", list.len());
+    for p in list {
+        let path = p["path"].as_str().unwrap();
+        assert!(table.contains(path), "table lacks {path}");
+        for key in ["type", "value", "range", "unit", "source", "doc"] {
+            assert!(p.get(key).is_some(), "{path} lacks {key}");
+        }
+    }
+    let k1 = list
+        .iter()
+        .find(|p| p["path"] == "controller.observer.k1")
+        .unwrap();
+    assert_eq!(
+        (k1["value"].as_f64(), k1["default"].as_f64()),
+        (Some(400.0), Some(400.0))
+    );
+    // the PID's listing has the PID's paths and not the observer's
+    let o = rsmc(&["params", &scenario("pid-step.toml")]);
+    let pid = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(pid.contains("controller.kp") && !pid.contains("controller.observer.k1"));
+
+    // --set changes the run, and the written scenario says so
+    let out = tmp("set");
+    let o = rsmc(&[
+        "run",
+        &scenario("paper-step.toml"),
+        "--set",
+        "duration=2",
+        "--set",
+        "simulation.metrics_tail=0.5",
+        "--set",
+        "plant.m=2",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let written = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(
+        written.contains("m = 2.0") && written.contains("duration = 2.0"),
+        "{written}"
+    );
+    // a bad --set names the file, the path, the value and the range; nothing is written
+    let bad = tmp("set-bad");
+    let o = rsmc(&[
+        "run",
+        &scenario("paper-step.toml"),
+        "--set",
+        "controller.observer.g_min=-1",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("paper-step.toml (--set): controller.observer.g_min: = -1: must be > 0"),
+        "{}",
+        text(&o)
+    );
+    assert!(!bad.exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn csv_files_quote_names_with_commas() {
+    let dir = tmp("csvq");
+    std::fs::create_dir_all(&dir).unwrap();
+    let sc = dir.join("comma.toml");
+    std::fs::write(
+        &sc,
+        "name = \"a,b \\\"quoted\\\"\"\nduration = 0.5\n[reference]\nkind = \"step\"\n[controller]\nkind = \"smc\"\n",
+    )
+    .unwrap();
+    let out = dir.join("o");
+    let o = rsmc(&[
+        "compare",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let row = csv.lines().nth(1).unwrap();
+    assert!(
+        row.starts_with("\"a,b \"\"quoted\"\"\",SMC,completed,"),
+        "{row}"
+    );
+    assert_eq!(csv.lines().next().unwrap().split(',').count(), 15);
     let _ = std::fs::remove_dir_all(&dir);
 }

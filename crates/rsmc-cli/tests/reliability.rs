@@ -232,3 +232,127 @@ fn ctrl_c_between_runs_leaves_complete_files_and_a_manifest() {
     all_files_complete(&out);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A scenario that starts absurdly far out (q0 = 1e308, or a reference of 1e308) fails at
+/// once, rightly; drawing its plots used to hang for more than ten minutes inside the axis
+/// tick search. Now non-drawable values are left out of the axes (and the caption says so),
+/// and the command finishes at once with exit code 3.
+#[test]
+fn absurd_values_do_not_hang_the_plots() {
+    let d = tmp("absurd");
+    for (tag, extra) in [
+        ("q0", "[plant]\nq0 = 1e308\n[reference]\nkind = \"step\"\n"),
+        ("amp", "[reference]\nkind = \"step\"\namplitude = 1e308\n"),
+        ("offset", "[reference]\nkind = \"sine\"\noffset = 1e308\n"),
+    ] {
+        let sc = scenario(
+            &d,
+            &format!("{tag}.toml"),
+            &format!("name = \"{tag}\"\nduration = 1.0\n{extra}[controller]\n"),
+        );
+        let out = d.join(tag);
+        let mut child = Command::new(bin())
+            .args(["run", &sc, "--out", out.to_str().unwrap()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        let code = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s.code().unwrap_or(-1);
+            }
+            if start.elapsed() > Duration::from_secs(60) {
+                let _ = child.kill();
+                panic!("{tag}: rsmc run did not finish in 60 s");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        assert_eq!(code, 3, "{tag}: a numerical failure");
+        for f in ["response.svg", "control.svg", "metrics.json", "trace.csv"] {
+            assert!(out.join(f).is_file(), "{tag}: {f}");
+        }
+        all_files_complete(&out);
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill {sig}");
+}
+
+/// Every phase of every long command honours SIGTERM and SIGINT within a second: the signal
+/// is sent at a spread of moments (during the runs, the figures, the report) and each time the
+/// process is gone within a second, with exit code 130 (or 0 when it had already finished),
+/// complete files and no temporaries.
+#[test]
+fn sigterm_and_sigint_stop_every_phase_within_a_second() {
+    let d = tmp("phases");
+    // a run whose plots are heavy (a 200 000-point trace), so that the plotting phase lasts
+    let heavy = scenario(
+        &d,
+        "heavy.toml",
+        "name = \"heavy\"\nduration = 20.0\n[reference]\nkind = \"sine\"\n[controller]\n[simulation]\noutput_every = 1\n",
+    );
+    let commands: Vec<Vec<String>> = vec![
+        vec!["reproduce".into()],
+        vec!["run".into(), heavy.clone()],
+        vec!["compare".into(), heavy.clone(), heavy.clone()],
+    ];
+    let mut worst = Duration::ZERO;
+    let mut interrupted = 0;
+    for (ci, args) in commands.iter().enumerate() {
+        for (k, delay_ms) in [30u64, 120, 300, 600, 1000, 1600, 2500].iter().enumerate() {
+            let sig = if k % 2 == 0 { "-TERM" } else { "-INT" };
+            let out = d.join(format!("out-{ci}-{k}"));
+            let mut full = args.clone();
+            full.extend(["--out".into(), out.display().to_string()]);
+            let mut child = Command::new(bin())
+                .args(&full)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap();
+            std::thread::sleep(Duration::from_millis(*delay_ms));
+            let sent = Instant::now();
+            let already = child.try_wait().unwrap();
+            if already.is_none() {
+                signal(&child, sig);
+            }
+            let code = loop {
+                if let Some(s) = child.try_wait().unwrap() {
+                    break s.code().unwrap_or(-1);
+                }
+                assert!(
+                    sent.elapsed() < Duration::from_secs(5),
+                    "{full:?}: still running 5 s after {sig}"
+                );
+                std::thread::sleep(Duration::from_millis(5));
+            };
+            if already.is_none() {
+                let took = sent.elapsed();
+                worst = worst.max(took);
+                assert!(
+                    took < Duration::from_millis(1000),
+                    "{full:?}: {sig} after {delay_ms} ms took {took:?} to stop"
+                );
+                assert!(
+                    code == 130 || code == 0,
+                    "{full:?}: {sig} after {delay_ms} ms: exit {code}"
+                );
+                interrupted += (code == 130) as usize;
+            }
+            if out.exists() {
+                all_files_complete(&out);
+            }
+        }
+    }
+    eprintln!("{interrupted} commands interrupted; slowest stop {worst:?}");
+    assert!(interrupted >= 10, "the signals reached running commands");
+    let _ = std::fs::remove_dir_all(&d);
+}

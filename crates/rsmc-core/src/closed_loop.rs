@@ -38,7 +38,10 @@ impl<T: Real, P: Plant<T>> LoopInputs<T, P::State> for (IdealInputs<T>, &P) {
     #[inline]
     fn measure(&self, xp: &P::State) -> Measurement<T> {
         let j = self.1.joint(xp);
-        Measurement { y: j[0], q_dot: j[1] }
+        Measurement {
+            y: j[0],
+            q_dot: j[1],
+        }
     }
     #[inline]
     fn reference(&self, t: T) -> RefSample<T> {

@@ -53,7 +53,7 @@ pub struct ObserverParams<T, const N: usize> {
 
 impl<T: Real, const N: usize> ObserverParams<T, N> {
     /// The paper's gains (K1 = 400, K2 = 800, D1 = D2 = 0.8 (the paper's "D = 0.8")) with
-    /// DESIGN.md's adaptation defaults (F1 = 500·I, F2 = 50·I, κ1 = κ2 = 0.01), g_min = 0.05,
+    /// the adaptation defaults of docs/model.md §5 (F1 = 500·I, F2 = 50·I, κ1 = κ2 = 0.01), g_min = 0.05,
     /// a = 0.5, and `sign(ỹ)`.
     pub fn paper() -> Self {
         Self {

@@ -40,7 +40,7 @@ pub struct RsmcNq<T, const N: usize, const M: usize = 0> {
 
 impl<T: Real> RsmcNq<T, 7> {
     /// The paper's controller (section 3: λ = 28, η = 0.1, α = 0.1, μ = 5, K1 = 400, K2 = 800,
-    /// D = 0.8, 7 nodes, b = 5) with DESIGN.md's adaptation defaults, x̂(0) = 0, Ŵ1(0) = 0 and
+    /// D = 0.8, 7 nodes, b = 5) with the adaptation defaults of docs/model.md §5, x̂(0) = 0, Ŵ1(0) = 0 and
     /// Ŵ2(0) uniform with ĝ(0) = 1/`j_nominal`.
     pub fn paper(j_nominal: T) -> Self {
         let rbf = Rbf::paper();

@@ -1,5 +1,5 @@
 //! The "traditional SMC" baseline: a model-based sliding-mode controller on the measured
-//! states (DESIGN.md §1; the paper does not define its baseline).
+//! states (docs/model.md §3; the paper does not define its baseline).
 //!
 //! `e = x1 − x1d`, `ė = x2 − ẋ1d`, `s = λ e + ė`,
 //! `u = Ĵ (−λ ė + ẍ1d − f_nom(x) + r(s))` with the constant-rate law `r(s) = −k sign(s)`

@@ -4,7 +4,9 @@
 //! mrad instead of ≈ 0.
 
 use rsmc_core::controller::Controller;
-use rsmc_core::{closed_loop_rk4_step, IdealInputs, Measurement, Real, Reference, RsmcNq, SingleLink};
+use rsmc_core::{
+    closed_loop_rk4_step, IdealInputs, Measurement, Real, Reference, RsmcNq, SingleLink,
+};
 
 /// Runs `duration` seconds at step `dt`; returns |e(t_end)| and max q.
 fn run<T: Real>(duration: f64, dt: f64) -> (f64, f64) {

@@ -66,7 +66,10 @@ fn closed_loop_step(c: &mut Criterion) {
         &plant,
     );
     let x0 = ([0.03, 0.2], ctl.initial_state());
-    let m0 = Measurement { y: 0.03, q_dot: 0.2 };
+    let m0 = Measurement {
+        y: 0.03,
+        q_dot: 0.2,
+    };
     c.bench_function("closed_loop_rk4_step/f64", |b| {
         b.iter(|| {
             let mut x = *black_box(&x0);

@@ -127,19 +127,15 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
     let every = cfg.output_every.get();
     let (status, note) = match result {
         Ok(sol) => {
-            // the solver reports the end time twice when the last even step lands on it
-            let mut last_t = f64::NEG_INFINITY;
-            let samples: Vec<(f64, &Vec<f64>)> = sol
-                .t
-                .iter()
-                .zip(sol.y.iter())
-                .filter(|(t, _)| {
-                    let new = **t > last_t;
-                    last_t = last_t.max(**t);
-                    new
-                })
-                .map(|(t, y)| (*t, y))
-                .collect();
+            // The solver's even output can end with the end time twice (the last even point,
+            // within rounding of T, and T itself): keep one sample per instant, the later.
+            let mut samples: Vec<(f64, &Vec<f64>)> = Vec::with_capacity(sol.t.len());
+            for (t, y) in sol.t.iter().zip(sol.y.iter()) {
+                match samples.last_mut() {
+                    Some(last) if *t - last.0 < 0.5 * cfg.dt => *last = (*t, y),
+                    _ => samples.push((*t, y)),
+                }
+            }
             let n = samples.len();
             for (i, &(t, y)) in samples.iter().enumerate() {
                 let t = &t;

@@ -98,7 +98,10 @@ mod tests {
 
     #[test]
     fn shapes() {
-        assert_eq!(Disturbance::new(Shape::Constant { value: 2.0 }).at(0.3), 2.0);
+        assert_eq!(
+            Disturbance::new(Shape::Constant { value: 2.0 }).at(0.3),
+            2.0
+        );
         let step = Disturbance::new(Shape::Step {
             value: 2.0,
             t0: 1.0,

@@ -1,4 +1,4 @@
-//! Performance indices (DESIGN.md §2), computed while the run goes, on the true output.
+//! Performance indices (docs/model.md §7), computed while the run goes, on the true output.
 //!
 //! Conventions (those of MATLAB `stepinfo` / python-control `step_info`, with the step size
 //! `A = x1d_final − q(t0)` as the reference value):

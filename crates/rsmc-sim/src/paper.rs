@@ -66,8 +66,11 @@ experiments!(
 impl Experiment {
     /// The parsed scenario.
     pub fn scenario(self) -> Result<Scenario, Error> {
-        Scenario::from_toml(self.toml(), &format!("<built-in scenarios/{}>", self.file()))
-            .map_err(Error::from)
+        Scenario::from_toml(
+            self.toml(),
+            &format!("<built-in scenarios/{}>", self.file()),
+        )
+        .map_err(Error::from)
     }
 }
 
@@ -239,7 +242,11 @@ const TABLE1_COLUMNS: [&str; 7] = [
 impl Study {
     fn table1_rows(&self) -> Vec<(&'static str, &'static Published, Option<&RunResult>)> {
         vec![
-            ("RSMC-NQ-ARBFNN-O", &PAPER_RSMC, self.run(Experiment::Step).ok()),
+            (
+                "RSMC-NQ-ARBFNN-O",
+                &PAPER_RSMC,
+                self.run(Experiment::Step).ok(),
+            ),
             ("SMC", &PAPER_SMC, self.run(Experiment::StepSmc).ok()),
         ]
     }
@@ -293,16 +300,19 @@ impl Study {
             rows.push(line("paper", ctl, paper_row(paper)));
         }
         for (ctl, _, run) in self.table1_rows() {
-            rows.push(line("rsmc", ctl, run.map(ours_row).unwrap_or([f64::NAN; 7])));
+            rows.push(line(
+                "rsmc",
+                ctl,
+                run.map(ours_row).unwrap_or([f64::NAN; 7]),
+            ));
         }
         csv_text(&header, &rows)
     }
 
     /// The note under Table 1, from the step scenario.
     pub fn table1_note(&self) -> String {
-        let mut s = String::from(
-            "RMSE here is over the whole run; see the findings on the paper's RMSE.",
-        );
+        let mut s =
+            String::from("RMSE here is over the whole run; see the findings on the paper's RMSE.");
         if let Ok(r) = self.run(Experiment::Step) {
             let sc = &r.scenario;
             s += &format!(
@@ -361,11 +371,19 @@ impl Study {
                 sse.is_some_and(|e| e < 1e-4),
             ),
             c(
-                format!("RSMC IAE {} within 10 % of {}", opt(iae), exact(PAPER_RSMC.iae)),
+                format!(
+                    "RSMC IAE {} within 10 % of {}",
+                    opt(iae),
+                    exact(PAPER_RSMC.iae)
+                ),
                 within(iae, PAPER_RSMC.iae, 0.10),
             ),
             c(
-                format!("RSMC ISE {} within 20 % of {}", opt(ise), exact(PAPER_RSMC.ise)),
+                format!(
+                    "RSMC ISE {} within 20 % of {}",
+                    opt(ise),
+                    exact(PAPER_RSMC.ise)
+                ),
                 within(ise, PAPER_RSMC.ise, 0.20),
             ),
             c(
@@ -399,7 +417,10 @@ impl Study {
         let topics: [(&str, F); 8] = [
             ("What matches", Study::f_matches),
             ("The paper's RMSE fits no single definition", Study::f_rmse),
-            ("The paper's SMC row breaks ISE ≤ max|e|·IAE", Study::f_smc_bound),
+            (
+                "The paper's SMC row breaks ISE ≤ max|e|·IAE",
+                Study::f_smc_bound,
+            ),
             (
                 "The payload case (m = 2 kg) is faster here than in the paper",
                 Study::f_payload,

@@ -215,7 +215,7 @@ impl Range {
     /// The message for a value outside the range (`= 0: must be > 0`).
     pub fn message(&self, v: &Value) -> String {
         if let Value::Float(x) = v {
-            if !x.is_finite() && !(self.inf_ok && *x == f64::INFINITY) {
+            if !(x.is_finite() || self.inf_ok && *x == f64::INFINITY) {
                 return if self.text == "any finite value" {
                     format!("= {v}: must be a finite number")
                 } else {
@@ -228,6 +228,9 @@ impl Range {
 }
 
 type Get<T> = fn(&mut Scenario) -> Result<&mut T, String>;
+
+/// A rule that involves several fields: `Err` says what is wrong.
+type Rule = fn(&Scenario) -> Result<(), String>;
 
 /// How a parameter is read and written.
 #[derive(Clone, Copy)]
@@ -259,7 +262,7 @@ pub struct Param {
     access: Access,
     range: fn(&Scenario) -> Range,
     /// A rule that involves other fields, checked after the range.
-    extra: Option<fn(&Scenario) -> Result<(), String>>,
+    extra: Option<Rule>,
 }
 
 impl fmt::Debug for Param {
@@ -314,7 +317,9 @@ impl Param {
         match self.access {
             Access::F64(a) => *a(sc)? = v.as_f64().ok_or_else(|| wrong("a number"))?,
             Access::Limit(a) => {
-                let x = v.as_f64().ok_or_else(|| wrong("a number (inf: no limit)"))?;
+                let x = v
+                    .as_f64()
+                    .ok_or_else(|| wrong("a number (inf: no limit)"))?;
                 *a(sc)? = if x == f64::INFINITY { None } else { Some(x) };
             }
             Access::Usize(a) => {
@@ -697,122 +702,413 @@ const OURS: &str = "ours (docs/model.md §5)";
 
 /// Every parameter, in the order a scenario is checked.
 pub static PARAMS: &[Param] = &[
-    param!("duration", "s", "simulated time", OURS, Access::F64(|s| Ok(&mut s.duration)),
-        |_| Range::between((0.0, true), (1e7, false), "in (0, 1e7] s")),
+    param!(
+        "duration",
+        "s",
+        "simulated time",
+        "required in a file",
+        Access::F64(|s| Ok(&mut s.duration)),
+        |_| Range::between((0.0, true), (1e7, false), "in (0, 1e7] s")
+    ),
     // plant (eqs. 1-3)
-    param!("plant.J", "kg·m²", "moment of inertia J (eq. 1)", TEXTBOOK,
-        Access::F64(|s| Ok(&mut s.plant.model.j)), |_| Range::positive()),
-    param!("plant.m", "kg", "mass m (eq. 1; the payload test sets 2)", TEXTBOOK,
-        Access::F64(|s| Ok(&mut s.plant.model.m)), |_| Range::positive()),
-    param!("plant.l", "m", "link length l (eq. 1)", TEXTBOOK,
-        Access::F64(|s| Ok(&mut s.plant.model.l)), |_| Range::positive()),
-    param!("plant.g", "m/s²", "gravitational acceleration (eq. 1)", TEXTBOOK,
-        Access::F64(|s| Ok(&mut s.plant.model.gravity)), |_| Range::nonnegative()),
-    param!("plant.q0", "rad", "initial angle q(0)", OURS,
-        Access::F64(|s| Ok(&mut s.plant.x0[0])), |_| Range::any()),
-    param!("plant.qdot0", "rad/s", "initial rate q̇(0)", OURS,
-        Access::F64(|s| Ok(&mut s.plant.x0[1])), |_| Range::any()),
+    param!(
+        "plant.J",
+        "kg·m²",
+        "moment of inertia J (eq. 1)",
+        TEXTBOOK,
+        Access::F64(|s| Ok(&mut s.plant.model.j)),
+        |_| Range::positive()
+    ),
+    param!(
+        "plant.m",
+        "kg",
+        "mass m (eq. 1; the payload test sets 2)",
+        TEXTBOOK,
+        Access::F64(|s| Ok(&mut s.plant.model.m)),
+        |_| Range::positive()
+    ),
+    param!(
+        "plant.l",
+        "m",
+        "link length l (eq. 1)",
+        TEXTBOOK,
+        Access::F64(|s| Ok(&mut s.plant.model.l)),
+        |_| Range::positive()
+    ),
+    param!(
+        "plant.g",
+        "m/s²",
+        "gravitational acceleration (eq. 1)",
+        TEXTBOOK,
+        Access::F64(|s| Ok(&mut s.plant.model.gravity)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "plant.q0",
+        "rad",
+        "initial angle q(0)",
+        OURS,
+        Access::F64(|s| Ok(&mut s.plant.x0[0])),
+        |_| Range::any()
+    ),
+    param!(
+        "plant.qdot0",
+        "rad/s",
+        "initial rate q̇(0)",
+        OURS,
+        Access::F64(|s| Ok(&mut s.plant.x0[1])),
+        |_| Range::any()
+    ),
     // reference
-    param!("reference.kind", "", "shape of x1d(t)", "required in a file",
-        Access::Choice { names: ReferenceKind::NAMES,
-            get: |s| Ok(reference_kind(&s.reference).name()), set: set_reference_kind },
-        |_| Range::names(ReferenceKind::NAMES)),
-    param!("reference.amplitude", "rad", "step height or sine amplitude", "paper, Figures 1 and 4",
-        Access::F64(ref_amplitude), |_| Range::any()),
-    param!("reference.t0", "s", "start time (step, quintic_step)", OURS,
-        Access::F64(ref_t0), |_| Range::nonnegative()),
-    param!("reference.omega", "rad/s", "ω of the sine", "paper, Figure 4 (sin t)",
-        Access::F64(|s| ref_sine(s, 0)), |_| Range::nonnegative()),
-    param!("reference.phase", "rad", "phase of the sine", OURS,
-        Access::F64(|s| ref_sine(s, 1)), |_| Range::any()),
-    param!("reference.offset", "rad", "offset of the sine", OURS,
-        Access::F64(|s| ref_sine(s, 2)), |_| Range::any()),
-    param!("reference.transition", "s", "transition time of the quintic step", OURS,
-        Access::F64(ref_transition), |_| Range::positive()),
+    param!(
+        "reference.kind",
+        "",
+        "shape of x1d(t)",
+        "required in a file",
+        Access::Choice {
+            names: ReferenceKind::NAMES,
+            get: |s| Ok(reference_kind(&s.reference).name()),
+            set: set_reference_kind
+        },
+        |_| Range::names(ReferenceKind::NAMES)
+    ),
+    param!(
+        "reference.amplitude",
+        "rad",
+        "step height or sine amplitude",
+        "paper, Figures 1 and 4",
+        Access::F64(ref_amplitude),
+        |_| Range::any()
+    ),
+    param!(
+        "reference.t0",
+        "s",
+        "start time (step, quintic_step)",
+        OURS,
+        Access::F64(ref_t0),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "reference.omega",
+        "rad/s",
+        "ω of the sine",
+        "paper, Figure 4 (sin t)",
+        Access::F64(|s| ref_sine(s, 0)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "reference.phase",
+        "rad",
+        "phase of the sine",
+        OURS,
+        Access::F64(|s| ref_sine(s, 1)),
+        |_| Range::any()
+    ),
+    param!(
+        "reference.offset",
+        "rad",
+        "offset of the sine",
+        OURS,
+        Access::F64(|s| ref_sine(s, 2)),
+        |_| Range::any()
+    ),
+    param!(
+        "reference.transition",
+        "s",
+        "transition time of the quintic step",
+        OURS,
+        Access::F64(ref_transition),
+        |_| Range::positive()
+    ),
     // controller
-    param!("controller.kind", "", "the control law", "paper (rsmc_nq)",
-        Access::Choice { names: ControllerKind::NAMES,
-            get: |s| Ok(s.controller_kind().name()), set: set_controller_kind },
-        |_| Range::names(ControllerKind::NAMES)),
-    param!("controller.lambda", "1/s", "λ, slope of the sliding surface (eq. 28)",
+    param!(
+        "controller.kind",
+        "",
+        "the control law",
+        "paper (rsmc_nq)",
+        Access::Choice {
+            names: ControllerKind::NAMES,
+            get: |s| Ok(s.controller_kind().name()),
+            set: set_controller_kind
+        },
+        |_| Range::names(ControllerKind::NAMES)
+    ),
+    param!(
+        "controller.lambda",
+        "1/s",
+        "λ, slope of the sliding surface (eq. 28)",
         "paper §3 (RsmcNq::paper; ClassicSmc::baseline)",
-        Access::F64(|s| Ok(sliding(s)?.0)), |_| Range::positive()),
-    param!("controller.reaching", "", "reaching law (eq. 35)",
+        Access::F64(|s| Ok(sliding(s)?.0)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.reaching",
+        "",
+        "reaching law (eq. 35)",
         "paper: exponential; SMC baseline: constant",
-        Access::Choice { names: ReachingKind::NAMES, get: get_reaching, set: set_reaching },
-        |_| Range::names(ReachingKind::NAMES)),
-    param!("controller.eta", "1/s²", "η, switching gain of the reaching law (the SMC's k)",
+        Access::Choice {
+            names: ReachingKind::NAMES,
+            get: get_reaching,
+            set: set_reaching
+        },
+        |_| Range::names(ReachingKind::NAMES)
+    ),
+    param!(
+        "controller.eta",
+        "rad/s²",
+        "η, switching gain of the reaching law (the SMC's k)",
         "paper §3 (η = 0.1); SMC: k = 2.6 (ours, fits Table 1's SMC timings)",
-        Access::F64(reach_eta), |_| Range::nonnegative()),
-    param!("controller.mu", "1/s", "μ, linear rate of the reaching law", PAPER,
-        Access::F64(reach_mu), |_| Range::nonnegative()),
-    param!("controller.p", "", "exponent of the power reaching law", OURS,
-        Access::F64(reach_p), |_| Range::between((0.0, true), (1.0, true), "in (0, 1)")),
-    param!("controller.switching", "", "σ(s) in the reaching law (eq. 37)",
+        Access::F64(reach_eta),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.mu",
+        "1/s",
+        "μ, linear rate of the reaching law",
+        PAPER,
+        Access::F64(reach_mu),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.p",
+        "",
+        "exponent of the power reaching law",
+        OURS,
+        Access::F64(reach_p),
+        |_| Range::between((0.0, true), (1.0, true), "in (0, 1)")
+    ),
+    param!(
+        "controller.switching",
+        "",
+        "σ(s) in the reaching law (eq. 37)",
         "paper: tanh; SMC baseline: sign",
-        Access::Choice { names: SwitchKind::NAMES, get: get_switching, set: set_switching },
-        |_| Range::names(SwitchKind::NAMES)),
-    param!("controller.width", "1/s", "α of tanh(s/α), φ of sat(s/φ)", "paper §3 (α = 0.1)",
-        Access::F64(switch_width), |_| Range::positive()),
-    param!("controller.u_max", "N·m", "controller-side limit |u| ≤ u_max (inf: none)",
+        Access::Choice {
+            names: SwitchKind::NAMES,
+            get: get_switching,
+            set: set_switching
+        },
+        |_| Range::names(SwitchKind::NAMES)
+    ),
+    param!(
+        "controller.width",
+        "rad/s",
+        "α of tanh(s/α), φ of sat(s/φ)",
+        "paper §3 (α = 0.1)",
+        Access::F64(switch_width),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.u_max",
+        "N·m",
+        "controller-side limit |u| ≤ u_max (inf: none)",
         "none (the paper's u_d has no value)",
-        Access::Limit(u_max), |_| Range { inf_ok: true, ..Range::above(0.0, "> 0 (inf: no limit)") }),
-    param!("controller.nominal_j", "kg·m²", "SMC nominal model Ĵ", TEXTBOOK,
-        Access::F64(|s| nominal(s, 0)), |_| Range::positive()),
-    param!("controller.nominal_m", "kg", "SMC nominal model m̂", TEXTBOOK,
-        Access::F64(|s| nominal(s, 1)), |_| Range::positive()),
-    param!("controller.nominal_l", "m", "SMC nominal model l̂", TEXTBOOK,
-        Access::F64(|s| nominal(s, 2)), |_| Range::positive()),
-    param!("controller.kp", "N·m/rad", "PID proportional gain", "ours (Pid::baseline)",
-        Access::F64(|s| Ok(&mut pid(s)?.kp)), |_| Range::nonnegative()),
-    param!("controller.ki", "N·m/(rad·s)", "PID integral gain", "ours (Pid::baseline)",
-        Access::F64(|s| Ok(&mut pid(s)?.ki)), |_| Range::nonnegative()),
-    param!("controller.kd", "N·m·s/rad", "PID derivative gain", "ours (Pid::baseline)",
-        Access::F64(|s| Ok(&mut pid(s)?.kd)), |_| Range::nonnegative()),
-    param!("controller.tau", "s", "PID derivative filter time constant", "ours (Pid::baseline)",
-        Access::F64(|s| Ok(&mut pid(s)?.tau)), |_| Range::positive()),
-    param!("controller.kt", "1/s", "PID anti-windup back-calculation gain", "ours (Pid::baseline)",
-        Access::F64(|s| Ok(&mut pid(s)?.kt)), |_| Range::nonnegative()),
-    param!("controller.derivative_on_measurement", "", "PID differentiates −y instead of e",
+        Access::Limit(u_max),
+        |_| Range {
+            inf_ok: true,
+            ..Range::above(0.0, "> 0 (inf: no limit)")
+        }
+    ),
+    param!(
+        "controller.nominal_j",
+        "kg·m²",
+        "SMC nominal model Ĵ",
+        TEXTBOOK,
+        Access::F64(|s| nominal(s, 0)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.nominal_m",
+        "kg",
+        "SMC nominal model m̂",
+        TEXTBOOK,
+        Access::F64(|s| nominal(s, 1)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.nominal_l",
+        "m",
+        "SMC nominal model l̂",
+        TEXTBOOK,
+        Access::F64(|s| nominal(s, 2)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.kp",
+        "N·m/rad",
+        "PID proportional gain",
         "ours (Pid::baseline)",
-        Access::Bool(|s| Ok(&mut pid(s)?.derivative_on_measurement)), |_| Range::any()),
+        Access::F64(|s| Ok(&mut pid(s)?.kp)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.ki",
+        "N·m/(rad·s)",
+        "PID integral gain",
+        "ours (Pid::baseline)",
+        Access::F64(|s| Ok(&mut pid(s)?.ki)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.kd",
+        "N·m·s/rad",
+        "PID derivative gain",
+        "ours (Pid::baseline)",
+        Access::F64(|s| Ok(&mut pid(s)?.kd)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.tau",
+        "s",
+        "PID derivative filter time constant",
+        "ours (Pid::baseline)",
+        Access::F64(|s| Ok(&mut pid(s)?.tau)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.kt",
+        "1/s",
+        "PID anti-windup back-calculation gain",
+        "ours (Pid::baseline)",
+        Access::F64(|s| Ok(&mut pid(s)?.kt)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.derivative_on_measurement",
+        "",
+        "PID differentiates −y instead of e",
+        "ours (Pid::baseline)",
+        Access::Bool(|s| Ok(&mut pid(s)?.derivative_on_measurement)),
+        |_| Range::any()
+    ),
     // observer (eqs. 8-10)
-    param!("controller.observer.k1", "1/s", "K1, output injection into x̂1 (eq. 8)", PAPER,
-        Access::F64(|s| Ok(&mut observer(s)?.k1)), |_| Range::above(0.0, HURWITZ)),
-    param!("controller.observer.k2", "1/s²", "K2, output injection into x̂2 (eq. 8)", PAPER,
-        Access::F64(|s| Ok(&mut observer(s)?.k2)), |_| Range::above(0.0, HURWITZ)),
-    param!("controller.observer.d1", "rad/s²", "D1, robust-term gain (eq. 9; the paper's D)", PAPER,
-        Access::F64(|s| Ok(&mut observer(s)?.d1)), |_| Range::nonnegative()),
-    param!("controller.observer.d2", "rad/s²", "D2, robust-term gain (eq. 9; the paper's D)", PAPER,
-        Access::F64(|s| Ok(&mut observer(s)?.d2)), |_| Range::nonnegative()),
-    param!("controller.observer.f1", "", "diag(F1), adaptation gain of Ŵ1 (eq. 10)",
+    param!(
+        "controller.observer.k1",
+        "1/s",
+        "K1, output injection into x̂1 (eq. 8)",
+        PAPER,
+        Access::F64(|s| Ok(&mut observer(s)?.k1)),
+        |_| Range::above(0.0, HURWITZ)
+    ),
+    param!(
+        "controller.observer.k2",
+        "1/s²",
+        "K2, output injection into x̂2 (eq. 8)",
+        PAPER,
+        Access::F64(|s| Ok(&mut observer(s)?.k2)),
+        |_| Range::above(0.0, HURWITZ)
+    ),
+    param!(
+        "controller.observer.d1",
+        "rad/s²",
+        "D1, robust-term gain (eq. 9; the paper's D)",
+        PAPER,
+        Access::F64(|s| Ok(&mut observer(s)?.d1)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.observer.d2",
+        "rad/s²",
+        "D2, robust-term gain (eq. 9; the paper's D)",
+        PAPER,
+        Access::F64(|s| Ok(&mut observer(s)?.d2)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.observer.f1",
+        "",
+        "diag(F1), adaptation gain of Ŵ1 (eq. 10)",
         "ours (not in the paper; docs/model.md §5)",
-        Access::F64(|s| Ok(&mut observer(s)?.f1)), |_| Range::positive()),
-    param!("controller.observer.f2", "", "diag(F2), adaptation gain of Ŵ2 (eq. 10)",
+        Access::F64(|s| Ok(&mut observer(s)?.f1)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.f2",
+        "",
+        "diag(F2), adaptation gain of Ŵ2 (eq. 10)",
         "ours (the textbook's 0.5 leaves cm-level sine errors)",
-        Access::F64(|s| Ok(&mut observer(s)?.f2)), |_| Range::positive()),
-    param!("controller.observer.kappa1", "", "κ1, e-modification leakage of Ŵ1 (eq. 10)", OURS,
-        Access::F64(|s| Ok(&mut observer(s)?.kappa1)), |_| Range::nonnegative()),
-    param!("controller.observer.kappa2", "", "κ2, e-modification leakage of Ŵ2 (eq. 10)", OURS,
-        Access::F64(|s| Ok(&mut observer(s)?.kappa2)), |_| Range::nonnegative()),
-    param!("controller.observer.g_min", "1/(kg·m²)", "floor kept under ĝ by projection", OURS,
-        Access::F64(|s| Ok(&mut observer(s)?.g_min)), |_| Range::positive()),
-    param!("controller.observer.robust_switch", "", "σ(ỹ) in the robust term (eq. 9)",
+        Access::F64(|s| Ok(&mut observer(s)?.f2)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.kappa1",
+        "",
+        "κ1, e-modification leakage of Ŵ1 (eq. 10)",
+        OURS,
+        Access::F64(|s| Ok(&mut observer(s)?.kappa1)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.observer.kappa2",
+        "",
+        "κ2, e-modification leakage of Ŵ2 (eq. 10)",
+        OURS,
+        Access::F64(|s| Ok(&mut observer(s)?.kappa2)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.observer.g_min",
+        "1/(kg·m²)",
+        "floor kept under ĝ by projection",
+        OURS,
+        Access::F64(|s| Ok(&mut observer(s)?.g_min)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.robust_switch",
+        "",
+        "σ(ỹ) in the robust term (eq. 9)",
         "paper: sign",
-        Access::Choice { names: SwitchKind::NAMES, get: get_robust, set: set_robust },
-        |_| Range::names(&["sign", "tanh"])),
-    param!("controller.observer.robust_eps", "rad", "ε of tanh(ỹ/ε) (robust_switch = tanh)", OURS,
-        Access::F64(|s| Ok(&mut observer(s)?.robust_eps)), |_| Range::positive()),
-    param!("controller.observer.regressor_filter", "", "adapt on the filtered regressor h̄",
+        Access::Choice {
+            names: SwitchKind::NAMES,
+            get: get_robust,
+            set: set_robust
+        },
+        |_| Range::names(&["sign", "tanh"])
+    ),
+    param!(
+        "controller.observer.robust_eps",
+        "rad",
+        "ε of tanh(ỹ/ε) (robust_switch = tanh)",
+        OURS,
+        Access::F64(|s| Ok(&mut observer(s)?.robust_eps)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.regressor_filter",
+        "",
+        "adapt on the filtered regressor h̄",
         "ours (eq. 7 uses h)",
-        Access::Bool(|s| Ok(&mut observer(s)?.regressor_filter)), |_| Range::any()),
-    param!("controller.observer.filter_a", "1/s", "a of h̄̇ = h − a h̄", "textbook",
-        Access::F64(|s| Ok(&mut observer(s)?.filter_a)), |_| Range::positive()),
-    param!("controller.observer.x_hat0.0", "rad", "x̂1(0)", OURS,
-        Access::F64(|s| Ok(&mut observer(s)?.x_hat0[0])), |_| Range::any()),
-    param!("controller.observer.x_hat0.1", "rad/s", "x̂2(0)", OURS,
-        Access::F64(|s| Ok(&mut observer(s)?.x_hat0[1])), |_| Range::any()),
-    param!("controller.observer.g_hat0", "1/(kg·m²)", "ĝ(0), set by a uniform Ŵ2(0)",
+        Access::Bool(|s| Ok(&mut observer(s)?.regressor_filter)),
+        |_| Range::any()
+    ),
+    param!(
+        "controller.observer.filter_a",
+        "1/s",
+        "a of h̄̇ = h − a h̄",
+        "textbook",
+        Access::F64(|s| Ok(&mut observer(s)?.filter_a)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.x_hat0.0",
+        "rad",
+        "x̂1(0)",
+        OURS,
+        Access::F64(|s| Ok(&mut observer(s)?.x_hat0[0])),
+        |_| Range::any()
+    ),
+    param!(
+        "controller.observer.x_hat0.1",
+        "rad/s",
+        "x̂2(0)",
+        OURS,
+        Access::F64(|s| Ok(&mut observer(s)?.x_hat0[1])),
+        |_| Range::any()
+    ),
+    param!(
+        "controller.observer.g_hat0",
+        "1/(kg·m²)",
+        "ĝ(0), set by a uniform Ŵ2(0)",
         "ours: 1/J of the textbook plant",
         Access::F64(|s| Ok(&mut observer(s)?.g_hat0)),
         |s| {
@@ -821,20 +1117,40 @@ pub static PARAMS: &[Param] = &[
                 _ => 0.0,
             };
             Range::at_least(g_min, format!(">= g_min = {g_min}"))
-        }),
-    param!("controller.observer.w1_0", "", "every component of Ŵ1(0)", "textbook (Ŵ1(0) = 0)",
-        Access::F64(|s| Ok(&mut observer(s)?.w1_0)), |_| Range::any()),
+        }
+    ),
+    param!(
+        "controller.observer.w1_0",
+        "",
+        "every component of Ŵ1(0)",
+        "textbook (Ŵ1(0) = 0)",
+        Access::F64(|s| Ok(&mut observer(s)?.w1_0)),
+        |_| Range::any()
+    ),
     // network (eqs. 5, 7)
-    param!("controller.rbf.nodes", "", "node count N", PAPER,
+    param!(
+        "controller.rbf.nodes",
+        "",
+        "node count N",
+        PAPER,
         Access::Usize(|s| Ok(&mut rbf(s)?.nodes)),
         |_| Range {
             one_of: Some(SUPPORTED_NODES.iter().map(|&n| n as f64).collect()),
             ..Range::new(format!("one of {SUPPORTED_NODES:?}"))
-        }),
-    param!("controller.rbf.centre_min", "", "first centre (both coordinates)",
+        }
+    ),
+    param!(
+        "controller.rbf.centre_min",
+        "",
+        "first centre (both coordinates)",
         "paper §3 (c = (1/3)[−3 … 3])",
-        Access::F64(|s| Ok(&mut rbf(s)?.centre_min)), |_| Range::any()),
-    param!("controller.rbf.centre_max", "", "last centre (both coordinates)",
+        Access::F64(|s| Ok(&mut rbf(s)?.centre_min)),
+        |_| Range::any()
+    ),
+    param!(
+        "controller.rbf.centre_max",
+        "",
+        "last centre (both coordinates)",
         "paper §3 (c = (1/3)[−3 … 3])",
         Access::F64(|s| Ok(&mut rbf(s)?.centre_max)),
         |s| {
@@ -843,77 +1159,239 @@ pub static PARAMS: &[Param] = &[
                 _ => 0.0,
             };
             Range::above(lo, format!("> centre_min = {lo}"))
-        }),
-    param!("controller.rbf.b", "", "width b of every Gaussian (eq. 5)", PAPER,
-        Access::F64(|s| Ok(&mut rbf(s)?.b)), |_| Range::positive()),
+        }
+    ),
+    param!(
+        "controller.rbf.b",
+        "",
+        "width b of every Gaussian (eq. 5)",
+        PAPER,
+        Access::F64(|s| Ok(&mut rbf(s)?.b)),
+        |_| Range::positive()
+    ),
     // sensor
-    param!("sensor.noise_std", "rad", "std of white noise on y", "paper: noise-free except Figure 7",
-        Access::F64(|s| Ok(&mut s.sensor.noise_std)), |_| Range::nonnegative()),
-    param!("sensor.velocity_noise_std", "rad/s", "std of white noise on the measured rate (SMC)", OURS,
-        Access::F64(|s| Ok(&mut s.sensor.velocity_noise_std)), |_| Range::nonnegative()),
-    param!("sensor.seed", "", "seed of the sensor's noise", OURS,
-        Access::U64(|s| Ok(&mut s.sensor.seed)), |_| Range::new("any whole number >= 0")),
-    param!("sensor.quantization", "rad", "quantisation step of y (0: off)", OURS,
-        Access::F64(|s| Ok(&mut s.sensor.quantization)), |_| Range::nonnegative()),
-    param!("sensor.delay_samples", "", "measurement delay in samples", OURS,
-        Access::Usize(|s| Ok(&mut s.sensor.delay_samples)), |_| Range::ints(0, 100_000)),
+    param!(
+        "sensor.noise_std",
+        "rad",
+        "std of white noise on y",
+        "paper: noise-free except Figure 7",
+        Access::F64(|s| Ok(&mut s.sensor.noise_std)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "sensor.velocity_noise_std",
+        "rad/s",
+        "std of white noise on the measured rate (SMC)",
+        OURS,
+        Access::F64(|s| Ok(&mut s.sensor.velocity_noise_std)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "sensor.seed",
+        "",
+        "seed of the sensor's noise",
+        OURS,
+        Access::U64(|s| Ok(&mut s.sensor.seed)),
+        |_| Range::new("any whole number >= 0")
+    ),
+    param!(
+        "sensor.quantization",
+        "rad",
+        "quantisation step of y (0: off)",
+        OURS,
+        Access::F64(|s| Ok(&mut s.sensor.quantization)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "sensor.delay_samples",
+        "",
+        "measurement delay in samples",
+        OURS,
+        Access::Usize(|s| Ok(&mut s.sensor.delay_samples)),
+        |_| Range::ints(0, 100_000)
+    ),
     // disturbance
-    param!("disturbance.kind", "", "shape of d(t) (eq. 3)", "paper: none",
-        Access::Choice { names: DisturbanceKind::NAMES,
-            get: |s| Ok(disturbance_kind(&s.disturbance).name()), set: set_disturbance_kind },
-        |_| Range::names(DisturbanceKind::NAMES)),
-    param!("disturbance.value", "rad/s²", "level, amplitude or (white_noise) std of d", OURS,
+    param!(
+        "disturbance.kind",
+        "",
+        "shape of d(t) (eq. 3)",
+        "paper: none",
+        Access::Choice {
+            names: DisturbanceKind::NAMES,
+            get: |s| Ok(disturbance_kind(&s.disturbance).name()),
+            set: set_disturbance_kind
+        },
+        |_| Range::names(DisturbanceKind::NAMES)
+    ),
+    param!(
+        "disturbance.value",
+        "rad/s²",
+        "level, amplitude or (white_noise) std of d",
+        OURS,
         Access::F64(dist_value),
-        |s| if matches!(s.disturbance, Shape::WhiteNoise { .. }) { Range::nonnegative() } else { Range::any() }),
-    param!("disturbance.t0", "s", "time of the disturbance step", OURS,
-        Access::F64(dist_t0), |_| Range::nonnegative()),
-    param!("disturbance.omega", "rad/s", "ω of a sine disturbance", OURS,
-        Access::F64(dist_omega), |_| Range::nonnegative()),
-    param!("disturbance.seed", "", "seed of white-noise disturbance", OURS,
-        Access::U64(dist_seed), |_| Range::new("any whole number >= 0")),
+        |s| if matches!(s.disturbance, Shape::WhiteNoise { .. }) {
+            Range::nonnegative()
+        } else {
+            Range::any()
+        }
+    ),
+    param!(
+        "disturbance.t0",
+        "s",
+        "time of the disturbance step",
+        OURS,
+        Access::F64(dist_t0),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "disturbance.omega",
+        "rad/s",
+        "ω of a sine disturbance",
+        OURS,
+        Access::F64(dist_omega),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "disturbance.seed",
+        "",
+        "seed of white-noise disturbance",
+        OURS,
+        Access::U64(dist_seed),
+        |_| Range::new("any whole number >= 0")
+    ),
     // actuator
-    param!("actuator.u_max", "N·m", "physical torque limit (inf: none)", "none (the paper gives none)",
+    param!(
+        "actuator.u_max",
+        "N·m",
+        "physical torque limit (inf: none)",
+        "none (the paper gives none)",
         Access::Limit(|s| Ok(&mut s.actuator_u_max)),
-        |_| Range { inf_ok: true, ..Range::above(0.0, "> 0 (inf: no limit)") }),
+        |_| Range {
+            inf_ok: true,
+            ..Range::above(0.0, "> 0 (inf: no limit)")
+        }
+    ),
     // simulation
-    param!("simulation.mode", "", "continuous (one ODE) or sampled (firmware update)", OURS,
-        Access::Choice { names: ModeKind::NAMES,
+    param!(
+        "simulation.mode",
+        "",
+        "continuous (one ODE) or sampled (firmware update)",
+        OURS,
+        Access::Choice {
+            names: ModeKind::NAMES,
             get: |s| Ok(mode_kind(s.simulation.mode).name()),
-            set: |s, n| { s.simulation.mode = mode_of(ModeKind::from_name(n).ok_or("mode")?); Ok(()) } },
-        |_| Range::names(ModeKind::NAMES)),
-    param!("simulation.dt", "s", "integration step (continuous) or controller period (sampled)", OURS,
+            set: |s, n| {
+                s.simulation.mode = mode_of(ModeKind::from_name(n).ok_or("mode")?);
+                Ok(())
+            }
+        },
+        |_| Range::names(ModeKind::NAMES)
+    ),
+    param!(
+        "simulation.dt",
+        "s",
+        "integration step (continuous) or controller period (sampled)",
+        OURS,
         Access::F64(|s| Ok(&mut s.simulation.dt)),
-        |s| Range::between((0.0, true), (s.duration, true), format!("in (0, duration = {}) s", s.duration)),
-        steps_rule),
-    param!("simulation.plant_substeps", "", "plant RK4 steps per controller period (sampled)", OURS,
-        Access::Usize(|s| Ok(&mut s.simulation.plant_substeps)), |_| Range::ints(1, 10_000)),
-    param!("simulation.discretization", "", "controller update in sampled mode",
+        |s| Range::between(
+            (0.0, true),
+            (s.duration, true),
+            format!("in (0, duration = {}) s", s.duration)
+        ),
+        steps_rule
+    ),
+    param!(
+        "simulation.plant_substeps",
+        "",
+        "plant RK4 steps per controller period (sampled)",
+        OURS,
+        Access::Usize(|s| Ok(&mut s.simulation.plant_substeps)),
+        |_| Range::ints(1, 10_000)
+    ),
+    param!(
+        "simulation.discretization",
+        "",
+        "controller update in sampled mode",
         "ours (Euler: docs/model.md §4)",
-        Access::Choice { names: DiscretizationKind::NAMES,
+        Access::Choice {
+            names: DiscretizationKind::NAMES,
             get: |s| Ok(discretization_kind(s.simulation.discretization).name()),
-            set: |s, n| { s.simulation.discretization = discretization_of(DiscretizationKind::from_name(n).ok_or("discretization")?); Ok(()) } },
-        |_| Range::names(DiscretizationKind::NAMES)),
-    param!("simulation.output_every", "", "keep every n-th step in the trace", OURS,
+            set: |s, n| {
+                s.simulation.discretization =
+                    discretization_of(DiscretizationKind::from_name(n).ok_or("discretization")?);
+                Ok(())
+            }
+        },
+        |_| Range::names(DiscretizationKind::NAMES)
+    ),
+    param!(
+        "simulation.output_every",
+        "",
+        "keep every n-th step in the trace",
+        OURS,
         Access::Usize(|s| Ok(&mut s.simulation.output_every)),
-        |_| Range::at_least(1.0, ">= 1 (keep every n-th step)")),
-    param!("simulation.metrics_tail", "s", "tail window of rmse_tail", "ours: min(2 s, duration/5)",
+        |_| Range::at_least(1.0, ">= 1 (keep every n-th step)")
+    ),
+    param!(
+        "simulation.metrics_tail",
+        "s",
+        "tail window of rmse_tail",
+        "ours: min(2 s, duration/5)",
         Access::F64(|s| Ok(&mut s.simulation.metrics_tail)),
-        |s| Range::between((0.0, true), (s.duration, false), format!("in (0, duration = {}] s", s.duration))),
-    param!("simulation.rtol", "", "adaptive solver: relative tolerance", OURS,
+        |s| Range::between(
+            (0.0, true),
+            (s.duration, false),
+            format!("in (0, duration = {}] s", s.duration)
+        )
+    ),
+    param!(
+        "simulation.rtol",
+        "",
+        "adaptive solver: relative tolerance",
+        OURS,
         Access::F64(|s| Ok(&mut s.simulation.rtol)),
-        |_| Range::between((0.0, true), (1.0, true), "in (0, 1)")),
-    param!("simulation.atol", "", "adaptive solver: absolute tolerance", OURS,
-        Access::F64(|s| Ok(&mut s.simulation.atol)), |_| Range::positive()),
-    param!("simulation.smooth_eps", "rad", "adaptive solver: ε of tanh(ỹ/ε) for sign(ỹ)", OURS,
-        Access::F64(|s| Ok(&mut s.simulation.smooth_eps)), |_| Range::positive()),
-    param!("simulation.state_bound", "", "|q| or |q̇| above this fails the run", OURS,
-        Access::F64(|s| Ok(&mut s.simulation.state_bound)), |_| Range::positive()),
-    param!("simulation.solver", "", "rk4 (fixed step) or adaptive (DOP853 oracle)", OURS,
-        Access::Choice { names: SolverKind::NAMES,
+        |_| Range::between((0.0, true), (1.0, true), "in (0, 1)")
+    ),
+    param!(
+        "simulation.atol",
+        "",
+        "adaptive solver: absolute tolerance",
+        OURS,
+        Access::F64(|s| Ok(&mut s.simulation.atol)),
+        |_| Range::positive()
+    ),
+    param!(
+        "simulation.smooth_eps",
+        "rad",
+        "adaptive solver: ε of tanh(ỹ/ε) for sign(ỹ)",
+        OURS,
+        Access::F64(|s| Ok(&mut s.simulation.smooth_eps)),
+        |_| Range::positive()
+    ),
+    param!(
+        "simulation.state_bound",
+        "",
+        "|q| or |q̇| above this fails the run",
+        OURS,
+        Access::F64(|s| Ok(&mut s.simulation.state_bound)),
+        |_| Range::positive()
+    ),
+    param!(
+        "simulation.solver",
+        "",
+        "rk4 (fixed step) or adaptive (DOP853 oracle)",
+        OURS,
+        Access::Choice {
+            names: SolverKind::NAMES,
             get: |s| Ok(s.simulation.solver.name()),
-            set: |s, n| { s.simulation.solver = SolverKind::from_name(n).ok_or("solver")?; Ok(()) } },
+            set: |s, n| {
+                s.simulation.solver = SolverKind::from_name(n).ok_or("solver")?;
+                Ok(())
+            }
+        },
         |_| Range::names(SolverKind::NAMES),
-        adaptive_rule),
+        adaptive_rule
+    ),
 ];
 
 /// The parameter at `path`.
@@ -992,7 +1470,7 @@ pub fn list(sc: &Scenario) -> Vec<ParamInfo> {
         .iter()
         .filter_map(|p| {
             let value = p.get(sc).ok()?;
-            let default = if p.path == "reference.kind" {
+            let default = if p.path == "reference.kind" || p.path == "duration" {
                 None
             } else if SELECTORS.contains(&p.path) {
                 p.get(&defaults_like(sc, p.path)).ok()

@@ -7,8 +7,8 @@ use std::path::Path;
 use crate::error::{Error, ScenarioError};
 use crate::params::{find, unknown_path, Value};
 use crate::schema::{self, Locations};
-pub use crate::spec::Scenario;
 use crate::spec::PathError;
+pub use crate::spec::Scenario;
 
 fn located(e: PathError, file: &str, loc: &Locations) -> ScenarioError {
     ScenarioError {
@@ -60,8 +60,7 @@ impl Scenario {
     /// The value at `path`.
     pub fn get(&self, path: &str) -> Result<Value, ScenarioError> {
         let p = find(path).ok_or_else(|| ScenarioError::at_path(path, unknown_path(path)))?;
-        p.get(self)
-            .map_err(|why| ScenarioError::at_path(path, why))
+        p.get(self).map_err(|why| ScenarioError::at_path(path, why))
     }
 
     /// Sets `path` to `value` with the same checks (and messages) as a scenario file. On an
@@ -72,8 +71,7 @@ impl Scenario {
         let mut next = self.clone();
         p.write(&mut next, &value)
             .map_err(|why| ScenarioError::at_path(path, why))?;
-        crate::validate::validate(&next)
-            .map_err(|e| ScenarioError::at_path(&e.path, e.message))?;
+        crate::validate::validate(&next).map_err(|e| ScenarioError::at_path(&e.path, e.message))?;
         *self = next;
         Ok(())
     }

@@ -360,7 +360,12 @@ pub fn reference_kind(r: &Reference<f64>) -> ReferenceKind {
 }
 
 /// The reaching law of `kind`, keeping `eta` and (where it has one) `mu`.
-pub fn reaching_of(kind: ReachingKind, eta: f64, mu: Option<f64>, p: Option<f64>) -> ReachingLaw<f64> {
+pub fn reaching_of(
+    kind: ReachingKind,
+    eta: f64,
+    mu: Option<f64>,
+    p: Option<f64>,
+) -> ReachingLaw<f64> {
     let mu = mu.unwrap_or(defaults::MU);
     match kind {
         ReachingKind::Constant => ReachingLaw::Constant { eta },

@@ -40,7 +40,12 @@ fn minimal_scenario_takes_the_paper_defaults() {
     let sc = Scenario::from_toml(MINIMAL, "min.toml").unwrap();
     let get = |p: &str| sc.get(p).unwrap().as_f64().unwrap();
     assert_eq!(
-        [get("controller.lambda"), get("controller.eta"), get("controller.mu"), get("controller.width")],
+        [
+            get("controller.lambda"),
+            get("controller.eta"),
+            get("controller.mu"),
+            get("controller.width")
+        ],
         [28.0, 0.1, 5.0, 0.1]
     );
     assert_eq!(

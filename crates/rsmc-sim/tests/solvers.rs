@@ -99,12 +99,8 @@ fn sampled_data_at_1khz_stays_close_to_continuous() {
 #[test]
 fn held_sample_rk4_lags_where_euler_does_not() {
     let cont = run(&paper_step(3.0)).output.metrics;
-    let euler = run(&sampled(3.0, 1e-3, "euler"))
-        .output
-        .metrics;
-    let rk4 = run(&sampled(3.0, 1e-3, "rk4"))
-        .output
-        .metrics;
+    let euler = run(&sampled(3.0, 1e-3, "euler")).output.metrics;
+    let rk4 = run(&sampled(3.0, 1e-3, "rk4")).output.metrics;
     let (c, e, r) = (
         cont.rise_time_s.unwrap(),
         euler.rise_time_s.unwrap(),

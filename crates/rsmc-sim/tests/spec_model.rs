@@ -89,7 +89,9 @@ fn a_path_set_gives_the_files_message_and_leaves_the_scenario_unchanged() {
         "controller.observer.robust_switch: = \"saturation\": must be \"sign\" or \"tanh\""
     );
     assert_eq!(
-        sc.set("controller.rbf.nodes", 4usize).unwrap_err().to_string(),
+        sc.set("controller.rbf.nodes", 4usize)
+            .unwrap_err()
+            .to_string(),
         "controller.rbf.nodes: = 4: must be one of [3, 5, 7, 9, 11, 13, 15, 21]"
     );
     assert_eq!(sc, before);
@@ -98,10 +100,17 @@ fn a_path_set_gives_the_files_message_and_leaves_the_scenario_unchanged() {
     sc.set("controller.observer.k1", 300.0).unwrap();
     sc.set_text("plant.m", "2").unwrap();
     sc.set_text("actuator.u_max", "inf").unwrap();
-    sc.set_text("controller.switching", "\"saturation\"").unwrap();
-    assert_eq!(sc.get("controller.observer.k1").unwrap(), Value::Float(300.0));
+    sc.set_text("controller.switching", "\"saturation\"")
+        .unwrap();
+    assert_eq!(
+        sc.get("controller.observer.k1").unwrap(),
+        Value::Float(300.0)
+    );
     assert_eq!(sc.get("plant.m").unwrap(), Value::Float(2.0));
-    assert_eq!(sc.get("actuator.u_max").unwrap(), Value::Float(f64::INFINITY));
+    assert_eq!(
+        sc.get("actuator.u_max").unwrap(),
+        Value::Float(f64::INFINITY)
+    );
     assert_eq!(sc.get("controller.width").unwrap(), Value::Float(0.1));
     // switching the controller kind brings that kind's defaults
     sc.set("controller.kind", "smc").unwrap();
@@ -163,12 +172,10 @@ fn another_value(sc: &Scenario, path: &str) -> Option<Value> {
             .into_iter()
             .map(Value::Float)
             .collect(),
-        (ParamType::Integer, Value::Int(n)) => {
-            [n + 1, n + 2, n.saturating_sub(1), 3, 9, 100]
-                .into_iter()
-                .map(Value::Int)
-                .collect()
-        }
+        (ParamType::Integer, Value::Int(n)) => [n + 1, n + 2, n.saturating_sub(1), 3, 9, 100]
+            .into_iter()
+            .map(Value::Int)
+            .collect(),
         (ParamType::Bool, Value::Bool(b)) => vec![Value::Bool(!b)],
         (ParamType::Choice, _) => p.range(sc).names.iter().map(|&n| Value::from(n)).collect(),
         _ => vec![],
@@ -265,7 +272,14 @@ fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
 fn the_runtime_knows_no_file_and_no_modules_import_each_other() {
     let g = module_graph();
     let scenario_model = ["schema", "scenario", "spec", "params", "validate", "kinds"];
-    for runtime in ["engine", "adaptive", "sensor", "disturbance", "trace", "metrics"] {
+    for runtime in [
+        "engine",
+        "adaptive",
+        "sensor",
+        "disturbance",
+        "trace",
+        "metrics",
+    ] {
         let deps = &g[runtime];
         for m in scenario_model {
             assert!(!deps.contains(m), "{runtime} imports {m}");
