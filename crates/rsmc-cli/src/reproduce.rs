@@ -189,12 +189,12 @@ fn paper_figures(study: &Study, out: &Path) -> Result<Vec<Figure>, Error> {
         top.push(series(&a.output.trace, label, |r| r.q, 0, Style::Solid, wa));
         vec![
             Panel {
-                title: "Step".into(),
+                title: format!("Step {}", reference_text(&a.scenario.reference)),
                 y_label: "q (rad)".into(),
                 series: top,
             },
             Panel {
-                title: "Sine".into(),
+                title: format!("Sine {}", reference_text(&b.scenario.reference)),
                 y_label: "q (rad)".into(),
                 series: vec![
                     series(&b.output.trace, "q_d", |r| r.q_d, REF, Style::Dashed, wb),
@@ -290,5 +290,18 @@ fn robust_eps(r: &RunResult) -> String {
     match &r.scenario.controller {
         rsmc_sim::spec::ControllerSpec::RsmcNq(c) => exact(c.observer.robust_eps),
         _ => "—".into(),
+    }
+}
+
+/// `q_d = 0.1 rad` or `q_d = 1 sin(1 t) rad`, from a reference.
+fn reference_text(r: &rsmc_core::Reference<f64>) -> String {
+    use rsmc_core::Reference::*;
+    match *r {
+        Step { amplitude, .. } | QuinticStep { amplitude, .. } => {
+            format!("q_d = {} rad", exact(amplitude))
+        }
+        Sine {
+            amplitude, omega, ..
+        } => format!("q_d = {} sin({} t) rad", exact(amplitude), exact(omega)),
     }
 }

@@ -17,6 +17,19 @@
 //!   [`run`] runs a spec;
 //! * studies and their reports: [`paper`] (the reproduction as data), [`report`] (tables and
 //!   CSV); [`output`] writes results safely.
+//!
+//! ```
+//! use rsmc_sim::{paper::Experiment, run, Value};
+//! let mut sc = Experiment::Step.scenario()?; // scenarios/paper-step.toml, compiled in
+//! sc.set("simulation.metrics_tail", 0.5)?;
+//! sc.set("duration", 1.0)?;
+//! sc.set("plant.m", 2.0)?; // checked like the file; a rejected set changes nothing
+//! assert!(sc.set("controller.observer.k1", -1.0).is_err());
+//! assert_eq!(sc.get("controller.observer.k1")?, Value::Float(400.0));
+//! let r = run(&sc);
+//! assert!(r.completed() && r.output.metrics.rise_time_s.is_some());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![warn(missing_docs)]
 
 pub mod adaptive;
