@@ -187,7 +187,7 @@ impl<P: Plant<f64>> LoopInputs<f64, P::State> for StepInputs<'_, P> {
     }
 }
 
-fn check<P: Plant<f64>, S: OdeState<f64>>(
+pub(crate) fn check<P: Plant<f64>, S: OdeState<f64>>(
     plant: &P,
     xp: &P::State,
     xc: &S,
@@ -224,7 +224,7 @@ fn quick_ok<P: Plant<f64>>(plant: &P, xp: &P::State, bound: f64) -> bool {
     j[0].abs() <= bound && j[1].abs() <= bound
 }
 
-const FULL_CHECK_EVERY: u64 = 64;
+pub(crate) const FULL_CHECK_EVERY: u64 = 64;
 
 /// Simulates the closed loop from plant state `x0` and the controller's initial state.
 pub fn simulate<P: Plant<f64>, C: Controller<f64>>(

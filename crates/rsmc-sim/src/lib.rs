@@ -33,6 +33,7 @@
 #![warn(missing_docs)]
 
 pub mod adaptive;
+pub mod batch;
 pub mod disturbance;
 pub mod engine;
 pub mod error;
@@ -51,6 +52,7 @@ pub mod setup;
 pub mod spec;
 pub mod trace;
 pub mod validate;
+pub mod vmath;
 
 pub use error::{Error, ScenarioError};
 pub use metrics::Metrics;

@@ -195,6 +195,18 @@ pub fn run(sc: &Scenario) -> RunResult {
         }
     };
     let controller = sc.controller.display_name().to_string();
+    outcome_notes(&output, &mut notes);
+    RunResult {
+        scenario: sc.clone(),
+        controller,
+        output,
+        notes,
+    }
+}
+
+/// The notes every run carries about its counters and status (floor, limit, non-finite law
+/// values, failure or interruption).
+pub fn outcome_notes(output: &RunOutput, notes: &mut Vec<String>) {
     let c = &output.counters;
     let share = |n: u64| 100.0 * n as f64 / c.steps.max(1) as f64;
     if c.g_floor_steps > 0 {
@@ -225,15 +237,9 @@ pub fn run(sc: &Scenario) -> RunResult {
         Status::Interrupted { t } => notes.push(format!("interrupted at t = {t:.6} s")),
         Status::Completed => {}
     }
-    RunResult {
-        scenario: sc.clone(),
-        controller,
-        output,
-        notes,
-    }
 }
 
-fn failed_output(reason: String) -> RunOutput {
+pub(crate) fn failed_output(reason: String) -> RunOutput {
     RunOutput {
         trace: Default::default(),
         metrics: Default::default(),

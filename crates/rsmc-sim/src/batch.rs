@@ -1,0 +1,914 @@
+//! The batched engine: [`LANES`] independent RSMC-NQ closed loops advanced together, one
+//! trajectory per SIMD lane (structure of arrays), for Monte Carlo, sweeps and tuning.
+//!
+//! * **The same arithmetic as the scalar engine**, operation for operation — RK4 with the law
+//!   at the sample and u, σ(ỹ) held (docs/model.md §4), the grid-RBF factorisation, the
+//!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin and tanh come
+//!   from [`crate::vmath`] instead of libm. Tests hold every metric to 1e-9 relative of the
+//!   scalar engine ([`crate::engine`], the reference) on the paper's scenarios and on random
+//!   samples.
+//! * **Deterministic**: a lane's result depends on its scenario alone — not on the batch it is
+//!   in, its position, the instruction set or the thread — because every lane runs the same
+//!   IEEE operations (no fused multiply-add, no reductions across lanes). A short batch is
+//!   padded with copies of its last scenario.
+//! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
+//!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
+//! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
+//!   delay, the reference, the disturbance, the metrics) runs per lane with the scalar engine's
+//!   own types, so it is the same code. Scenarios the kernel does not support ([`supports`]) run
+//!   on the scalar engine.
+//!
+//! The kernel records metrics, counters and the status, not traces.
+
+use rsmc_core::controller::Measurement;
+use rsmc_core::observer::ObserverState;
+use rsmc_core::{Rbf, ReachingLaw, Reference, Switching};
+
+use crate::disturbance::Disturbance;
+use crate::engine::{Counters, Mode, RunOutput, Status};
+use crate::kinds::{SolverKind, SwitchKind};
+use crate::metrics::{MetricsAccumulator, StepSpec};
+use crate::nodes::{self, WithNodes};
+use crate::run::outcome_notes;
+use crate::sensor::Sensor;
+use crate::spec::{ControllerSpec, RsmcSpec, Scenario};
+use crate::{vmath, RunResult};
+
+/// Trajectories per batch: eight f64 lanes fill one AVX-512 register.
+pub const LANES: usize = 8;
+
+type V = [f64; LANES];
+
+/// The instruction set the step runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// AVX-512 F + DQ.
+    Avx512,
+    /// AVX2.
+    Avx2,
+    /// Whatever the target's baseline is (SSE2 on x86-64).
+    Portable,
+}
+
+impl Isa {
+    /// The best the running CPU supports.
+    pub fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+            {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Portable
+    }
+
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Portable => "portable",
+        }
+    }
+}
+
+/// Why the batched kernel cannot run `sc` (then the scalar engine does).
+pub fn supports(sc: &Scenario) -> Result<(), String> {
+    let ControllerSpec::RsmcNq(c) = &sc.controller else {
+        return Err("the batched kernel runs rsmc_nq only".into());
+    };
+    if sc.simulation.mode != Mode::Continuous || sc.simulation.solver != SolverKind::Rk4 {
+        return Err("the batched kernel runs the continuous mode with rk4 only".into());
+    }
+    if c.observer.regressor_filter {
+        return Err("the batched kernel runs without the regressor filter".into());
+    }
+    if matches!(c.reaching, ReachingLaw::Power { .. }) {
+        return Err("the batched kernel has no power reaching law".into());
+    }
+    if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
+        return Err(format!("{} nodes are not supported", c.rbf.nodes));
+    }
+    Ok(())
+}
+
+/// What the vector code must share across the lanes of a batch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Shape {
+    nodes: usize,
+    exponential: bool,
+    switching: SwitchKind,
+    robust: SwitchKind,
+}
+
+fn shape_of(c: &RsmcSpec) -> Shape {
+    Shape {
+        nodes: c.rbf.nodes,
+        exponential: matches!(c.reaching, ReachingLaw::Exponential { .. }),
+        switching: crate::spec::switching_kind(&c.switching),
+        robust: c.observer.robust_switch,
+    }
+}
+
+fn rsmc_of(sc: &Scenario) -> &RsmcSpec {
+    match &sc.controller {
+        ControllerSpec::RsmcNq(c) => c,
+        _ => unreachable!("checked by supports()"),
+    }
+}
+
+/// Runs `scenarios` on the batched kernel, [`LANES`] at a time on the given instruction set,
+/// in order; a scenario it does not support runs on the scalar engine. Results carry metrics,
+/// counters, status and notes, and an empty trace.
+pub fn run_many(scenarios: &[Scenario], isa: Isa) -> Vec<RunResult> {
+    let mut out = Vec::with_capacity(scenarios.len());
+    let mut i = 0;
+    while i < scenarios.len() {
+        let sc = &scenarios[i];
+        if supports(sc).is_err() {
+            let mut r = crate::run_guarded(sc);
+            r.output.trace = Default::default();
+            out.push(r);
+            i += 1;
+            continue;
+        }
+        // the longest run of supported scenarios of one shape, at most LANES
+        let shape = shape_of(rsmc_of(sc));
+        let mut end = i + 1;
+        while end < scenarios.len()
+            && end - i < LANES
+            && supports(&scenarios[end]).is_ok()
+            && shape_of(rsmc_of(&scenarios[end])) == shape
+        {
+            end += 1;
+        }
+        out.extend(run_batch(&scenarios[i..end], isa));
+        i = end;
+    }
+    out
+}
+
+/// Runs up to [`LANES`] supported scenarios of one shape together.
+fn run_batch(batch: &[Scenario], isa: Isa) -> Vec<RunResult> {
+    let shape = shape_of(rsmc_of(&batch[0]));
+    let job = Job { batch, isa, shape };
+    let outputs = nodes::dispatch(shape.nodes, false, job).unwrap_or_default();
+    batch
+        .iter()
+        .zip(outputs)
+        .map(|(sc, output)| {
+            let mut notes = Vec::new();
+            if shape.robust == SwitchKind::Tanh {
+                notes.push(format!(
+                    "robust term: sign(ỹ) smoothed to tanh(ỹ/{:e}) in observer and control law",
+                    rsmc_of(sc).observer.robust_eps
+                ));
+            }
+            outcome_notes(&output, &mut notes);
+            RunResult {
+                scenario: sc.clone(),
+                controller: sc.controller.display_name().to_string(),
+                output,
+                notes,
+            }
+        })
+        .collect()
+}
+
+struct Job<'a> {
+    batch: &'a [Scenario],
+    isa: Isa,
+    shape: Shape,
+}
+
+impl WithNodes for Job<'_> {
+    type Output = Vec<RunOutput>;
+    fn call<const N: usize, const M: usize>(self) -> Vec<RunOutput> {
+        let mut k = Kernel::<N>::new(self.batch, self.shape);
+        k.run(self.isa);
+        k.outputs(self.batch.len())
+    }
+}
+
+/// Per-lane parameters, state and bookkeeping of one batch.
+struct Kernel<const N: usize> {
+    // plant
+    j: V,
+    mgl: V,
+    x0: [V; 2],
+    q: V,
+    qd: V,
+    // controller
+    lambda: V,
+    eta: V,
+    mu: V,
+    width: V,
+    u_max: V,
+    act_max: V,
+    k1: V,
+    k2: V,
+    dsum: V,
+    f1: V,
+    f2: V,
+    kappa1: V,
+    kappa2: V,
+    g_min: V,
+    robust_eps: V,
+    // the grid RBF: k = 1/(2b²), first centre, spacing, γ_j = exp(−2k c_j²)
+    rk: V,
+    c0: V,
+    delta: V,
+    gamma: [V; N],
+    rbf: Vec<Rbf<f64, N>>,
+    xh1: V,
+    xh2: V,
+    w1: [V; N],
+    w2: [V; N],
+    shape: Shape,
+    // per lane, the scalar engine's own types
+    sensors: Vec<Sensor>,
+    disturbances: Vec<Disturbance>,
+    references: Vec<Reference<f64>>,
+    accs: Vec<MetricsAccumulator>,
+    counters: Vec<Counters>,
+    status: Vec<Status>,
+    // shared run settings (equal across a batch: checked in new)
+    dts: V,
+    steps: Vec<u64>,
+    bounds: V,
+}
+
+/// Everything of the law at the sample that the stages hold.
+struct Held {
+    u: V,
+    sigma_y: V,
+}
+
+#[inline(always)]
+fn splat(x: f64) -> V {
+    [x; LANES]
+}
+
+/// Pairwise sum over `N` lane vectors, in the order of `rsmc_core::rbf::tree_sum`.
+#[inline(always)]
+fn tree_sum<const N: usize>(mut v: [V; N]) -> V {
+    if N == 0 {
+        return splat(0.0);
+    }
+    let mut len = N;
+    while len > 1 {
+        let half = len / 2;
+        for i in 0..half {
+            for l in 0..LANES {
+                v[i][l] = v[2 * i][l] + v[2 * i + 1][l];
+            }
+        }
+        if len % 2 == 1 {
+            v[half] = v[len - 1];
+        }
+        len = half + len % 2;
+    }
+    v[0]
+}
+
+#[inline(always)]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+#[inline(always)]
+fn switch(kind: SwitchKind, s: f64, width: f64) -> f64 {
+    match kind {
+        SwitchKind::Sign => sign(s),
+        SwitchKind::Tanh => vmath::tanh(s / width),
+        SwitchKind::Saturation => {
+            let r = s / width;
+            r.max(-1.0).min(1.0)
+        }
+    }
+}
+
+/// `rsmc_core::real::finite_or_zero`.
+#[inline(always)]
+fn finite_or_zero(x: f64) -> f64 {
+    if x.is_nan() {
+        0.0
+    } else if x.is_infinite() {
+        if x > 0.0 {
+            f64::MAX
+        } else {
+            f64::MIN
+        }
+    } else {
+        x
+    }
+}
+
+impl<const N: usize> Kernel<N> {
+    fn new(batch: &[Scenario], shape: Shape) -> Self {
+        // pad to LANES with copies of the last scenario
+        let lane = |l: usize| &batch[l.min(batch.len() - 1)];
+        let v = |f: &dyn Fn(&Scenario) -> f64| -> V { std::array::from_fn(|l| f(lane(l))) };
+        let c = |l: usize| rsmc_of(lane(l));
+        let rbf: Vec<Rbf<f64, N>> = (0..LANES)
+            .map(|l| {
+                let b = &c(l).rbf;
+                Rbf::<f64, N>::grid(b.centre_min, b.centre_max, b.b)
+            })
+            .collect();
+        let rk = std::array::from_fn(|l| {
+            let b = c(l).rbf.b;
+            1.0 / (2.0 * b * b)
+        });
+        let delta: V = std::array::from_fn(|l| {
+            let b = &c(l).rbf;
+            (b.centre_max - b.centre_min) / (N as f64 - 1.0)
+        });
+        let gamma: [V; N] = std::array::from_fn(|jn| {
+            std::array::from_fn(|l| {
+                let cj = rbf[l].centres[jn][0];
+                (-2.0 * rk[l] * cj * cj).exp()
+            })
+        });
+        let initial: Vec<ObserverState<f64, N, 0>> = (0..LANES)
+            .map(|l| {
+                let o = &c(l).observer;
+                let mut s = ObserverState::<f64, N, 0>::with_g0(&rbf[l], o.x_hat0, o.g_hat0);
+                s.w1 = [o.w1_0; N];
+                s
+            })
+            .collect();
+        let eta_mu = |l: usize| match c(l).reaching {
+            ReachingLaw::Constant { eta } => (eta, 0.0),
+            ReachingLaw::Exponential { eta, mu } | ReachingLaw::Power { eta, mu, .. } => (eta, mu),
+        };
+        let width = |l: usize| match c(l).switching {
+            Switching::Sign => 1.0,
+            Switching::Tanh { width } | Switching::Saturation { width } => width,
+        };
+        let x0: [V; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
+        Kernel {
+            j: v(&|s| s.plant.model.j),
+            mgl: std::array::from_fn(|l| {
+                let p = &lane(l).plant.model;
+                p.m * p.gravity * p.l
+            }),
+            x0,
+            q: x0[0],
+            qd: x0[1],
+            lambda: std::array::from_fn(|l| c(l).lambda),
+            eta: std::array::from_fn(|l| eta_mu(l).0),
+            mu: std::array::from_fn(|l| eta_mu(l).1),
+            width: std::array::from_fn(width),
+            u_max: std::array::from_fn(|l| c(l).u_max.unwrap_or(f64::INFINITY)),
+            act_max: v(&|s| s.actuator_u_max.unwrap_or(f64::INFINITY)),
+            k1: std::array::from_fn(|l| c(l).observer.k1),
+            k2: std::array::from_fn(|l| c(l).observer.k2),
+            dsum: std::array::from_fn(|l| c(l).observer.d1 + c(l).observer.d2),
+            f1: std::array::from_fn(|l| c(l).observer.f1),
+            f2: std::array::from_fn(|l| c(l).observer.f2),
+            kappa1: std::array::from_fn(|l| c(l).observer.kappa1),
+            kappa2: std::array::from_fn(|l| c(l).observer.kappa2),
+            g_min: std::array::from_fn(|l| c(l).observer.g_min),
+            robust_eps: std::array::from_fn(|l| c(l).observer.robust_eps),
+            rk,
+            c0: std::array::from_fn(|l| c(l).rbf.centre_min),
+            delta,
+            gamma,
+            xh1: std::array::from_fn(|l| initial[l].x_hat[0]),
+            xh2: std::array::from_fn(|l| initial[l].x_hat[1]),
+            w1: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w1[jn])),
+            w2: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w2[jn])),
+            rbf,
+            shape,
+            sensors: (0..LANES).map(|l| Sensor::new(&lane(l).sensor)).collect(),
+            disturbances: (0..LANES)
+                .map(|l| Disturbance::new(lane(l).disturbance))
+                .collect(),
+            references: (0..LANES).map(|l| lane(l).reference).collect(),
+            accs: (0..LANES)
+                .map(|l| {
+                    let s = lane(l);
+                    MetricsAccumulator::new(
+                        s.duration,
+                        s.simulation.metrics_tail,
+                        StepSpec::of(&s.reference),
+                    )
+                })
+                .collect(),
+            counters: vec![Counters::default(); LANES],
+            status: vec![Status::Completed; LANES],
+            dts: v(&|s| s.simulation.dt),
+            steps: (0..LANES)
+                .map(|l| {
+                    let s = lane(l);
+                    (s.duration / s.simulation.dt).round().max(1.0) as u64
+                })
+                .collect(),
+            bounds: v(&|s| s.simulation.state_bound),
+        }
+    }
+
+    /// h(x̂) for every lane: the grid factorisation of `rsmc_core::rbf::Rbf::h`, with its
+    /// fallback to the direct formula where the factors could overflow.
+    #[inline(always)]
+    fn h(&self, x1: &V, x2: &V) -> [V; N] {
+        let mut out = [splat(0.0); N];
+        let mut direct = false;
+        let mut a = splat(0.0);
+        let mut rho = splat(0.0);
+        for l in 0..LANES {
+            let k = self.rk[l];
+            let s = x1[l] + x2[l];
+            let two_k = k + k;
+            let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + two_k * self.c0[l] * s;
+            let rho_arg = two_k * self.delta[l] * s;
+            let ok = a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0;
+            direct |= !ok;
+            a[l] = vmath::exp(if ok { a_arg } else { 0.0 });
+            rho[l] = vmath::exp(if ok { rho_arg } else { 0.0 });
+        }
+        let mut pw = [splat(1.0); N];
+        if N > 1 {
+            pw[1] = rho;
+        }
+        for jn in 2..N {
+            for l in 0..LANES {
+                pw[jn][l] = pw[jn / 2][l] * pw[jn - jn / 2][l];
+            }
+        }
+        for jn in 0..N {
+            for l in 0..LANES {
+                out[jn][l] = (a[l] * self.gamma[jn][l]) * pw[jn][l];
+            }
+        }
+        if direct {
+            self.h_direct_where_needed(x1, x2, &mut out);
+        }
+        out
+    }
+
+    #[cold]
+    fn h_direct_where_needed(&self, x1: &V, x2: &V, out: &mut [V; N]) {
+        for l in 0..LANES {
+            let k = self.rk[l];
+            let s = x1[l] + x2[l];
+            let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + (k + k) * self.c0[l] * s;
+            let rho_arg = (k + k) * self.delta[l] * s;
+            if !(a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0) {
+                let h = self.rbf[l].h_direct([x1[l], x2[l]]);
+                for jn in 0..N {
+                    out[jn][l] = h[jn];
+                }
+            }
+        }
+    }
+
+    /// f̂ and ĝ: `rsmc_core::rbf::dot2`.
+    #[inline(always)]
+    fn dot2(w1: &[V; N], w2: &[V; N], h: &[V; N]) -> (V, V) {
+        let mut pa = [splat(0.0); N];
+        let mut pb = [splat(0.0); N];
+        for jn in 0..N {
+            for l in 0..LANES {
+                pa[jn][l] = w1[jn][l] * h[jn][l];
+                pb[jn][l] = w2[jn][l] * h[jn][l];
+            }
+        }
+        (tree_sum(pa), tree_sum(pb))
+    }
+
+    /// The observer derivative (`AdaptiveObserver::derivative_with`) at (x̂, Ŵ) with the
+    /// network outputs `h`, `f_hat`, `g_hat`, measurement `y` and the held u, σ(ỹ).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn observer_derivative(
+        &self,
+        xh: [&V; 2],
+        w1: &[V; N],
+        w2: &[V; N],
+        h: &[V; N],
+        f_hat: &V,
+        g_hat: &V,
+        y: &V,
+        held: &Held,
+    ) -> ([V; 2], [V; N], [V; N]) {
+        let mut xd = [splat(0.0); 2];
+        let mut w1d = [splat(0.0); N];
+        let mut w2d = [splat(0.0); N];
+        let mut a1 = splat(0.0);
+        let mut b1 = splat(0.0);
+        let mut a2 = splat(0.0);
+        let mut b2 = splat(0.0);
+        for l in 0..LANES {
+            let yt = y[l] - xh[0][l];
+            let ay = yt.abs();
+            xd[0][l] = xh[1][l] + self.k1[l] * yt;
+            xd[1][l] =
+                f_hat[l] + g_hat[l] * held.u[l] + self.dsum[l] * held.sigma_y[l] + self.k2[l] * yt;
+            a1[l] = yt;
+            b1[l] = self.kappa1[l] * ay;
+            a2[l] = yt * held.u[l];
+            b2[l] = self.kappa2[l] * ay;
+        }
+        for jn in 0..N {
+            for l in 0..LANES {
+                w1d[jn][l] = self.f1[l] * (h[jn][l] * a1[l] - b1[l] * w1[jn][l]);
+                w2d[jn][l] = self.f2[l] * (h[jn][l] * a2[l] - b2[l] * w2[jn][l]);
+            }
+        }
+        // projection of Ŵ2's update: keep ĝ ≥ g_min
+        let mut prod = [splat(0.0); N];
+        for jn in 0..N {
+            for l in 0..LANES {
+                prod[jn][l] = w2d[jn][l] * h[jn][l];
+            }
+        }
+        let g_rate = tree_sum(prod);
+        let mut hfh = splat(0.0);
+        for jn in 0..N {
+            for l in 0..LANES {
+                hfh[l] = hfh[l] + h[jn][l] * self.f2[l] * h[jn][l];
+            }
+        }
+        for l in 0..LANES {
+            let active = g_hat[l] <= self.g_min[l] && g_rate[l] < 0.0 && hfh[l] > 0.0;
+            let c = if active { g_rate[l] / hfh[l] } else { 0.0 };
+            for jn in 0..N {
+                let corrected = w2d[jn][l] - c * self.f2[l] * h[jn][l];
+                w2d[jn][l] = if active { corrected } else { w2d[jn][l] };
+            }
+        }
+        (xd, w1d, w2d)
+    }
+
+    /// One RK4 step of every lane from time `t` (the body of `closed_loop_rk4_step` with the
+    /// engine's inputs). `y`, `noise`, `transparent` come from the sensors, `r*` from the
+    /// references; returns (u applied, floor flag, saturated, nonfinite).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn step_body(
+        &mut self,
+        y: &V,
+        noise: &V,
+        transparent: &[bool; LANES],
+        r: &V,
+        r_dot: &V,
+        r_ddot: &V,
+        d_stage: &[V; 3],
+    ) -> (V, [bool; LANES], [bool; LANES], [bool; LANES]) {
+        let dt = self.dts;
+        // --- the law at the sample (begin_step): estimates, discrete projection, eq. (38)
+        let h = self.h(&self.xh1, &self.xh2);
+        let (f_hat, mut g_hat) = Self::dot2(&self.w1, &self.w2, &h);
+        let mut projected = [false; LANES];
+        {
+            let mut hfh = splat(0.0);
+            for jn in 0..N {
+                for l in 0..LANES {
+                    hfh[l] = hfh[l] + h[jn][l] * self.f2[l] * h[jn][l];
+                }
+            }
+            for l in 0..LANES {
+                let act = g_hat[l] < self.g_min[l]
+                    && !(hfh[l].is_nan() || hfh[l] <= 0.0 || !g_hat[l].is_finite());
+                let c = if act {
+                    (self.g_min[l] - g_hat[l]) / hfh[l]
+                } else {
+                    0.0
+                };
+                for jn in 0..N {
+                    let moved = self.w2[jn][l] + c * self.f2[l] * h[jn][l];
+                    self.w2[jn][l] = if act { moved } else { self.w2[jn][l] };
+                }
+                g_hat[l] = if act { self.g_min[l] } else { g_hat[l] };
+                projected[l] = act;
+            }
+        }
+        let mut u = splat(0.0);
+        let mut u_applied = splat(0.0);
+        let mut sigma_y = splat(0.0);
+        let mut floor = [false; LANES];
+        let mut saturated = [false; LANES];
+        let mut nonfinite = [false; LANES];
+        let shape = self.shape;
+        for l in 0..LANES {
+            let yt = y[l] - self.xh1[l];
+            let sy = match shape.robust {
+                SwitchKind::Tanh => vmath::tanh(yt / self.robust_eps[l]),
+                _ => sign(yt),
+            };
+            let v = -self.dsum[l] * sy;
+            let s = self.lambda[l] * (self.xh1[l] - r[l]) + (self.xh2[l] - r_dot[l]);
+            let g_floor = g_hat[l].is_nan() || g_hat[l] < self.g_min[l];
+            let g_eff = if g_floor { self.g_min[l] } else { g_hat[l] };
+            let sw = switch(shape.switching, s, self.width[l]);
+            let rate = if shape.exponential {
+                -self.eta[l] * sw - self.mu[l] * s
+            } else {
+                -self.eta[l] * sw
+            };
+            let numerator = -self.lambda[l] * (self.xh2[l] + self.k1[l] * yt - r_dot[l]) - f_hat[l]
+                + v
+                - self.k2[l] * yt
+                + r_ddot[l]
+                + rate;
+            let raw = numerator / g_eff;
+            let cmd = finite_or_zero(raw);
+            let lim = self.u_max[l];
+            let uu = if lim == f64::INFINITY {
+                cmd
+            } else {
+                cmd.max(-lim).min(lim)
+            };
+            let act = self.act_max[l];
+            let ua = if act == f64::INFINITY {
+                uu
+            } else {
+                uu.clamp(-act, act)
+            };
+            u[l] = uu;
+            u_applied[l] = ua;
+            sigma_y[l] = sy;
+            floor[l] = g_floor || projected[l];
+            saturated[l] = uu != cmd || ua != uu;
+            nonfinite[l] = !raw.is_finite();
+        }
+        let held = Held { u, sigma_y };
+
+        // --- RK4 over the step, u and σ(ỹ) held
+        let plant_d = |q: &V, qd: &V, d: &V| -> [V; 2] {
+            let mut out = [splat(0.0); 2];
+            for l in 0..LANES {
+                let f = -(self.mgl[l] * vmath::sin(q[l])) / (2.0 * self.j[l]);
+                out[0][l] = qd[l];
+                out[1][l] = f + u_applied[l] / self.j[l] + d[l];
+            }
+            out
+        };
+        let measure = |qs: &V| -> V {
+            std::array::from_fn(|l| {
+                if transparent[l] {
+                    qs[l] + noise[l]
+                } else {
+                    y[l]
+                }
+            })
+        };
+
+        // stage 1 (shares h with the law)
+        let kp1 = plant_d(&self.q, &self.qd, &d_stage[0]);
+        let (ko1, kw1_1, kw2_1) = self.observer_derivative(
+            [&self.xh1, &self.xh2],
+            &self.w1,
+            &self.w2,
+            &h,
+            &f_hat,
+            &g_hat,
+            y,
+            &held,
+        );
+        let half: V = std::array::from_fn(|l| dt[l] * 0.5);
+        // a stage point x + c·k
+        let axpy = |x: &V, c: &V, k: &V| -> V { std::array::from_fn(|l| x[l] + c[l] * k[l]) };
+        let axpy_n = |x: &[V; N], c: &V, k: &[V; N]| -> [V; N] {
+            std::array::from_fn(|jn| std::array::from_fn(|l| x[jn][l] + c[l] * k[jn][l]))
+        };
+        let stage =
+            |this: &Self, c: &V, kp: &[V; 2], ko: &[V; 2], kw1: &[V; N], kw2: &[V; N], d: &V| {
+                let q = axpy(&this.q, c, &kp[0]);
+                let qd = axpy(&this.qd, c, &kp[1]);
+                let x1 = axpy(&this.xh1, c, &ko[0]);
+                let x2 = axpy(&this.xh2, c, &ko[1]);
+                let w1 = axpy_n(&this.w1, c, kw1);
+                let w2 = axpy_n(&this.w2, c, kw2);
+                let h = this.h(&x1, &x2);
+                let (f_hat, g_hat) = Self::dot2(&w1, &w2, &h);
+                let ym = measure(&q);
+                let kp = plant_d(&q, &qd, d);
+                let (ko, kw1, kw2) =
+                    this.observer_derivative([&x1, &x2], &w1, &w2, &h, &f_hat, &g_hat, &ym, &held);
+                (kp, ko, kw1, kw2)
+            };
+        let (kp2, ko2, kw1_2, kw2_2) = stage(self, &half, &kp1, &ko1, &kw1_1, &kw2_1, &d_stage[1]);
+        let (kp3, ko3, kw1_3, kw2_3) = stage(self, &half, &kp2, &ko2, &kw1_2, &kw2_2, &d_stage[1]);
+        let (kp4, ko4, kw1_4, kw2_4) = stage(self, &dt, &kp3, &ko3, &kw1_3, &kw2_3, &d_stage[2]);
+
+        // x + h/6 (k1 + 2 (k2 + k3) + k4), component by component as OdeState::rk4_combine
+        let comb = |x: &mut f64, six: f64, a: f64, b: f64, c: f64, d: f64| {
+            *x += six * (a + 2.0 * (b + c) + d);
+        };
+        for l in 0..LANES {
+            let six = dt[l] / 6.0;
+            comb(
+                &mut self.q[l],
+                six,
+                kp1[0][l],
+                kp2[0][l],
+                kp3[0][l],
+                kp4[0][l],
+            );
+            comb(
+                &mut self.qd[l],
+                six,
+                kp1[1][l],
+                kp2[1][l],
+                kp3[1][l],
+                kp4[1][l],
+            );
+            comb(
+                &mut self.xh1[l],
+                six,
+                ko1[0][l],
+                ko2[0][l],
+                ko3[0][l],
+                ko4[0][l],
+            );
+            comb(
+                &mut self.xh2[l],
+                six,
+                ko1[1][l],
+                ko2[1][l],
+                ko3[1][l],
+                ko4[1][l],
+            );
+            for jn in 0..N {
+                comb(
+                    &mut self.w1[jn][l],
+                    six,
+                    kw1_1[jn][l],
+                    kw1_2[jn][l],
+                    kw1_3[jn][l],
+                    kw1_4[jn][l],
+                );
+                comb(
+                    &mut self.w2[jn][l],
+                    six,
+                    kw2_1[jn][l],
+                    kw2_2[jn][l],
+                    kw2_3[jn][l],
+                    kw2_4[jn][l],
+                );
+            }
+        }
+        (u_applied, floor, saturated, nonfinite)
+    }
+
+    fn run(&mut self, isa: Isa) {
+        match isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { self.run_avx512() },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { self.run_avx2() },
+            _ => self.run_generic(),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx2")]
+    unsafe fn run_avx512(&mut self) {
+        self.run_generic()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&mut self) {
+        self.run_generic()
+    }
+
+    #[inline(always)]
+    fn run_generic(&mut self) {
+        let max_steps = self.steps.iter().copied().max().unwrap_or(0);
+        let mut last_u = splat(0.0);
+        let mut done = [false; LANES];
+        for k in 0..max_steps {
+            let mut y = splat(0.0);
+            let mut noise = splat(0.0);
+            let mut transparent = [true; LANES];
+            let mut r = splat(0.0);
+            let mut r_dot = splat(0.0);
+            let mut r_ddot = splat(0.0);
+            let mut d_stage = [splat(0.0); 3];
+            let mut q_t = splat(0.0);
+            let mut ts = splat(0.0);
+            for l in 0..LANES {
+                let dt = self.dts[l];
+                let t = k as f64 * dt;
+                ts[l] = t;
+                let m: Measurement<f64> = self.sensors[l].sample([self.q[l], self.qd[l]]);
+                y[l] = m.y;
+                noise[l] = self.sensors[l].noise()[0];
+                transparent[l] = self.sensors[l].is_transparent();
+                let rs = self.references[l].sample(t);
+                r[l] = rs.r;
+                r_dot[l] = rs.r_dot;
+                r_ddot[l] = rs.r_ddot;
+                let dist = &mut self.disturbances[l];
+                dist.begin_step();
+                let half = dt * 0.5;
+                d_stage[0][l] = dist.at(t);
+                d_stage[1][l] = dist.at(t + half);
+                d_stage[2][l] = dist.at(t + dt);
+                q_t[l] = self.q[l];
+            }
+            // the reference matters at the sample only: the observer's derivative and the
+            // plant do not read it (RsmcNq::derivative ignores r)
+            let (u, floor, saturated, nonfinite) =
+                self.step_body(&y, &noise, &transparent, &r, &r_dot, &r_ddot, &d_stage);
+            for l in 0..LANES {
+                if done[l] {
+                    continue;
+                }
+                let c = &mut self.counters[l];
+                c.steps += 1;
+                c.g_floor_steps += floor[l] as u64;
+                c.saturated_steps += saturated[l] as u64;
+                c.nonfinite_steps += nonfinite[l] as u64;
+                self.accs[l].push(ts[l], q_t[l], r[l], u[l]);
+                last_u[l] = u[l];
+                let steps = self.steps[l];
+                let t_next = ts[l] + self.dts[l];
+                let full = (k + 1) % crate::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
+                if full && (k + 1) % 4096 == 0 && crate::output::stop_requested() {
+                    self.status[l] = Status::Interrupted { t: t_next };
+                    done[l] = true;
+                    continue;
+                }
+                let quick = self.q[l].abs() <= self.bounds[l] && self.qd[l].abs() <= self.bounds[l];
+                if full || !quick {
+                    if let Some(reason) = self.full_check(l) {
+                        self.status[l] = Status::Failed { t: t_next, reason };
+                        done[l] = true;
+                        continue;
+                    }
+                }
+                if k + 1 == steps {
+                    // the final instant, with the u held over the last step
+                    let tf = steps as f64 * self.dts[l];
+                    let rf = self.references[l].sample(tf);
+                    self.accs[l].push(tf, self.q[l], rf.r, last_u[l]);
+                    done[l] = true;
+                }
+            }
+            if done.iter().all(|d| *d) {
+                break;
+            }
+            // keep finished lanes harmless (their results are recorded)
+            for l in 0..LANES {
+                if done[l] && !(self.q[l].is_finite() && self.qd[l].is_finite()) {
+                    self.reset_lane(l);
+                }
+            }
+        }
+    }
+
+    fn reset_lane(&mut self, l: usize) {
+        self.q[l] = self.x0[0][l];
+        self.qd[l] = self.x0[1][l];
+        self.xh1[l] = 0.0;
+        self.xh2[l] = 0.0;
+        for jn in 0..N {
+            self.w1[jn][l] = 0.0;
+            self.w2[jn][l] = 0.0;
+        }
+    }
+
+    /// `engine::check` for lane `l`.
+    fn full_check(&self, l: usize) -> Option<String> {
+        let plant = rsmc_core::SingleLink {
+            j: self.j[l],
+            m: 1.0,
+            l: 1.0,
+            gravity: 0.0,
+        };
+        let xc = ObserverState::<f64, N, 0> {
+            x_hat: [self.xh1[l], self.xh2[l]],
+            w1: std::array::from_fn(|jn| self.w1[jn][l]),
+            w2: std::array::from_fn(|jn| self.w2[jn][l]),
+            h_bar: [],
+        };
+        crate::engine::check(&plant, &[self.q[l], self.qd[l]], &xc, self.bounds[l])
+    }
+
+    fn outputs(self, n: usize) -> Vec<RunOutput> {
+        (0..n)
+            .map(|l| RunOutput {
+                trace: Default::default(),
+                metrics: self.accs[l].finish(),
+                status: self.status[l].clone(),
+                counters: self.counters[l],
+            })
+            .collect()
+    }
+}

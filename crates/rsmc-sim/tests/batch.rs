@@ -1,0 +1,187 @@
+//! The batched engine against the scalar engine (the reference): every metric within 1e-9
+//! relative, the counters equal, on the paper's scenarios and on random samples; and the
+//! batched results bit-identical whatever the batch, the lane and the instruction set.
+
+use rand::{Rng, SeedableRng};
+use rsmc_sim::batch::{self, Isa, LANES};
+use rsmc_sim::paper::Experiment;
+use rsmc_sim::{run, Metrics, RunResult, Scenario};
+
+fn metrics_vec(m: &Metrics) -> Vec<(&'static str, f64)> {
+    vec![
+        ("rise", m.rise_time_s.unwrap_or(f64::NAN)),
+        ("settling", m.settling_time_s.unwrap_or(f64::NAN)),
+        ("overshoot", m.overshoot_pct.unwrap_or(f64::NAN)),
+        ("sse", m.steady_state_error),
+        ("iae", m.iae),
+        ("ise", m.ise),
+        ("itae", m.itae),
+        ("rmse", m.rmse),
+        ("rmse_tail", m.rmse_tail),
+        ("max_abs_error", m.max_abs_error),
+        ("max_abs_u", m.max_abs_u),
+        ("tv_u", m.u_total_variation_per_s),
+        ("energy", m.control_energy),
+    ]
+}
+
+/// |a − b| ≤ 1e-9·max(|a|, |b|), NaN matching NaN; returns the worst relative difference.
+fn agree(tag: &str, a: &RunResult, b: &RunResult) -> f64 {
+    assert_eq!(a.status_word(), b.status_word(), "{tag}: status");
+    assert_eq!(a.output.counters, b.output.counters, "{tag}: counters");
+    let mut worst: f64 = 0.0;
+    for ((name, x), (_, y)) in metrics_vec(&a.output.metrics)
+        .into_iter()
+        .zip(metrics_vec(&b.output.metrics))
+    {
+        if x.is_nan() && y.is_nan() {
+            continue;
+        }
+        let scale = x.abs().max(y.abs());
+        let d = if scale == 0.0 {
+            0.0
+        } else {
+            (x - y).abs() / scale
+        };
+        assert!(
+            d <= 1e-9,
+            "{tag}: {name} scalar {x:e} batched {y:e} (rel {d:e})"
+        );
+        worst = worst.max(d);
+    }
+    worst
+}
+
+fn short(e: Experiment, duration: f64) -> Scenario {
+    let mut sc = e.scenario().unwrap();
+    sc.set("simulation.metrics_tail", duration / 5.0).unwrap();
+    sc.set("duration", duration).unwrap();
+    sc
+}
+
+#[test]
+fn batched_agrees_with_scalar_on_the_paper_scenarios() {
+    let scs: Vec<Scenario> = [
+        Experiment::Step,
+        Experiment::StepSmooth,
+        Experiment::Sine,
+        Experiment::StepM2,
+        Experiment::SineM2,
+        Experiment::StepNoise,
+        Experiment::SineNoise,
+    ]
+    .iter()
+    .map(|&e| short(e, 3.0))
+    .collect();
+    for sc in &scs {
+        batch::supports(sc).unwrap();
+    }
+    let batched = batch::run_many(&scs, Isa::detect());
+    let mut worst: f64 = 0.0;
+    for (sc, b) in scs.iter().zip(&batched) {
+        worst = worst.max(agree(&sc.name, &run(sc), b));
+    }
+    eprintln!("paper scenarios: worst relative difference {worst:e}");
+}
+
+/// A random plant, gains, noise and disturbance around the paper's step case.
+fn random_scenario(i: u64) -> Scenario {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1000 + i);
+    let mut sc = short(Experiment::Step, 2.0);
+    sc.set("simulation.dt", 1e-3).unwrap();
+    sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
+    sc.set("plant.J", rng.random_range(0.3..0.8)).unwrap();
+    sc.set("plant.l", rng.random_range(0.7..1.3)).unwrap();
+    sc.set("controller.observer.k1", rng.random_range(200.0..600.0))
+        .unwrap();
+    sc.set("controller.observer.f2", rng.random_range(5.0..100.0))
+        .unwrap();
+    sc.set("controller.mu", rng.random_range(2.0..8.0)).unwrap();
+    sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
+        .unwrap();
+    sc.set("sensor.seed", i).unwrap();
+    if i % 3 == 0 {
+        sc.set("disturbance.kind", "sine").unwrap();
+        sc.set("disturbance.value", rng.random_range(-2.0..2.0))
+            .unwrap();
+    }
+    if i % 4 == 1 {
+        sc.set("actuator.u_max", rng.random_range(2.0..6.0))
+            .unwrap();
+    }
+    sc
+}
+
+#[test]
+fn batched_agrees_with_scalar_on_random_samples() {
+    let scs: Vec<Scenario> = (0..24).map(random_scenario).collect();
+    let batched = batch::run_many(&scs, Isa::detect());
+    let mut worst: f64 = 0.0;
+    for (i, (sc, b)) in scs.iter().zip(&batched).enumerate() {
+        worst = worst.max(agree(&format!("sample {i}"), &run(sc), b));
+    }
+    eprintln!("random samples: worst relative difference {worst:e}");
+}
+
+fn bits(r: &RunResult) -> Vec<u64> {
+    metrics_vec(&r.output.metrics)
+        .into_iter()
+        .map(|(_, x)| x.to_bits())
+        .collect()
+}
+
+#[test]
+fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
+    let scs: Vec<Scenario> = (0..(LANES as u64 + 3)).map(random_scenario).collect();
+    let whole = batch::run_many(&scs, Isa::detect());
+    // one at a time, in reverse order (other lanes, other padding)
+    for (i, sc) in scs.iter().enumerate().rev() {
+        let alone = batch::run_many(std::slice::from_ref(sc), Isa::detect());
+        assert_eq!(bits(&alone[0]), bits(&whole[i]), "sample {i} alone");
+    }
+    // shifted by one: every sample in another lane and batch
+    let shifted = batch::run_many(&scs[1..], Isa::detect());
+    for i in 1..scs.len() {
+        assert_eq!(bits(&shifted[i - 1]), bits(&whole[i]), "sample {i} shifted");
+    }
+    // every instruction set this CPU has gives the same bits
+    let mut isas = vec![Isa::Portable];
+    if std::arch::is_x86_feature_detected!("avx2") {
+        isas.push(Isa::Avx2);
+    }
+    if std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+    {
+        isas.push(Isa::Avx512);
+    }
+    for isa in isas {
+        let r = batch::run_many(&scs, isa);
+        for i in 0..scs.len() {
+            assert_eq!(bits(&r[i]), bits(&whole[i]), "sample {i} on {isa:?}");
+        }
+    }
+}
+
+#[test]
+fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
+    let smc = short(Experiment::StepSmc, 1.0);
+    assert!(batch::supports(&smc).is_err());
+    let mut sampled = short(Experiment::Step, 1.0);
+    sampled.set("simulation.mode", "sampled").unwrap();
+    assert!(batch::supports(&sampled).is_err());
+    let r = batch::run_many(&[smc.clone(), sampled.clone()], Isa::detect());
+    assert_eq!(bits(&r[0]), bits(&run(&smc)));
+    assert_eq!(bits(&r[1]), bits(&run(&sampled)));
+}
+
+#[test]
+fn a_diverging_lane_fails_alone() {
+    let mut bad = short(Experiment::Step, 1.0);
+    bad.set("simulation.state_bound", 0.05).unwrap(); // the step goes to 0.1 rad
+    let good = short(Experiment::Step, 1.0);
+    let r = batch::run_many(&[good.clone(), bad.clone(), good.clone()], Isa::detect());
+    assert!(r[0].completed() && r[2].completed());
+    assert_eq!(r[1].status_word(), "failed");
+    agree("failing lane", &run(&bad), &r[1]);
+    agree("good lane", &run(&good), &r[0]);
+}
