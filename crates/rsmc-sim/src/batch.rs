@@ -20,6 +20,9 @@
 //!
 //! The kernel records metrics, counters and the status, not traces.
 
+// Index loops over lanes and nodes read like the equations they implement (as in the core).
+#![allow(clippy::needless_range_loop)]
+
 use rsmc_core::controller::Measurement;
 use rsmc_core::observer::ObserverState;
 use rsmc_core::{Rbf, ReachingLaw, Reference, Switching};
@@ -294,6 +297,8 @@ fn switch(kind: SwitchKind, s: f64, width: f64) -> f64 {
         SwitchKind::Tanh => vmath::tanh(s / width),
         SwitchKind::Saturation => {
             let r = s / width;
+            // max/min, not clamp: the core's NaN behaviour (NaN → −1 … 1, never a panic)
+            #[allow(clippy::manual_clamp)]
             r.max(-1.0).min(1.0)
         }
     }
@@ -539,7 +544,7 @@ impl<const N: usize> Kernel<N> {
         let mut hfh = splat(0.0);
         for jn in 0..N {
             for l in 0..LANES {
-                hfh[l] = hfh[l] + h[jn][l] * self.f2[l] * h[jn][l];
+                hfh[l] += h[jn][l] * self.f2[l] * h[jn][l];
             }
         }
         for l in 0..LANES {
@@ -577,7 +582,7 @@ impl<const N: usize> Kernel<N> {
             let mut hfh = splat(0.0);
             for jn in 0..N {
                 for l in 0..LANES {
-                    hfh[l] = hfh[l] + h[jn][l] * self.f2[l] * h[jn][l];
+                    hfh[l] += h[jn][l] * self.f2[l] * h[jn][l];
                 }
             }
             for l in 0..LANES {

@@ -8,6 +8,9 @@
 //! ([`crate::batch`]) uses them; the scalar engine stays on the platform's libm, and the two
 //! engines' metrics agree to 1e-9 relative (tests `batch.rs`).
 
+// fdlibm's constants are quoted with all their published digits.
+#![allow(clippy::excessive_precision)]
+
 /// 1.5·2^52: adding it rounds an |x| < 2^51 to the nearest integer (ties to even) and leaves
 /// that integer in the low bits of the mantissa.
 const MAGIC: f64 = 6_755_399_441_055_744.0;
@@ -61,13 +64,7 @@ fn expm1_tail(r: f64) -> f64 {
 /// e^x. Below −745 it is 0, above 709.78 it is +∞; NaN stays NaN.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    let xc = if x < -745.2 {
-        -745.2
-    } else if x > 709.8 {
-        709.8
-    } else {
-        x
-    };
+    let xc = x.clamp(-745.2, 709.8);
     let (nf, n) = round_magic(xc * LOG2E);
     let r = (xc - nf * LN2_HI) - nf * LN2_LO;
     let p = 1.0 + (r + expm1_tail(r));
