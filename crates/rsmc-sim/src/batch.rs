@@ -37,8 +37,10 @@ use crate::sensor::Sensor;
 use crate::spec::{ControllerSpec, RsmcSpec, Scenario};
 use crate::{vmath, RunResult};
 
-/// Trajectories per batch: eight f64 lanes fill one AVX-512 register.
-pub const LANES: usize = 8;
+/// Trajectories per batch: four AVX-512 registers of f64 per quantity (with eight, LLVM
+/// unrolls the lane loops before it vectorises them and the SLP vectoriser leaves much
+/// scalar).
+pub const LANES: usize = 32;
 
 type V = [f64; LANES];
 
@@ -250,6 +252,79 @@ struct Kernel<const N: usize> {
 struct Held {
     u: V,
     sigma_y: V,
+}
+
+/// The derivative of every lane's state: plant, x̂, Ŵ1, Ŵ2.
+struct Deriv<const N: usize> {
+    p: [V; 2],
+    o: [V; 2],
+    w1: [V; N],
+    w2: [V; N],
+}
+
+impl<const N: usize> Deriv<N> {
+    #[inline(always)]
+    fn zero() -> Self {
+        Deriv {
+            p: [splat(0.0); 2],
+            o: [splat(0.0); 2],
+            w1: [splat(0.0); N],
+            w2: [splat(0.0); N],
+        }
+    }
+}
+
+/// The per-lane values passed between the lane bookkeeping and the vector step.
+struct LaneIo {
+    t: V,
+    y: V,
+    noise: V,
+    transparent: [bool; LANES],
+    r: V,
+    r_dot: V,
+    r_ddot: V,
+    d_stage: [V; 3],
+    q_t: V,
+    u: V,
+    floor: [bool; LANES],
+    saturated: [bool; LANES],
+    nonfinite: [bool; LANES],
+}
+
+impl Default for LaneIo {
+    fn default() -> Self {
+        LaneIo {
+            t: splat(0.0),
+            y: splat(0.0),
+            noise: splat(0.0),
+            transparent: [true; LANES],
+            r: splat(0.0),
+            r_dot: splat(0.0),
+            r_ddot: splat(0.0),
+            d_stage: [splat(0.0); 3],
+            q_t: splat(0.0),
+            u: splat(0.0),
+            floor: [false; LANES],
+            saturated: [false; LANES],
+            nonfinite: [false; LANES],
+        }
+    }
+}
+
+impl LaneIo {
+    #[inline(always)]
+    fn q_before(&self, q: f64) -> f64 {
+        q
+    }
+}
+
+/// What the later stages read from the sample.
+struct StageInputs<'a> {
+    y: &'a V,
+    noise: &'a V,
+    transparent: &'a [bool; LANES],
+    u_applied: &'a V,
+    held: &'a Held,
 }
 
 #[inline(always)]
@@ -495,7 +570,8 @@ impl<const N: usize> Kernel<N> {
     }
 
     /// The observer derivative (`AdaptiveObserver::derivative_with`) at (x̂, Ŵ) with the
-    /// network outputs `h`, `f_hat`, `g_hat`, measurement `y` and the held u, σ(ỹ).
+    /// network outputs `h`, `f_hat`, `g_hat`, measurement `y` and the held u, σ(ỹ); written
+    /// into `out.o`, `out.w1`, `out.w2`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn observer_derivative(
@@ -508,10 +584,8 @@ impl<const N: usize> Kernel<N> {
         g_hat: &V,
         y: &V,
         held: &Held,
-    ) -> ([V; 2], [V; N], [V; N]) {
-        let mut xd = [splat(0.0); 2];
-        let mut w1d = [splat(0.0); N];
-        let mut w2d = [splat(0.0); N];
+        out: &mut Deriv<N>,
+    ) {
         let mut a1 = splat(0.0);
         let mut b1 = splat(0.0);
         let mut a2 = splat(0.0);
@@ -519,9 +593,11 @@ impl<const N: usize> Kernel<N> {
         for l in 0..LANES {
             let yt = y[l] - xh[0][l];
             let ay = yt.abs();
-            xd[0][l] = xh[1][l] + self.k1[l] * yt;
-            xd[1][l] =
-                f_hat[l] + g_hat[l] * held.u[l] + self.dsum[l] * held.sigma_y[l] + self.k2[l] * yt;
+            out.o[0][l] = xh[1][l] + self.k1[l] * yt;
+            out.o[1][l] = f_hat[l]
+                + g_hat[l] * held.u[l]
+                + self.dsum[l] * held.sigma_y[l]
+                + self.k2[l] * yt;
             a1[l] = yt;
             b1[l] = self.kappa1[l] * ay;
             a2[l] = yt * held.u[l];
@@ -529,15 +605,15 @@ impl<const N: usize> Kernel<N> {
         }
         for jn in 0..N {
             for l in 0..LANES {
-                w1d[jn][l] = self.f1[l] * (h[jn][l] * a1[l] - b1[l] * w1[jn][l]);
-                w2d[jn][l] = self.f2[l] * (h[jn][l] * a2[l] - b2[l] * w2[jn][l]);
+                out.w1[jn][l] = self.f1[l] * (h[jn][l] * a1[l] - b1[l] * w1[jn][l]);
+                out.w2[jn][l] = self.f2[l] * (h[jn][l] * a2[l] - b2[l] * w2[jn][l]);
             }
         }
         // projection of Ŵ2's update: keep ĝ ≥ g_min
         let mut prod = [splat(0.0); N];
         for jn in 0..N {
             for l in 0..LANES {
-                prod[jn][l] = w2d[jn][l] * h[jn][l];
+                prod[jn][l] = out.w2[jn][l] * h[jn][l];
             }
         }
         let g_rate = tree_sum(prod);
@@ -547,15 +623,71 @@ impl<const N: usize> Kernel<N> {
                 hfh[l] += h[jn][l] * self.f2[l] * h[jn][l];
             }
         }
+        let mut c = splat(0.0);
+        let mut active = [false; LANES];
         for l in 0..LANES {
-            let active = g_hat[l] <= self.g_min[l] && g_rate[l] < 0.0 && hfh[l] > 0.0;
-            let c = if active { g_rate[l] / hfh[l] } else { 0.0 };
-            for jn in 0..N {
-                let corrected = w2d[jn][l] - c * self.f2[l] * h[jn][l];
-                w2d[jn][l] = if active { corrected } else { w2d[jn][l] };
+            active[l] = g_hat[l] <= self.g_min[l] && g_rate[l] < 0.0 && hfh[l] > 0.0;
+            c[l] = if active[l] { g_rate[l] / hfh[l] } else { 0.0 };
+        }
+        for jn in 0..N {
+            for l in 0..LANES {
+                let corrected = out.w2[jn][l] - c[l] * self.f2[l] * h[jn][l];
+                out.w2[jn][l] = if active[l] { corrected } else { out.w2[jn][l] };
             }
         }
-        (xd, w1d, w2d)
+    }
+
+    /// `ẋ` of the plant: `[q̇, f(q) + u/J + d]`.
+    #[inline(always)]
+    fn plant_derivative(&self, q: &V, qd: &V, d: &V, u: &V, out: &mut [V; 2]) {
+        for l in 0..LANES {
+            let f = -(self.mgl[l] * vmath::sin(q[l])) / (2.0 * self.j[l]);
+            out[0][l] = qd[l];
+            out[1][l] = f + u[l] / self.j[l] + d[l];
+        }
+    }
+
+    /// A later RK4 stage: the derivative at `x + c·k` into `out`.
+    #[inline(always)]
+    fn stage(&self, c: &V, k: &Deriv<N>, d: &V, inputs: &StageInputs<'_>, out: &mut Deriv<N>) {
+        let mut q = splat(0.0);
+        let mut qd = splat(0.0);
+        let mut x1 = splat(0.0);
+        let mut x2 = splat(0.0);
+        let mut ym = splat(0.0);
+        for l in 0..LANES {
+            q[l] = self.q[l] + c[l] * k.p[0][l];
+            qd[l] = self.qd[l] + c[l] * k.p[1][l];
+            x1[l] = self.xh1[l] + c[l] * k.o[0][l];
+            x2[l] = self.xh2[l] + c[l] * k.o[1][l];
+            ym[l] = if inputs.transparent[l] {
+                q[l] + inputs.noise[l]
+            } else {
+                inputs.y[l]
+            };
+        }
+        let mut w1 = [splat(0.0); N];
+        let mut w2 = [splat(0.0); N];
+        for jn in 0..N {
+            for l in 0..LANES {
+                w1[jn][l] = self.w1[jn][l] + c[l] * k.w1[jn][l];
+                w2[jn][l] = self.w2[jn][l] + c[l] * k.w2[jn][l];
+            }
+        }
+        let h = self.h(&x1, &x2);
+        let (f_hat, g_hat) = Self::dot2(&w1, &w2, &h);
+        self.plant_derivative(&q, &qd, d, inputs.u_applied, &mut out.p);
+        self.observer_derivative(
+            [&x1, &x2],
+            &w1,
+            &w2,
+            &h,
+            &f_hat,
+            &g_hat,
+            &ym,
+            inputs.held,
+            out,
+        );
     }
 
     /// One RK4 step of every lane from time `t` (the body of `closed_loop_rk4_step` with the
@@ -653,28 +785,16 @@ impl<const N: usize> Kernel<N> {
         let held = Held { u, sigma_y };
 
         // --- RK4 over the step, u and σ(ỹ) held
-        let plant_d = |q: &V, qd: &V, d: &V| -> [V; 2] {
-            let mut out = [splat(0.0); 2];
-            for l in 0..LANES {
-                let f = -(self.mgl[l] * vmath::sin(q[l])) / (2.0 * self.j[l]);
-                out[0][l] = qd[l];
-                out[1][l] = f + u_applied[l] / self.j[l] + d[l];
-            }
-            out
+        let inputs = StageInputs {
+            y,
+            noise,
+            transparent,
+            u_applied: &u_applied,
+            held: &held,
         };
-        let measure = |qs: &V| -> V {
-            std::array::from_fn(|l| {
-                if transparent[l] {
-                    qs[l] + noise[l]
-                } else {
-                    y[l]
-                }
-            })
-        };
-
-        // stage 1 (shares h with the law)
-        let kp1 = plant_d(&self.q, &self.qd, &d_stage[0]);
-        let (ko1, kw1_1, kw2_1) = self.observer_derivative(
+        let mut k1 = Deriv::<N>::zero();
+        self.plant_derivative(&self.q, &self.qd, &d_stage[0], &u_applied, &mut k1.p);
+        self.observer_derivative(
             [&self.xh1, &self.xh2],
             &self.w1,
             &self.w2,
@@ -683,87 +803,46 @@ impl<const N: usize> Kernel<N> {
             &g_hat,
             y,
             &held,
+            &mut k1,
         );
-        let half: V = std::array::from_fn(|l| dt[l] * 0.5);
-        // a stage point x + c·k
-        let axpy = |x: &V, c: &V, k: &V| -> V { std::array::from_fn(|l| x[l] + c[l] * k[l]) };
-        let axpy_n = |x: &[V; N], c: &V, k: &[V; N]| -> [V; N] {
-            std::array::from_fn(|jn| std::array::from_fn(|l| x[jn][l] + c[l] * k[jn][l]))
-        };
-        let stage =
-            |this: &Self, c: &V, kp: &[V; 2], ko: &[V; 2], kw1: &[V; N], kw2: &[V; N], d: &V| {
-                let q = axpy(&this.q, c, &kp[0]);
-                let qd = axpy(&this.qd, c, &kp[1]);
-                let x1 = axpy(&this.xh1, c, &ko[0]);
-                let x2 = axpy(&this.xh2, c, &ko[1]);
-                let w1 = axpy_n(&this.w1, c, kw1);
-                let w2 = axpy_n(&this.w2, c, kw2);
-                let h = this.h(&x1, &x2);
-                let (f_hat, g_hat) = Self::dot2(&w1, &w2, &h);
-                let ym = measure(&q);
-                let kp = plant_d(&q, &qd, d);
-                let (ko, kw1, kw2) =
-                    this.observer_derivative([&x1, &x2], &w1, &w2, &h, &f_hat, &g_hat, &ym, &held);
-                (kp, ko, kw1, kw2)
-            };
-        let (kp2, ko2, kw1_2, kw2_2) = stage(self, &half, &kp1, &ko1, &kw1_1, &kw2_1, &d_stage[1]);
-        let (kp3, ko3, kw1_3, kw2_3) = stage(self, &half, &kp2, &ko2, &kw1_2, &kw2_2, &d_stage[1]);
-        let (kp4, ko4, kw1_4, kw2_4) = stage(self, &dt, &kp3, &ko3, &kw1_3, &kw2_3, &d_stage[2]);
+        let mut half = splat(0.0);
+        for l in 0..LANES {
+            half[l] = dt[l] * 0.5;
+        }
+        let mut k2 = Deriv::<N>::zero();
+        let mut k3 = Deriv::<N>::zero();
+        let mut k4 = Deriv::<N>::zero();
+        self.stage(&half, &k1, &d_stage[1], &inputs, &mut k2);
+        self.stage(&half, &k2, &d_stage[1], &inputs, &mut k3);
+        self.stage(&dt, &k3, &d_stage[2], &inputs, &mut k4);
 
         // x + h/6 (k1 + 2 (k2 + k3) + k4), component by component as OdeState::rk4_combine
-        let comb = |x: &mut f64, six: f64, a: f64, b: f64, c: f64, d: f64| {
-            *x += six * (a + 2.0 * (b + c) + d);
-        };
         for l in 0..LANES {
             let six = dt[l] / 6.0;
-            comb(
-                &mut self.q[l],
-                six,
-                kp1[0][l],
-                kp2[0][l],
-                kp3[0][l],
-                kp4[0][l],
-            );
-            comb(
-                &mut self.qd[l],
-                six,
-                kp1[1][l],
-                kp2[1][l],
-                kp3[1][l],
-                kp4[1][l],
-            );
-            comb(
-                &mut self.xh1[l],
-                six,
-                ko1[0][l],
-                ko2[0][l],
-                ko3[0][l],
-                ko4[0][l],
-            );
-            comb(
-                &mut self.xh2[l],
-                six,
-                ko1[1][l],
-                ko2[1][l],
-                ko3[1][l],
-                ko4[1][l],
-            );
-            for jn in 0..N {
-                comb(
-                    &mut self.w1[jn][l],
-                    six,
-                    kw1_1[jn][l],
-                    kw1_2[jn][l],
-                    kw1_3[jn][l],
-                    kw1_4[jn][l],
+            let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
+            self.q[l] = comb(self.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
+            self.qd[l] = comb(self.qd[l], k1.p[1][l], k2.p[1][l], k3.p[1][l], k4.p[1][l]);
+            self.xh1[l] = comb(self.xh1[l], k1.o[0][l], k2.o[0][l], k3.o[0][l], k4.o[0][l]);
+            self.xh2[l] = comb(self.xh2[l], k1.o[1][l], k2.o[1][l], k3.o[1][l], k4.o[1][l]);
+        }
+        for jn in 0..N {
+            for l in 0..LANES {
+                let six = dt[l] / 6.0;
+                let comb =
+                    |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
+                self.w1[jn][l] = comb(
+                    self.w1[jn][l],
+                    k1.w1[jn][l],
+                    k2.w1[jn][l],
+                    k3.w1[jn][l],
+                    k4.w1[jn][l],
                 );
-                comb(
-                    &mut self.w2[jn][l],
-                    six,
-                    kw2_1[jn][l],
-                    kw2_2[jn][l],
-                    kw2_3[jn][l],
-                    kw2_4[jn][l],
+                self.w2[jn][l] = comb(
+                    self.w2[jn][l],
+                    k1.w2[jn][l],
+                    k2.w2[jn][l],
+                    k3.w2[jn][l],
+                    k4.w2[jn][l],
                 );
             }
         }
@@ -795,87 +874,101 @@ impl<const N: usize> Kernel<N> {
     #[inline(always)]
     fn run_generic(&mut self) {
         let max_steps = self.steps.iter().copied().max().unwrap_or(0);
-        let mut last_u = splat(0.0);
+        let mut io = LaneIo::default();
         let mut done = [false; LANES];
         for k in 0..max_steps {
-            let mut y = splat(0.0);
-            let mut noise = splat(0.0);
-            let mut transparent = [true; LANES];
-            let mut r = splat(0.0);
-            let mut r_dot = splat(0.0);
-            let mut r_ddot = splat(0.0);
-            let mut d_stage = [splat(0.0); 3];
-            let mut q_t = splat(0.0);
-            let mut ts = splat(0.0);
-            for l in 0..LANES {
-                let dt = self.dts[l];
-                let t = k as f64 * dt;
-                ts[l] = t;
-                let m: Measurement<f64> = self.sensors[l].sample([self.q[l], self.qd[l]]);
-                y[l] = m.y;
-                noise[l] = self.sensors[l].noise()[0];
-                transparent[l] = self.sensors[l].is_transparent();
-                let rs = self.references[l].sample(t);
-                r[l] = rs.r;
-                r_dot[l] = rs.r_dot;
-                r_ddot[l] = rs.r_ddot;
-                let dist = &mut self.disturbances[l];
-                dist.begin_step();
-                let half = dt * 0.5;
-                d_stage[0][l] = dist.at(t);
-                d_stage[1][l] = dist.at(t + half);
-                d_stage[2][l] = dist.at(t + dt);
-                q_t[l] = self.q[l];
-            }
-            // the reference matters at the sample only: the observer's derivative and the
-            // plant do not read it (RsmcNq::derivative ignores r)
-            let (u, floor, saturated, nonfinite) =
-                self.step_body(&y, &noise, &transparent, &r, &r_dot, &r_ddot, &d_stage);
-            for l in 0..LANES {
-                if done[l] {
-                    continue;
-                }
-                let c = &mut self.counters[l];
-                c.steps += 1;
-                c.g_floor_steps += floor[l] as u64;
-                c.saturated_steps += saturated[l] as u64;
-                c.nonfinite_steps += nonfinite[l] as u64;
-                self.accs[l].push(ts[l], q_t[l], r[l], u[l]);
-                last_u[l] = u[l];
-                let steps = self.steps[l];
-                let t_next = ts[l] + self.dts[l];
-                let full = (k + 1) % crate::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
-                if full && (k + 1) % 4096 == 0 && crate::output::stop_requested() {
-                    self.status[l] = Status::Interrupted { t: t_next };
-                    done[l] = true;
-                    continue;
-                }
-                let quick = self.q[l].abs() <= self.bounds[l] && self.qd[l].abs() <= self.bounds[l];
-                if full || !quick {
-                    if let Some(reason) = self.full_check(l) {
-                        self.status[l] = Status::Failed { t: t_next, reason };
-                        done[l] = true;
-                        continue;
-                    }
-                }
-                if k + 1 == steps {
-                    // the final instant, with the u held over the last step
-                    let tf = steps as f64 * self.dts[l];
-                    let rf = self.references[l].sample(tf);
-                    self.accs[l].push(tf, self.q[l], rf.r, last_u[l]);
-                    done[l] = true;
-                }
-            }
-            if done.iter().all(|d| *d) {
+            self.sample_lanes(k, &mut io);
+            let (u, floor, saturated, nonfinite) = self.step_body(
+                &io.y,
+                &io.noise,
+                &io.transparent,
+                &io.r,
+                &io.r_dot,
+                &io.r_ddot,
+                &io.d_stage,
+            );
+            io.u = u;
+            io.floor = floor;
+            io.saturated = saturated;
+            io.nonfinite = nonfinite;
+            if self.record_lanes(k, &io, &mut done) {
                 break;
             }
-            // keep finished lanes harmless (their results are recorded)
-            for l in 0..LANES {
-                if done[l] && !(self.q[l].is_finite() && self.qd[l].is_finite()) {
-                    self.reset_lane(l);
+        }
+    }
+
+    /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
+    /// times (the scalar engine's own types, lane by lane).
+    #[inline(never)]
+    fn sample_lanes(&mut self, k: u64, io: &mut LaneIo) {
+        for l in 0..LANES {
+            let dt = self.dts[l];
+            let t = k as f64 * dt;
+            io.t[l] = t;
+            let m: Measurement<f64> = self.sensors[l].sample([self.q[l], self.qd[l]]);
+            io.y[l] = m.y;
+            io.noise[l] = self.sensors[l].noise()[0];
+            io.transparent[l] = self.sensors[l].is_transparent();
+            // the reference matters at the sample only: the observer's derivative and the
+            // plant do not read it (RsmcNq::derivative ignores r)
+            let rs = self.references[l].sample(t);
+            io.r[l] = rs.r;
+            io.r_dot[l] = rs.r_dot;
+            io.r_ddot[l] = rs.r_ddot;
+            let dist = &mut self.disturbances[l];
+            dist.begin_step();
+            let half = dt * 0.5;
+            io.d_stage[0][l] = dist.at(t);
+            io.d_stage[1][l] = dist.at(t + half);
+            io.d_stage[2][l] = dist.at(t + dt);
+            io.q_t[l] = io.q_before(self.q[l]);
+        }
+    }
+
+    /// Counters, metrics and checks after step `k`; `true` when every lane is done.
+    #[inline(never)]
+    fn record_lanes(&mut self, k: u64, io: &LaneIo, done: &mut [bool; LANES]) -> bool {
+        for l in 0..LANES {
+            if done[l] {
+                continue;
+            }
+            let c = &mut self.counters[l];
+            c.steps += 1;
+            c.g_floor_steps += io.floor[l] as u64;
+            c.saturated_steps += io.saturated[l] as u64;
+            c.nonfinite_steps += io.nonfinite[l] as u64;
+            self.accs[l].push(io.t[l], io.q_t[l], io.r[l], io.u[l]);
+            let steps = self.steps[l];
+            let t_next = io.t[l] + self.dts[l];
+            let full = (k + 1) % crate::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
+            if full && (k + 1) % 4096 == 0 && crate::output::stop_requested() {
+                self.status[l] = Status::Interrupted { t: t_next };
+                done[l] = true;
+                continue;
+            }
+            let quick = self.q[l].abs() <= self.bounds[l] && self.qd[l].abs() <= self.bounds[l];
+            if full || !quick {
+                if let Some(reason) = self.full_check(l) {
+                    self.status[l] = Status::Failed { t: t_next, reason };
+                    done[l] = true;
+                    continue;
                 }
             }
+            if k + 1 == steps {
+                // the final instant, with the u held over the last step
+                let tf = steps as f64 * self.dts[l];
+                let rf = self.references[l].sample(tf);
+                self.accs[l].push(tf, self.q[l], rf.r, io.u[l]);
+                done[l] = true;
+            }
         }
+        // keep finished lanes harmless (their results are recorded)
+        for l in 0..LANES {
+            if done[l] && !(self.q[l].is_finite() && self.qd[l].is_finite()) {
+                self.reset_lane(l);
+            }
+        }
+        done.iter().all(|d| *d)
     }
 
     fn reset_lane(&mut self, l: usize) {
