@@ -4,6 +4,7 @@
 pub mod commands;
 pub mod figures;
 pub mod interrupt;
+pub mod montecarlo;
 pub mod plot;
 pub mod render;
 pub mod reproduce;

@@ -61,6 +61,41 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// A Monte Carlo study: distributions on parameter paths, a specification to pass;
+    /// samples.csv, summary (percentiles, pass rate with a 95 % interval, what failures go
+    /// with), histograms, box plots and a report. Ctrl-C keeps the finished chunks; the same
+    /// command resumes.
+    Montecarlo {
+        /// The study file (TOML).
+        study: PathBuf,
+        /// Override the number of samples.
+        #[arg(long)]
+        samples: Option<u64>,
+        /// Override the study's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Run shard K of N (1-based), e.g. --shard 2/4; join the shards with `rsmc merge`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<rsmc_cli::montecarlo::Shard>,
+        /// Output directory.
+        #[arg(long, default_value = "results/montecarlo")]
+        out: PathBuf,
+        /// Start afresh in a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Join the shard directories of one Monte Carlo study into the files of one unsharded run.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "results/montecarlo")]
+        out: PathBuf,
+        /// Overwrite a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+    },
     /// List every parameter path of a scenario (default: the paper's step case) with its type,
     /// value, default, range, unit and source.
     Params {
@@ -103,6 +138,42 @@ fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
     ExitCode::from(o.exit_code())
 }
 
+fn report_study(
+    r: Result<rsmc_cli::montecarlo::McOutcome, rsmc_sim::Error>,
+    out: &std::path::Path,
+) -> ExitCode {
+    match r {
+        Ok(o) if o.interrupted => {
+            eprintln!(
+                "rsmc: interrupted; the finished chunks are in {} — run the same command again \
+                 to resume",
+                out.display()
+            );
+            ExitCode::from(130)
+        }
+        Ok(o) => {
+            match &o.summary {
+                Some(s) => println!(
+                    "{}: {} samples, {} passed ({:.2} %, 95 % interval [{:.2} %, {:.2} %]), \
+                     {} failed numerically, {} invalid; wrote {}",
+                    s.study,
+                    s.samples,
+                    s.passed,
+                    100.0 * s.pass_rate,
+                    100.0 * s.pass_rate_ci95[0],
+                    100.0 * s.pass_rate_ci95[1],
+                    s.failed,
+                    s.invalid,
+                    out.display()
+                ),
+                None => println!("shard: {} samples; wrote {}", o.samples, out.display()),
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(&e),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     interrupt::install();
@@ -125,6 +196,20 @@ fn main() -> ExitCode {
             Ok(o) => report_outcome(&o, &out),
             Err(e) => fail(&e),
         },
+        Command::Montecarlo {
+            study,
+            samples,
+            seed,
+            shard,
+            out,
+            force,
+        } => report_study(
+            rsmc_cli::montecarlo::montecarlo(&study, samples, seed, shard, &out, force),
+            &out,
+        ),
+        Command::Merge { parts, out, force } => {
+            report_study(rsmc_cli::montecarlo::merge(&parts, &out, force), &out)
+        }
         Command::Params { scenario, json } => match commands::params(scenario.as_deref(), json) {
             Ok(text) => {
                 print!("{text}");

@@ -147,7 +147,12 @@ fn table_of(v: &Value) -> Result<Table, minijinja::Error> {
     Ok(Table { header, rows })
 }
 
-const TEMPLATES: [(&str, &str); 4] = [
+const TEMPLATES: [(&str, &str); 6] = [
+    ("montecarlo.md", include_str!("../templates/montecarlo.md")),
+    (
+        "montecarlo.html",
+        include_str!("../templates/montecarlo.html"),
+    ),
     ("reproduce.md", include_str!("../templates/reproduce.md")),
     (
         "reproduce.html",

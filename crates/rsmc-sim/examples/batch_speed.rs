@@ -27,7 +27,11 @@ fn main() {
         let r = batch::run_many(&scs, isa);
         let e = t.elapsed().as_secs_f64();
         assert!(r.iter().all(|r| r.completed()));
-        println!("batched {:>8}: {:6.1} ns per trajectory-step", isa.name(), e / steps * 1e9);
+        println!(
+            "batched {:>8}: {:6.1} ns per trajectory-step",
+            isa.name(),
+            e / steps * 1e9
+        );
     }
     let k = n.min(200);
     let t = Instant::now();
@@ -35,5 +39,8 @@ fn main() {
         std::hint::black_box(rsmc_sim::run(s));
     }
     let e = t.elapsed().as_secs_f64();
-    println!("scalar          : {:6.1} ns per trajectory-step", e / (5000.0 * k as f64) * 1e9);
+    println!(
+        "scalar          : {:6.1} ns per trajectory-step",
+        e / (5000.0 * k as f64) * 1e9
+    );
 }

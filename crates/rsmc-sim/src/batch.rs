@@ -594,10 +594,8 @@ impl<const N: usize> Kernel<N> {
             let yt = y[l] - xh[0][l];
             let ay = yt.abs();
             out.o[0][l] = xh[1][l] + self.k1[l] * yt;
-            out.o[1][l] = f_hat[l]
-                + g_hat[l] * held.u[l]
-                + self.dsum[l] * held.sigma_y[l]
-                + self.k2[l] * yt;
+            out.o[1][l] =
+                f_hat[l] + g_hat[l] * held.u[l] + self.dsum[l] * held.sigma_y[l] + self.k2[l] * yt;
             a1[l] = yt;
             b1[l] = self.kappa1[l] * ay;
             a2[l] = yt * held.u[l];

@@ -39,6 +39,7 @@ pub mod engine;
 pub mod error;
 pub mod kinds;
 pub mod metrics;
+pub mod montecarlo;
 pub mod nodes;
 pub mod output;
 pub mod paper;

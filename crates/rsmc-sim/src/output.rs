@@ -143,6 +143,10 @@ pub struct Manifest {
     pub complete: bool,
     /// Set when the command stopped on an interrupt.
     pub interrupted: bool,
+    /// What the units belong to (a study's text and shard): a directory is resumed only by
+    /// the same work.
+    #[serde(default)]
+    pub key: String,
 }
 
 /// A result directory of a (multi-run) command.
@@ -163,6 +167,40 @@ impl ResultDir {
                 ..Default::default()
             },
         };
+        dir.save()?;
+        Ok(dir)
+    }
+
+    /// Resumes `root` when it holds an unfinished `command` with the same `key` (its
+    /// finished units are kept); otherwise as [`Self::create`] (a non-empty directory needs
+    /// `force`, which starts afresh).
+    pub fn create_or_resume(
+        root: &Path,
+        force: bool,
+        command: &str,
+        key: &str,
+    ) -> Result<Self, Error> {
+        if !force {
+            if let Ok(m) = Self::read_manifest(root) {
+                if m.command == command && m.key == key && !m.complete {
+                    let dir = Self {
+                        root: root.to_path_buf(),
+                        manifest: Manifest {
+                            interrupted: false,
+                            ..m
+                        },
+                    };
+                    dir.save()?;
+                    return Ok(dir);
+                }
+            }
+        }
+        if force && root.is_dir() {
+            // a fresh start: stale parts of another study must not be taken for this one's
+            let _ = std::fs::remove_dir_all(root.join("parts"));
+        }
+        let mut dir = Self::create(root, force, command)?;
+        dir.manifest.key = key.to_string();
         dir.save()?;
         Ok(dir)
     }

@@ -1,0 +1,932 @@
+//! Monte Carlo studies: a base scenario, distributions on parameter paths, a specification
+//! to pass; samples drawn reproducibly from (seed, index) alone, so that any split of the
+//! indices — threads, batches, shards on a cluster — gives the same samples and the same
+//! results.
+//!
+//! The study file (TOML):
+//!
+//! ```toml
+//! name = "mc-paper-rsmc"
+//! scenario = "../scenarios/paper-step.toml"   # relative to the study file, or "builtin:paper-step"
+//! samples = 10000
+//! seed = 1
+//! [set]                                        # fixed changes to the base, by path
+//! duration = 5.0
+//! "simulation.dt" = 1e-3
+//! [vary."plant.m"]                             # one table per varied path
+//! dist = "uniform"                             # uniform | log_uniform | normal | log_normal
+//! low = 0.8
+//! high = 2.0
+//! [vary."plant.J"]
+//! dist = "normal"                              # truncated to [low, high] when given
+//! mean = 0.5
+//! std = 0.05
+//! low = 0.35
+//! high = 0.65
+//! [pass]                                       # metric = { max = …, min = … }
+//! settling_time_s = { max = 1.5 }
+//! overshoot_pct = { max = 2.0 }
+//! ```
+//!
+//! The sensor's noise seed (and a white-noise disturbance's) is drawn per sample unless the
+//! study varies or sets it. Distribution names and parameters follow the usual conventions of
+//! uncertainty-quantification inputs (NASA's UQPCE and Trick MonteCarloGenerate: `uniform`
+//! with bounds, `normal` with mean and standard deviation and optional truncation bounds,
+//! `log_normal` by the median and the σ of the logarithm).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution as _, StandardNormal};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, ScenarioError};
+use crate::params::{self, ParamType};
+use crate::{Metrics, RunResult, Scenario};
+
+/// A distribution of one parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "dist", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Distribution {
+    /// Uniform on [low, high].
+    Uniform {
+        /// Lower bound.
+        low: f64,
+        /// Upper bound.
+        high: f64,
+    },
+    /// log x uniform on [log low, log high] (for gains that span decades).
+    LogUniform {
+        /// Lower bound (> 0).
+        low: f64,
+        /// Upper bound.
+        high: f64,
+    },
+    /// Normal, truncated to [low, high] when given (by rejection).
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation (> 0).
+        std: f64,
+        /// Truncation: lower bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        low: Option<f64>,
+        /// Truncation: upper bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        high: Option<f64>,
+    },
+    /// log x normal with the given median and σ of log x, truncated when bounds are given.
+    LogNormal {
+        /// Median (> 0).
+        median: f64,
+        /// σ of log x (> 0).
+        sigma: f64,
+        /// Truncation: lower bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        low: Option<f64>,
+        /// Truncation: upper bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        high: Option<f64>,
+    },
+}
+
+impl Distribution {
+    /// The smallest and largest values it can draw.
+    pub fn support(&self) -> (f64, f64) {
+        match *self {
+            Distribution::Uniform { low, high } | Distribution::LogUniform { low, high } => {
+                (low, high)
+            }
+            Distribution::Normal { low, high, .. } => (
+                low.unwrap_or(f64::NEG_INFINITY),
+                high.unwrap_or(f64::INFINITY),
+            ),
+            Distribution::LogNormal { low, high, .. } => {
+                (low.unwrap_or(0.0), high.unwrap_or(f64::INFINITY))
+            }
+        }
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let finite = |x: f64, what: &str| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("{what} = {x}: must be a finite number"))
+            }
+        };
+        match *self {
+            Distribution::Uniform { low, high } => {
+                finite(low, "low")?;
+                finite(high, "high")?;
+                if high < low {
+                    return Err(format!("high = {high}: must be >= low = {low}"));
+                }
+            }
+            Distribution::LogUniform { low, high } => {
+                finite(low, "low")?;
+                finite(high, "high")?;
+                if low <= 0.0 {
+                    return Err(format!("low = {low}: must be > 0 for log_uniform"));
+                }
+                if high < low {
+                    return Err(format!("high = {high}: must be >= low = {low}"));
+                }
+            }
+            Distribution::Normal {
+                mean,
+                std,
+                low,
+                high,
+            } => {
+                finite(mean, "mean")?;
+                if !(std > 0.0 && std.is_finite()) {
+                    return Err(format!("std = {std}: must be > 0"));
+                }
+                truncation(low, high, mean, std)?;
+            }
+            Distribution::LogNormal {
+                median,
+                sigma,
+                low,
+                high,
+            } => {
+                if !(median > 0.0 && median.is_finite()) {
+                    return Err(format!("median = {median}: must be > 0"));
+                }
+                if !(sigma > 0.0 && sigma.is_finite()) {
+                    return Err(format!("sigma = {sigma}: must be > 0"));
+                }
+                truncation(low, high, median, f64::INFINITY)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One draw.
+    fn draw(&self, rng: &mut Pcg64Mcg) -> f64 {
+        let inside = |x: f64, low: Option<f64>, high: Option<f64>| {
+            low.is_none_or(|l| x >= l) && high.is_none_or(|h| x <= h)
+        };
+        match *self {
+            Distribution::Uniform { low, high } => low + (high - low) * rng.random::<f64>(),
+            Distribution::LogUniform { low, high } => {
+                (low.ln() + (high.ln() - low.ln()) * rng.random::<f64>()).exp()
+            }
+            Distribution::Normal {
+                mean,
+                std,
+                low,
+                high,
+            } => loop {
+                let z: f64 = StandardNormal.sample(rng);
+                let x = mean + std * z;
+                if inside(x, low, high) {
+                    break x;
+                }
+            },
+            Distribution::LogNormal {
+                median,
+                sigma,
+                low,
+                high,
+            } => loop {
+                let z: f64 = StandardNormal.sample(rng);
+                let x = median * (sigma * z).exp();
+                if inside(x, low, high) {
+                    break x;
+                }
+            },
+        }
+    }
+}
+
+/// Truncation bounds must leave room: within 6 σ of the centre (rejection stays cheap).
+fn truncation(low: Option<f64>, high: Option<f64>, centre: f64, std: f64) -> Result<(), String> {
+    if let (Some(l), Some(h)) = (low, high) {
+        if h <= l {
+            return Err(format!("high = {h}: must be > low = {l}"));
+        }
+    }
+    if std.is_finite() {
+        if let Some(l) = low {
+            if l > centre + 6.0 * std {
+                return Err(format!("low = {l}: more than 6 std above the mean"));
+            }
+        }
+        if let Some(h) = high {
+            if h < centre - 6.0 * std {
+                return Err(format!("high = {h}: more than 6 std below the mean"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A bound on one metric.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bound {
+    /// The metric must be at most this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+    /// The metric must be at least this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+}
+
+/// The study file as written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// Identifier.
+    pub name: String,
+    /// What the study asks.
+    #[serde(default)]
+    pub description: String,
+    /// The base scenario: a path relative to the study file, or `builtin:NAME` for a paper
+    /// scenario (`builtin:paper-step`).
+    pub scenario: String,
+    /// Number of samples.
+    pub samples: u64,
+    /// Seed of the study.
+    #[serde(default)]
+    pub seed: u64,
+    /// Fixed changes to the base scenario by path.
+    #[serde(default)]
+    pub set: BTreeMap<String, toml::Value>,
+    /// Distributions by path.
+    #[serde(default)]
+    pub vary: BTreeMap<String, Distribution>,
+    /// The specification to pass, by metric.
+    #[serde(default)]
+    pub pass: BTreeMap<String, Bound>,
+}
+
+impl StudyFile {
+    /// As TOML text.
+    pub fn to_toml(&self) -> Result<String, Error> {
+        toml::to_string(self).map_err(|e| Error::io("study.toml", std::io::Error::other(e)))
+    }
+
+    /// From TOML text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<StudyFile, Error> {
+        toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            Error::Scenario(ScenarioError {
+                file: file.into(),
+                line,
+                field: String::new(),
+                message: e.message().trim().replace('\n', " "),
+            })
+        })
+    }
+}
+
+/// A resolved study, ready to run.
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// The file (kept for `study.toml` beside the results and for merging shards).
+    pub file: StudyFile,
+    /// The base scenario with `set` applied.
+    pub base: Scenario,
+    /// Varied paths and distributions, in path order (the order of the draws).
+    pub vary: Vec<(String, Distribution)>,
+    /// Draw the sensor's (and a white-noise disturbance's) seed per sample.
+    pub draw_seeds: bool,
+}
+
+/// Reads one metric of a run (`None` where it does not exist).
+pub type MetricFn = fn(&Metrics) -> Option<f64>;
+
+/// The metrics a specification may bound, with their accessors.
+pub const METRICS: [(&str, MetricFn); 13] = [
+    ("rise_time_s", |m| m.rise_time_s),
+    ("settling_time_s", |m| m.settling_time_s),
+    ("overshoot_pct", |m| m.overshoot_pct),
+    ("steady_state_error", |m| Some(m.steady_state_error)),
+    ("iae", |m| Some(m.iae)),
+    ("ise", |m| Some(m.ise)),
+    ("itae", |m| Some(m.itae)),
+    ("rmse", |m| Some(m.rmse)),
+    ("rmse_tail", |m| Some(m.rmse_tail)),
+    ("max_abs_error", |m| Some(m.max_abs_error)),
+    ("max_abs_u", |m| Some(m.max_abs_u)),
+    ("u_total_variation_per_s", |m| {
+        Some(m.u_total_variation_per_s)
+    }),
+    ("control_energy", |m| Some(m.control_energy)),
+];
+
+fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error {
+    Error::Scenario(ScenarioError {
+        file: file.into(),
+        line: None,
+        field: field.into(),
+        message: message.into(),
+    })
+}
+
+impl Study {
+    /// Reads and checks a study file: the base scenario exists and parses, every path exists
+    /// and applies and is a number, every distribution's support lies inside its path's range,
+    /// every bounded metric exists.
+    pub fn from_file(path: &Path) -> Result<Study, Error> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let file = StudyFile::from_toml(&text, &name)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Study::resolve(file, dir, &name)
+    }
+
+    /// Checks a parsed study; `dir` resolves a relative scenario path, `name` names the file
+    /// in errors.
+    pub fn resolve(file: StudyFile, dir: &Path, name: &str) -> Result<Study, Error> {
+        if file.samples == 0 || file.samples > 100_000_000 {
+            return Err(study_error(
+                name,
+                "samples",
+                format!("= {}: must be in 1..=100000000", file.samples),
+            ));
+        }
+        let mut base = match file.scenario.strip_prefix("builtin:") {
+            Some(b) => crate::paper::Experiment::ALL
+                .iter()
+                .find(|e| e.file().trim_end_matches(".toml") == b)
+                .ok_or_else(|| {
+                    study_error(
+                        name,
+                        "scenario",
+                        format!(
+                            "= \"{}\": no such built-in; one of {}",
+                            file.scenario,
+                            crate::paper::Experiment::ALL
+                                .iter()
+                                .map(|e| format!("builtin:{}", e.file().trim_end_matches(".toml")))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    )
+                })?
+                .scenario()?,
+            None => Scenario::from_file(&dir.join(&file.scenario))?,
+        };
+        // fixed changes, in an order that lets a shorter duration follow its tail window
+        let mut sets: Vec<_> = file.set.iter().collect();
+        sets.sort_by_key(|(p, _)| (p.as_str() == "duration", p.as_str()));
+        for (p, v) in sets {
+            let value = match v {
+                toml::Value::Float(x) => crate::Value::Float(*x),
+                toml::Value::Integer(i) if *i >= 0 => match params::find(p).map(|d| d.ty()) {
+                    Some(ParamType::Float) => crate::Value::Float(*i as f64),
+                    _ => crate::Value::Int(*i as u64),
+                },
+                toml::Value::Boolean(b) => crate::Value::Bool(*b),
+                toml::Value::String(s) => crate::Value::Choice(s.clone()),
+                other => {
+                    return Err(study_error(
+                        name,
+                        &format!("set.{p}"),
+                        format!("= {other}: must be a number, a flag or a name"),
+                    ))
+                }
+            };
+            base.set(p, value)
+                .map_err(|e| study_error(name, &format!("set.{}", e.field), e.message.clone()))?;
+        }
+        let mut vary = Vec::new();
+        for (p, d) in &file.vary {
+            let field = format!("vary.{p}");
+            let def = params::find(p)
+                .ok_or_else(|| study_error(name, &field, params::unknown_path(p)))?;
+            def.get(&base)
+                .map_err(|why| study_error(name, &field, why))?;
+            if def.ty() != ParamType::Float {
+                return Err(study_error(
+                    name,
+                    &field,
+                    format!(
+                        "is a {} parameter; only float parameters can be varied",
+                        def.ty().name()
+                    ),
+                ));
+            }
+            d.check().map_err(|m| study_error(name, &field, m))?;
+            let range = def.range(&base);
+            let (lo, hi) = d.support();
+            if !(range.contains(lo) && range.contains(hi)) {
+                return Err(study_error(
+                    name,
+                    &field,
+                    format!(
+                        "draws values in [{lo}, {hi}], but {p} must be {}; give the distribution \
+                         low/high inside that range",
+                        range.text
+                    ),
+                ));
+            }
+            vary.push((p.clone(), d.clone()));
+        }
+        for m in file.pass.keys() {
+            if !METRICS.iter().any(|(n, _)| n == m) {
+                return Err(study_error(
+                    name,
+                    &format!("pass.{m}"),
+                    format!(
+                        "unknown metric; one of {}",
+                        METRICS
+                            .iter()
+                            .map(|(n, _)| *n)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+        let seeds_fixed =
+            file.vary.contains_key("sensor.seed") || file.set.contains_key("sensor.seed");
+        Ok(Study {
+            draw_seeds: !seeds_fixed,
+            file,
+            base,
+            vary,
+        })
+    }
+
+    /// The scenario of sample `index` with its drawn values (in [`Study::vary`] order) and
+    /// its noise seed; `Err` (the message) when a drawn value breaks a rule that involves
+    /// another field (a drawn g_min above ĝ(0), say): that sample is recorded as invalid.
+    pub fn sample(&self, index: u64) -> (Result<Scenario, String>, Vec<f64>, u64) {
+        let mut rng = Pcg64Mcg::seed_from_u64(mix(self.file.seed, index));
+        let noise_seed = mix(self.file.seed ^ 0x5EED_5EED_5EED_5EED, index);
+        let mut sc = self.base.clone();
+        let mut values = Vec::with_capacity(self.vary.len());
+        let mut invalid = None;
+        for (p, d) in &self.vary {
+            let x = d.draw(&mut rng);
+            values.push(x);
+            // the support lies in the path's range (checked at load); what is left is a rule
+            // that involves another field
+            if let Err(e) = sc.set(p, x) {
+                invalid.get_or_insert(e.to_string());
+            }
+        }
+        if self.draw_seeds {
+            sc.sensor.seed = noise_seed;
+            if let crate::disturbance::Shape::WhiteNoise { seed, .. } = &mut sc.disturbance {
+                *seed = noise_seed.rotate_left(17);
+            }
+        }
+        sc.name = format!("{}-{index}", self.file.name);
+        // samples record metrics, not traces
+        sc.simulation.output_every = usize::MAX / 2;
+        match invalid {
+            Some(e) => (Err(e), values, noise_seed),
+            None => (Ok(sc), values, noise_seed),
+        }
+    }
+
+    /// Does `r` meet the specification? A run that did not complete fails; so does a
+    /// bounded metric that does not exist (a rise time that was never reached).
+    pub fn passes(&self, r: &RunResult) -> bool {
+        if !r.completed() {
+            return false;
+        }
+        self.file.pass.iter().all(|(name, b)| {
+            let value = METRICS
+                .iter()
+                .find(|(n, _)| n == name)
+                .and_then(|(_, f)| f(&r.output.metrics));
+            match value {
+                Some(v) if v.is_finite() => {
+                    b.max.is_none_or(|m| v <= m) && b.min.is_none_or(|m| v >= m)
+                }
+                _ => false,
+            }
+        })
+    }
+}
+
+/// SplitMix64 of `seed` and `index`: independent streams per sample, whatever the split.
+pub fn mix(seed: u64, index: u64) -> u64 {
+    let mut z = seed
+        .wrapping_add(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(index.wrapping_mul(0xD1B5_4A32_D192_ED03));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One finished sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Index in the study.
+    pub index: u64,
+    /// The sensor's noise seed of this sample.
+    pub seed: u64,
+    /// Drawn values, in [`Study::vary`] order.
+    pub values: Vec<f64>,
+    /// completed | failed | interrupted.
+    pub status: String,
+    /// Met the specification.
+    pub passed: bool,
+    /// Metric values in [`METRICS`] order (NaN where absent).
+    pub metrics: Vec<f64>,
+    /// The failure, if any.
+    pub failure: String,
+}
+
+impl Sample {
+    fn of(index: u64, seed: u64, values: Vec<f64>, study: &Study, r: &RunResult) -> Self {
+        Sample {
+            index,
+            seed,
+            values,
+            status: r.status_word().to_string(),
+            passed: study.passes(r),
+            metrics: METRICS
+                .iter()
+                .map(|(_, f)| f(&r.output.metrics).unwrap_or(f64::NAN))
+                .collect(),
+            failure: r
+                .notes
+                .iter()
+                .find(|n| n.starts_with("FAILED") || n.starts_with("interrupted"))
+                .cloned()
+                .unwrap_or_default(),
+        }
+    }
+}
+
+/// Runs the samples `range` of `study` on the batched engine over every core (rayon), in
+/// index order. Interrupted samples are returned as such.
+pub fn run_range(study: &Study, range: std::ops::Range<u64>) -> Vec<Sample> {
+    use rayon::prelude::*;
+    let isa = crate::batch::Isa::detect();
+    let indices: Vec<u64> = range.collect();
+    indices
+        .par_chunks(crate::batch::LANES)
+        .flat_map_iter(|chunk| {
+            let drawn: Vec<_> = chunk.iter().map(|&i| (i, study.sample(i))).collect();
+            let scs: Vec<Scenario> = drawn
+                .iter()
+                .filter_map(|(_, (s, _, _))| s.as_ref().ok().cloned())
+                .collect();
+            let mut results = crate::batch::run_many(&scs, isa).into_iter();
+            drawn
+                .into_iter()
+                .map(|(i, (s, values, seed))| match s {
+                    Ok(_) => {
+                        let r = results.next().expect("one result per valid sample");
+                        Sample::of(i, seed, values, study, &r)
+                    }
+                    Err(why) => Sample {
+                        index: i,
+                        seed,
+                        values,
+                        status: "invalid".into(),
+                        passed: false,
+                        metrics: vec![f64::NAN; METRICS.len()],
+                        failure: why,
+                    },
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------- samples.csv
+
+fn num(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The header of `samples.csv`.
+pub fn csv_header(study: &Study) -> Vec<String> {
+    let mut h = vec!["index".to_string(), "seed".to_string()];
+    h.extend(study.vary.iter().map(|(p, _)| p.clone()));
+    h.extend(["status".to_string(), "passed".to_string()]);
+    h.extend(METRICS.iter().map(|(n, _)| n.to_string()));
+    h.push("failure".into());
+    h
+}
+
+/// `samples.csv`: one row per sample with its index, seed and drawn values, full precision
+/// (every number reads back to the same bits).
+pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
+    let header = csv_header(study);
+    let rows: Vec<Vec<String>> = samples
+        .iter()
+        .map(|s| {
+            let mut r = vec![s.index.to_string(), s.seed.to_string()];
+            r.extend(s.values.iter().map(|x| num(*x)));
+            r.push(s.status.clone());
+            r.push(s.passed.to_string());
+            r.extend(s.metrics.iter().map(|x| num(*x)));
+            r.push(s.failure.clone());
+            r
+        })
+        .collect();
+    let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    crate::report::csv_text(&hdr, &rows)
+}
+
+/// Reads `samples.csv` back (for merging shards and resuming).
+pub fn read_samples_csv(study: &Study, text: &str, file: &str) -> Result<Vec<Sample>, Error> {
+    let bad = |line: usize, m: String| {
+        Error::Scenario(ScenarioError {
+            file: file.into(),
+            line: Some(line),
+            field: String::new(),
+            message: m,
+        })
+    };
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = rd
+        .headers()
+        .map_err(|e| bad(1, e.to_string()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    if header != csv_header(study) {
+        return Err(bad(
+            1,
+            "the columns are not those of this study (another study's samples?)".into(),
+        ));
+    }
+    let nv = study.vary.len();
+    let nm = METRICS.len();
+    let mut out = Vec::new();
+    for (i, rec) in rd.records().enumerate() {
+        let line = i + 2;
+        let rec = rec.map_err(|e| bad(line, e.to_string()))?;
+        let f = |k: usize| -> Result<f64, Error> {
+            let s = &rec[k];
+            if s.is_empty() {
+                Ok(f64::NAN)
+            } else {
+                s.parse::<f64>()
+                    .map_err(|_| bad(line, format!("column {}: `{s}` is not a number", k + 1)))
+            }
+        };
+        let int = |k: usize| -> Result<u64, Error> {
+            rec[k].parse::<u64>().map_err(|_| {
+                bad(
+                    line,
+                    format!("column {}: `{}` is not an index", k + 1, &rec[k]),
+                )
+            })
+        };
+        out.push(Sample {
+            index: int(0)?,
+            seed: int(1)?,
+            values: (0..nv).map(|k| f(2 + k)).collect::<Result<_, _>>()?,
+            status: rec[2 + nv].to_string(),
+            passed: &rec[3 + nv] == "true",
+            metrics: (0..nm).map(|k| f(4 + nv + k)).collect::<Result<_, _>>()?,
+            failure: rec[4 + nv + nm].to_string(),
+        });
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------- summary
+
+/// Percentiles and moments of one metric over the completed samples.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MetricSummary {
+    /// Metric name.
+    pub metric: String,
+    /// Samples with a value.
+    pub n: usize,
+    /// Smallest.
+    pub min: f64,
+    /// 5th percentile.
+    pub p5: f64,
+    /// 25th percentile.
+    pub p25: f64,
+    /// Median.
+    pub p50: f64,
+    /// 75th percentile.
+    pub p75: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// Largest.
+    pub max: f64,
+    /// Mean.
+    pub mean: f64,
+}
+
+/// How one varied parameter relates to failing the specification.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Sensitivity {
+    /// The path.
+    pub path: String,
+    /// Pearson correlation of the value with failing (1 = fail, 0 = pass); NaN when every
+    /// sample passed or every sample failed.
+    pub correlation_with_failure: f64,
+    /// Mean value over the passing samples.
+    pub mean_when_passed: f64,
+    /// Mean value over the failing samples.
+    pub mean_when_failed: f64,
+}
+
+/// The study's summary (`summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Study name.
+    pub study: String,
+    /// Samples.
+    pub samples: usize,
+    /// Completed runs.
+    pub completed: usize,
+    /// Runs that failed numerically.
+    pub failed: usize,
+    /// Samples whose drawn values broke a rule.
+    pub invalid: usize,
+    /// Samples that met the specification.
+    pub passed: usize,
+    /// passed / samples.
+    pub pass_rate: f64,
+    /// Wilson score interval of the pass rate at 95 %.
+    pub pass_rate_ci95: [f64; 2],
+    /// The specification, as text.
+    pub spec: Vec<String>,
+    /// Per-metric percentiles.
+    pub metrics: Vec<MetricSummary>,
+    /// Which parameters the failures go with.
+    pub sensitivity: Vec<Sensitivity>,
+}
+
+/// The p-th percentile (0–100) of sorted `v` by linear interpolation between order statistics
+/// (numpy's default).
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = p / 100.0 * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+}
+
+/// The Wilson score interval for `k` successes of `n` at z = 1.96.
+pub fn wilson(k: usize, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [f64::NAN, f64::NAN];
+    }
+    let z = 1.959_963_984_540_054;
+    let (n, p) = (n as f64, k as f64 / n as f64);
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let mx = x.iter().sum::<f64>() / n;
+    let my = y.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in x.iter().zip(y) {
+        sxy += (a - mx) * (b - my);
+        sxx += (a - mx) * (a - mx);
+        syy += (b - my) * (b - my);
+    }
+    if sxx == 0.0 || syy == 0.0 {
+        f64::NAN
+    } else {
+        sxy / (sxx * syy).sqrt()
+    }
+}
+
+/// The summary of `samples`.
+pub fn summarize(study: &Study, samples: &[Sample]) -> Summary {
+    let n = samples.len();
+    let count = |s: &str| samples.iter().filter(|x| x.status == s).count();
+    let passed = samples.iter().filter(|s| s.passed).count();
+    let metrics = METRICS
+        .iter()
+        .enumerate()
+        .map(|(k, (name, _))| {
+            let mut v: Vec<f64> = samples
+                .iter()
+                .filter(|s| s.status == "completed")
+                .map(|s| s.metrics[k])
+                .filter(|x| x.is_finite())
+                .collect();
+            v.sort_by(f64::total_cmp);
+            MetricSummary {
+                metric: name.to_string(),
+                n: v.len(),
+                min: v.first().copied().unwrap_or(f64::NAN),
+                p5: percentile(&v, 5.0),
+                p25: percentile(&v, 25.0),
+                p50: percentile(&v, 50.0),
+                p75: percentile(&v, 75.0),
+                p95: percentile(&v, 95.0),
+                max: v.last().copied().unwrap_or(f64::NAN),
+                mean: if v.is_empty() {
+                    f64::NAN
+                } else {
+                    v.iter().sum::<f64>() / v.len() as f64
+                },
+            }
+        })
+        .collect();
+    let fail: Vec<f64> = samples.iter().map(|s| (!s.passed) as u8 as f64).collect();
+    let sensitivity = study
+        .vary
+        .iter()
+        .enumerate()
+        .map(|(k, (p, _))| {
+            let x: Vec<f64> = samples.iter().map(|s| s.values[k]).collect();
+            let mean_of = |want: bool| {
+                let v: Vec<f64> = samples
+                    .iter()
+                    .filter(|s| s.passed == want)
+                    .map(|s| s.values[k])
+                    .collect();
+                if v.is_empty() {
+                    f64::NAN
+                } else {
+                    v.iter().sum::<f64>() / v.len() as f64
+                }
+            };
+            Sensitivity {
+                path: p.clone(),
+                correlation_with_failure: pearson(&x, &fail),
+                mean_when_passed: mean_of(true),
+                mean_when_failed: mean_of(false),
+            }
+        })
+        .collect();
+    Summary {
+        study: study.file.name.clone(),
+        samples: n,
+        completed: count("completed"),
+        failed: count("failed"),
+        invalid: count("invalid"),
+        passed,
+        pass_rate: if n == 0 {
+            f64::NAN
+        } else {
+            passed as f64 / n as f64
+        },
+        pass_rate_ci95: wilson(passed, n),
+        spec: study
+            .file
+            .pass
+            .iter()
+            .map(|(m, b)| match (b.min, b.max) {
+                (Some(lo), Some(hi)) => format!("{lo} <= {m} <= {hi}"),
+                (None, Some(hi)) => format!("{m} <= {hi}"),
+                (Some(lo), None) => format!("{m} >= {lo}"),
+                (None, None) => format!("{m} exists"),
+            })
+            .collect(),
+        metrics,
+        sensitivity,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_and_wilson_by_hand() {
+        let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+        assert_eq!(percentile(&v, 50.0), 3.0);
+        assert_eq!(percentile(&v, 25.0), 2.0);
+        assert_eq!(percentile(&v, 90.0), 4.6);
+        // Wilson interval for 8 of 10 at 95 %: [0.4902, 0.9433] (textbook value)
+        let [lo, hi] = wilson(8, 10);
+        assert!(
+            (lo - 0.4902).abs() < 1e-4 && (hi - 0.9433).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        assert!((pearson(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn mixing_gives_distinct_streams() {
+        let a: Vec<u64> = (0..1000).map(|i| mix(1, i)).collect();
+        let mut b = a.clone();
+        b.sort();
+        b.dedup();
+        assert_eq!(a.len(), b.len());
+        assert_ne!(mix(1, 0), mix(2, 0));
+    }
+}
