@@ -388,31 +388,38 @@ fn histogram(values: &[f64], bins: usize, label: &str, color: usize) -> Series {
     }
 }
 
-/// A box (p25–p75, median) with whiskers (p5–p95) at x = 0, as line segments.
-fn box_series(m: &rsmc_sim::montecarlo::MetricSummary) -> Vec<Series> {
-    let seg = |pts: Vec<(f64, f64)>, label: &str, color: usize| Series {
+/// A box (p25–p75, median) with whiskers (p5–p95) centred on `x`, as line segments; the
+/// axis is set by the whiskers (the extremes are in the summary table, not on the axis).
+fn box_series(m: &rsmc_sim::montecarlo::MetricSummary, x: f64, label: &str, color: usize) -> Vec<Series> {
+    let seg = |pts: Vec<(f64, f64)>, label: &str| Series {
         label: label.into(),
         points: pts,
         color,
         style: Style::Solid,
     };
+    let w = 0.3;
     vec![
         seg(
             vec![
-                (-0.3, m.p25),
-                (0.3, m.p25),
-                (0.3, m.p75),
-                (-0.3, m.p75),
-                (-0.3, m.p25),
+                (x - w, m.p25),
+                (x + w, m.p25),
+                (x + w, m.p75),
+                (x - w, m.p75),
+                (x - w, m.p25),
             ],
-            "p25–p75",
-            0,
+            label,
         ),
-        seg(vec![(-0.3, m.p50), (0.3, m.p50)], "median", 3),
-        seg(vec![(0.0, m.p5), (0.0, m.p25)], "p5–p95", 5),
-        seg(vec![(0.0, m.p75), (0.0, m.p95)], "", 5),
-        seg(vec![(-1.0, m.min), (-1.0, m.min)], "", 5),
-        seg(vec![(1.0, m.max), (1.0, m.max)], "", 5),
+        seg(vec![(x - w, m.p50), (x + w, m.p50)], ""),
+        seg(vec![(x, m.p5), (x, m.p25)], ""),
+        seg(vec![(x, m.p75), (x, m.p95)], ""),
+        seg(vec![(x - w / 2.0, m.p5), (x + w / 2.0, m.p5)], ""),
+        seg(vec![(x - w / 2.0, m.p95), (x + w / 2.0, m.p95)], ""),
+        Series {
+            label: String::new(),
+            points: vec![(x - 1.0, m.p50), (x + 1.0, m.p50)],
+            color,
+            style: Style::Invisible,
+        },
     ]
 }
 
@@ -453,9 +460,9 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
         .iter()
         .filter_map(|(k, name)| {
             summary.metrics.get(*k).map(|m| Panel {
-                title: format!("{name}: p5, p25, median, p75, p95 (min, max dots)"),
+                title: format!("{name}: box p25–p75 with the median, whiskers p5–p95"),
                 y_label: name.clone(),
-                series: box_series(m),
+                series: box_series(m, 0.0, &study.file.name, 0),
             })
         })
         .collect();

@@ -18,6 +18,8 @@ pub enum Style {
     Dashed,
     /// Thin faint line (noisy measurements).
     Faint,
+    /// Not drawn, but part of the axis ranges (to leave room around a box plot).
+    Invisible,
 }
 
 /// One curve.
@@ -187,14 +189,14 @@ where
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(|e| e.to_string())?;
-        for s in &panel.series {
+        for s in panel.series.iter().filter(|s| s.style != Style::Invisible) {
             interrupted()?;
             let color = PALETTE[s.color % PALETTE.len()];
             let pts = s.points.iter().copied().filter(drawable);
             let legend_style = match s.style {
                 Style::Solid => color.stroke_width(2),
                 Style::Dashed => color.stroke_width(2),
-                Style::Faint => color.mix(0.45).stroke_width(1),
+                Style::Faint | Style::Invisible => color.mix(0.45).stroke_width(1),
             };
             let anno = match s.style {
                 Style::Dashed => chart
@@ -204,8 +206,12 @@ where
                     .draw_series(LineSeries::new(pts, legend_style))
                     .map_err(|e| e.to_string())?,
             };
-            anno.label(s.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_style));
+            // a series without a label (a second whisker, say) has no legend entry
+            if !s.label.is_empty() {
+                anno.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
+                });
+            }
         }
         chart
             .configure_series_labels()
