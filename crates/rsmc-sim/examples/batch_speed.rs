@@ -22,7 +22,11 @@ fn main() {
         })
         .collect();
     let steps = 5000.0 * n as f64;
+    let only = std::env::args().nth(2);
     for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
+        if only.as_deref().is_some_and(|o| o != isa.name()) {
+            continue;
+        }
         let t = Instant::now();
         let r = batch::run_many(&scs, isa);
         let e = t.elapsed().as_secs_f64();
@@ -32,6 +36,9 @@ fn main() {
             isa.name(),
             e / steps * 1e9
         );
+    }
+    if only.is_some() {
+        return;
     }
     let k = n.min(200);
     let t = Instant::now();

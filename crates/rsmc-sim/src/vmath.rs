@@ -4,7 +4,7 @@
 //! multiply-add (Rust never contracts), no table lookups.
 //!
 //! Accuracy against the platform's libm, checked in the tests: within 2 ulp for exp on
-//! [−700, 700] and sin on [−1e4, 1e4], within 4 ulp for tanh everywhere. The batched engine
+//! [−700, 700] (0 below −708.3, where e^x leaves the normal range) and sin on [−1e4, 1e4], within 4 ulp for tanh everywhere. The batched engine
 //! ([`crate::batch`]) uses them; the scalar engine stays on the platform's libm, and the two
 //! engines' metrics agree to 1e-9 relative (tests `batch.rs`).
 
@@ -61,18 +61,24 @@ fn expm1_tail(r: f64) -> f64 {
     r * r * p
 }
 
-/// e^x. Below −745 it is 0, above 709.78 it is +∞; NaN stays NaN.
+/// e^x. Below −708.3 (where e^x leaves the normal range) it is 0, above 709.78 it is +∞;
+/// NaN stays NaN. (No subnormal results: the split 2^n = 2^(n/2)·2^(n − n/2) they need costs
+/// a 64-bit arithmetic shift that AVX2 does not have.)
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    let xc = x.clamp(-745.2, 709.8);
+    let xc = x.clamp(-708.3, 709.7);
     let (nf, n) = round_magic(xc * LOG2E);
     let r = (xc - nf * LN2_HI) - nf * LN2_LO;
     let p = 1.0 + (r + expm1_tail(r));
-    // 2^n as two factors so that n down to −1074 (subnormal results) stays representable
-    let n1 = n / 2;
-    let v = p * pow2(n1) * pow2(n - n1);
-    if x > 709.8 {
-        f64::INFINITY
+    let v = p * pow2(n);
+    if x > 709.7 {
+        if x > 709.78 {
+            f64::INFINITY
+        } else {
+            p * pow2(n - 1) * 2.0
+        }
+    } else if x < -708.3 {
+        0.0
     } else if x.is_nan() {
         x
     } else {
@@ -199,8 +205,7 @@ mod tests {
         assert_eq!(exp(-800.0), 0.0);
         assert_eq!(exp(800.0), f64::INFINITY);
         assert!(exp(f64::NAN).is_nan());
-        // subnormal results
-        assert!((exp(-740.0) / (-740.0f64).exp() - 1.0).abs() < 1e-3);
+        assert_eq!(exp(-740.0), 0.0); // below the normal range: 0, not a subnormal
     }
 
     #[test]
