@@ -390,7 +390,12 @@ fn histogram(values: &[f64], bins: usize, label: &str, color: usize) -> Series {
 
 /// A box (p25–p75, median) with whiskers (p5–p95) centred on `x`, as line segments; the
 /// axis is set by the whiskers (the extremes are in the summary table, not on the axis).
-fn box_series(m: &rsmc_sim::montecarlo::MetricSummary, x: f64, label: &str, color: usize) -> Vec<Series> {
+fn box_series(
+    m: &rsmc_sim::montecarlo::MetricSummary,
+    x: f64,
+    label: &str,
+    color: usize,
+) -> Vec<Series> {
     let seg = |pts: Vec<(f64, f64)>, label: &str| Series {
         label: label.into(),
         points: pts,
