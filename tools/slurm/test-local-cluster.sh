@@ -9,6 +9,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 rsmc=${1:-$repo/target/debug/rsmc}
 [ -x "$rsmc" ] || { echo "test-local-cluster: no rsmc binary at $rsmc (build it first)" >&2; exit 2; }
+rsmc="$(cd "$(dirname "$rsmc")" && pwd)/$(basename "$rsmc")" # the jobs run elsewhere
 
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   echo "== installing slurm-wlm and munge (Debian)"
@@ -113,8 +114,14 @@ TOML
 echo "== sbatch --array=1-4 (job array on the local Slurm)"
 start=$(date +%s.%N)
 cd "$work"
-RSMC="$rsmc" sbatch --wait --array=1-4 --cpus-per-task=1 --export=ALL \
-  "$here/montecarlo-array.sh" "$study" "$work/out" >"$work/sbatch.out"
+if ! RSMC="$rsmc" sbatch --wait --array=1-4 --cpus-per-task=1 --export=ALL \
+  "$here/montecarlo-array.sh" "$study" "$work/out" >"$work/sbatch.out" 2>&1; then
+  echo "test-local-cluster: the job array failed:" >&2
+  cat "$work/sbatch.out" >&2
+  for f in "$work"/rsmc-mc-*.out; do echo "--- $f" >&2; cat "$f" >&2; done
+  tail -20 "$work/slurmd.log" >&2 || true
+  exit 1
+fi
 cat "$work/sbatch.out"
 end=$(date +%s.%N)
 for k in 1 2 3 4; do

@@ -299,10 +299,22 @@ fn sigterm_and_sigint_stop_every_phase_within_a_second() {
         "heavy.toml",
         "name = \"heavy\"\nduration = 20.0\n[reference]\nkind = \"sine\"\n[controller]\n[simulation]\noutput_every = 1\n",
     );
+    let study = d.join("study.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "name = \"sig\"\nscenario = \"{}\"\nsamples = 40000\n[set]\nduration = 1.0\n\"simulation.dt\" = 1e-3\n\"simulation.metrics_tail\" = 0.2\n[vary.\"plant.m\"]\ndist = \"uniform\"\nlow = 0.8\nhigh = 2.0\n",
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../scenarios/paper-step.toml")
+                .display()
+        ),
+    )
+    .unwrap();
     let commands: Vec<Vec<String>> = vec![
         vec!["reproduce".into()],
         vec!["run".into(), heavy.clone()],
         vec!["compare".into(), heavy.clone(), heavy.clone()],
+        vec!["montecarlo".into(), study.display().to_string()],
     ];
     let mut worst = Duration::ZERO;
     let mut interrupted = 0;
