@@ -274,6 +274,34 @@ impl<const N: usize> Deriv<N> {
     }
 }
 
+/// Buffers the step writes in full before it reads them, kept across steps (zeroing them at
+/// every step cost an eighth of the instructions).
+struct Scratch<const N: usize> {
+    k1: Deriv<N>,
+    k2: Deriv<N>,
+    k3: Deriv<N>,
+    k4: Deriv<N>,
+    w1: [V; N],
+    w2: [V; N],
+    h0: [V; N],
+    hs: [V; N],
+}
+
+impl<const N: usize> Scratch<N> {
+    fn new() -> Box<Self> {
+        Box::new(Scratch {
+            k1: Deriv::zero(),
+            k2: Deriv::zero(),
+            k3: Deriv::zero(),
+            k4: Deriv::zero(),
+            w1: [splat(0.0); N],
+            w2: [splat(0.0); N],
+            h0: [splat(0.0); N],
+            hs: [splat(0.0); N],
+        })
+    }
+}
+
 /// The per-lane values passed between the lane bookkeeping and the vector step.
 struct LaneIo {
     t: V,
@@ -503,8 +531,7 @@ impl<const N: usize> Kernel<N> {
     /// h(x̂) for every lane: the grid factorisation of `rsmc_core::rbf::Rbf::h`, with its
     /// fallback to the direct formula where the factors could overflow.
     #[inline(always)]
-    fn h(&self, x1: &V, x2: &V) -> [V; N] {
-        let mut out = [splat(0.0); N];
+    fn h(&self, x1: &V, x2: &V, out: &mut [V; N]) {
         let mut direct = false;
         let mut a = splat(0.0);
         let mut rho = splat(0.0);
@@ -519,24 +546,24 @@ impl<const N: usize> Kernel<N> {
             a[l] = vmath::exp(if ok { a_arg } else { 0.0 });
             rho[l] = vmath::exp(if ok { rho_arg } else { 0.0 });
         }
-        let mut pw = [splat(1.0); N];
+        // ρ^j by the product tree of the core, built in `out`, then scaled by A·γ_j
+        out[0] = splat(1.0);
         if N > 1 {
-            pw[1] = rho;
+            out[1] = rho;
         }
         for jn in 2..N {
             for l in 0..LANES {
-                pw[jn][l] = pw[jn / 2][l] * pw[jn - jn / 2][l];
+                out[jn][l] = out[jn / 2][l] * out[jn - jn / 2][l];
             }
         }
         for jn in 0..N {
             for l in 0..LANES {
-                out[jn][l] = (a[l] * self.gamma[jn][l]) * pw[jn][l];
+                out[jn][l] = (a[l] * self.gamma[jn][l]) * out[jn][l];
             }
         }
         if direct {
-            self.h_direct_where_needed(x1, x2, &mut out);
+            self.h_direct_where_needed(x1, x2, out);
         }
-        out
     }
 
     #[cold]
@@ -647,7 +674,18 @@ impl<const N: usize> Kernel<N> {
 
     /// A later RK4 stage: the derivative at `x + c·k` into `out`.
     #[inline(always)]
-    fn stage(&self, c: &V, k: &Deriv<N>, d: &V, inputs: &StageInputs<'_>, out: &mut Deriv<N>) {
+    #[allow(clippy::too_many_arguments)]
+    fn stage(
+        &self,
+        c: &V,
+        k: &Deriv<N>,
+        d: &V,
+        inputs: &StageInputs<'_>,
+        out: &mut Deriv<N>,
+        w1: &mut [V; N],
+        w2: &mut [V; N],
+        h: &mut [V; N],
+    ) {
         let mut q = splat(0.0);
         let mut qd = splat(0.0);
         let mut x1 = splat(0.0);
@@ -664,28 +702,16 @@ impl<const N: usize> Kernel<N> {
                 inputs.y[l]
             };
         }
-        let mut w1 = [splat(0.0); N];
-        let mut w2 = [splat(0.0); N];
         for jn in 0..N {
             for l in 0..LANES {
                 w1[jn][l] = self.w1[jn][l] + c[l] * k.w1[jn][l];
                 w2[jn][l] = self.w2[jn][l] + c[l] * k.w2[jn][l];
             }
         }
-        let h = self.h(&x1, &x2);
-        let (f_hat, g_hat) = Self::dot2(&w1, &w2, &h);
+        self.h(&x1, &x2, h);
+        let (f_hat, g_hat) = Self::dot2(w1, w2, h);
         self.plant_derivative(&q, &qd, d, inputs.u_applied, &mut out.p);
-        self.observer_derivative(
-            [&x1, &x2],
-            &w1,
-            &w2,
-            &h,
-            &f_hat,
-            &g_hat,
-            &ym,
-            inputs.held,
-            out,
-        );
+        self.observer_derivative([&x1, &x2], w1, w2, h, &f_hat, &g_hat, &ym, inputs.held, out);
     }
 
     /// One RK4 step of every lane from time `t` (the body of `closed_loop_rk4_step` with the
@@ -702,10 +728,21 @@ impl<const N: usize> Kernel<N> {
         r_dot: &V,
         r_ddot: &V,
         d_stage: &[V; 3],
+        scratch: &mut Scratch<N>,
     ) -> (V, [bool; LANES], [bool; LANES], [bool; LANES]) {
         let dt = self.dts;
+        let Scratch {
+            k1,
+            k2,
+            k3,
+            k4,
+            w1: sw1,
+            w2: sw2,
+            h0: h,
+            hs,
+        } = scratch;
         // --- the law at the sample (begin_step): estimates, discrete projection, eq. (38)
-        let h = self.h(&self.xh1, &self.xh2);
+        self.h(&self.xh1, &self.xh2, h);
         let (f_hat, mut g_hat) = Self::dot2(&self.w1, &self.w2, &h);
         let mut projected = [false; LANES];
         {
@@ -790,7 +827,6 @@ impl<const N: usize> Kernel<N> {
             u_applied: &u_applied,
             held: &held,
         };
-        let mut k1 = Deriv::<N>::zero();
         self.plant_derivative(&self.q, &self.qd, &d_stage[0], &u_applied, &mut k1.p);
         self.observer_derivative(
             [&self.xh1, &self.xh2],
@@ -801,18 +837,15 @@ impl<const N: usize> Kernel<N> {
             &g_hat,
             y,
             &held,
-            &mut k1,
+            k1,
         );
         let mut half = splat(0.0);
         for l in 0..LANES {
             half[l] = dt[l] * 0.5;
         }
-        let mut k2 = Deriv::<N>::zero();
-        let mut k3 = Deriv::<N>::zero();
-        let mut k4 = Deriv::<N>::zero();
-        self.stage(&half, &k1, &d_stage[1], &inputs, &mut k2);
-        self.stage(&half, &k2, &d_stage[1], &inputs, &mut k3);
-        self.stage(&dt, &k3, &d_stage[2], &inputs, &mut k4);
+        self.stage(&half, k1, &d_stage[1], &inputs, k2, sw1, sw2, hs);
+        self.stage(&half, k2, &d_stage[1], &inputs, k3, sw1, sw2, hs);
+        self.stage(&dt, k3, &d_stage[2], &inputs, k4, sw1, sw2, hs);
 
         // x + h/6 (k1 + 2 (k2 + k3) + k4), component by component as OdeState::rk4_combine
         for l in 0..LANES {
@@ -873,6 +906,7 @@ impl<const N: usize> Kernel<N> {
     fn run_generic(&mut self) {
         let max_steps = self.steps.iter().copied().max().unwrap_or(0);
         let mut io = LaneIo::default();
+        let mut scratch = Scratch::<N>::new();
         let mut done = [false; LANES];
         for k in 0..max_steps {
             self.sample_lanes(k, &mut io);
@@ -884,6 +918,7 @@ impl<const N: usize> Kernel<N> {
                 &io.r_dot,
                 &io.r_ddot,
                 &io.d_stage,
+                &mut scratch,
             );
             io.u = u;
             io.floor = floor;
