@@ -558,7 +558,7 @@ impl<const N: usize> Kernel<N> {
         }
         for jn in 0..N {
             for l in 0..LANES {
-                out[jn][l] = (a[l] * self.gamma[jn][l]) * out[jn][l];
+                out[jn][l] *= a[l] * self.gamma[jn][l];
             }
         }
         if direct {
@@ -743,7 +743,7 @@ impl<const N: usize> Kernel<N> {
         } = scratch;
         // --- the law at the sample (begin_step): estimates, discrete projection, eq. (38)
         self.h(&self.xh1, &self.xh2, h);
-        let (f_hat, mut g_hat) = Self::dot2(&self.w1, &self.w2, &h);
+        let (f_hat, mut g_hat) = Self::dot2(&self.w1, &self.w2, h);
         let mut projected = [false; LANES];
         {
             let mut hfh = splat(0.0);
@@ -832,7 +832,7 @@ impl<const N: usize> Kernel<N> {
             [&self.xh1, &self.xh2],
             &self.w1,
             &self.w2,
-            &h,
+            h,
             &f_hat,
             &g_hat,
             y,
