@@ -96,6 +96,18 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Finished Monte Carlo studies side by side: pass rates and box plots, one box per study.
+    CompareStudies {
+        /// The studies' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "results/compare-studies")]
+        out: PathBuf,
+        /// Overwrite a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+    },
     /// List every parameter path of a scenario (default: the paper's step case) with its type,
     /// value, default, range, unit and source.
     Params {
@@ -209,6 +221,15 @@ fn main() -> ExitCode {
         ),
         Command::Merge { parts, out, force } => {
             report_study(rsmc_cli::montecarlo::merge(&parts, &out, force), &out)
+        }
+        Command::CompareStudies { dirs, out, force } => {
+            match rsmc_cli::montecarlo::compare_studies(&dirs, &out, force) {
+                Ok(n) => {
+                    println!("{n} studies; wrote {}", out.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(&e),
+            }
         }
         Command::Params { scenario, json } => match commands::params(scenario.as_deref(), json) {
             Ok(text) => {

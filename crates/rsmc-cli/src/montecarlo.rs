@@ -539,3 +539,88 @@ fn describe(d: &rsmc_sim::montecarlo::Distribution) -> String {
         ),
     }
 }
+
+/// `rsmc compare-studies DIR... --out DIR`: finished studies side by side — their pass rates
+/// and box plots of the metrics they bound, one box per study (`compare.md`, `compare.png/svg`).
+pub fn compare_studies(dirs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Error> {
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
+    let mut studies = Vec::new();
+    for d in dirs {
+        let st_path = d.join("study.toml");
+        let file = StudyFile::from_toml(&read(&st_path)?, &st_path.display().to_string())?;
+        let study = Study::resolve(file, d, &st_path.display().to_string())?;
+        let p = d.join("samples.csv");
+        let samples = read_samples_csv(&study, &read(&p)?, &p.display().to_string())?;
+        let summary = summarize(&study, &samples);
+        studies.push((study, summary));
+    }
+    let mut dir = ResultDir::create(out, force, "compare-studies")?;
+    // the metrics any of them bounds, then IAE and max |u|
+    let mut names: Vec<String> = Vec::new();
+    for (s, _) in &studies {
+        for (_, n) in plotted(s) {
+            if !names.contains(&n) {
+                names.push(n);
+            }
+        }
+    }
+    let panels: Vec<Panel> = names
+        .iter()
+        .filter_map(|name| {
+            let k = METRICS.iter().position(|(m, _)| m == name)?;
+            let mut series = Vec::new();
+            for (i, (s, sum)) in studies.iter().enumerate() {
+                series.extend(box_series(&sum.metrics[k], 2.0 * i as f64, &s.file.name, i));
+            }
+            Some(Panel {
+                title: format!("{name}: box p25–p75 with the median, whiskers p5–p95"),
+                y_label: name.clone(),
+                series,
+            })
+        })
+        .collect();
+    figure(
+        &dir.path("compare"),
+        "Studies side by side",
+        "study (left to right as listed)",
+        &panels,
+    )?;
+    let table = Table {
+        header: [
+            "study",
+            "samples",
+            "pass rate",
+            "95 % interval",
+            "failed",
+            "invalid",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows: studies
+            .iter()
+            .map(|(_, s)| {
+                vec![
+                    s.study.clone(),
+                    s.samples.to_string(),
+                    format!("{:.2} %", 100.0 * s.pass_rate),
+                    format!(
+                        "[{:.2} %, {:.2} %]",
+                        100.0 * s.pass_rate_ci95[0],
+                        100.0 * s.pass_rate_ci95[1]
+                    ),
+                    s.failed.to_string(),
+                    s.invalid.to_string(),
+                ]
+            })
+            .collect(),
+    };
+    let md = format!(
+        "# Studies side by side\n\n{}\n![compare](compare.png)\n",
+        crate::render::markdown_table(&table)
+    );
+    dir.write("compare.md", md.as_bytes())?;
+    print!("{}", crate::render::plain_table(&table));
+    dir.finish(stop_requested())?;
+    Ok(studies.len())
+}

@@ -175,6 +175,22 @@ fn reproducible_for_threads_and_shards_and_merge_is_byte_identical() {
     let rate = summary["pass_rate"].as_f64().unwrap();
     let ci = summary["pass_rate_ci95"].as_array().unwrap();
     assert!(ci[0].as_f64().unwrap() <= rate && rate <= ci[1].as_f64().unwrap());
+    // finished studies side by side
+    let cmp = d.join("cmp");
+    let o = rsmc(
+        &[
+            "compare-studies",
+            one.to_str().unwrap(),
+            merged.to_str().unwrap(),
+            "--out",
+            cmp.to_str().unwrap(),
+        ],
+        "1",
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(cmp.join("compare.png").is_file() && cmp.join("compare.svg").is_file());
+    let md = std::fs::read_to_string(cmp.join("compare.md")).unwrap();
+    assert_eq!(md.matches("| mc-test |").count(), 2, "{md}");
     // a missing shard is named
     let o = rsmc(
         &[
