@@ -145,14 +145,18 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
         assert_eq!(bits(&shifted[i - 1]), bits(&whole[i]), "sample {i} shifted");
     }
     // every instruction set this CPU has gives the same bits
+    #[allow(unused_mut)]
     let mut isas = vec![Isa::Portable];
-    if std::arch::is_x86_feature_detected!("avx2") {
-        isas.push(Isa::Avx2);
-    }
-    if std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512dq")
+    #[cfg(target_arch = "x86_64")]
     {
-        isas.push(Isa::Avx512);
+        if std::arch::is_x86_feature_detected!("avx2") {
+            isas.push(Isa::Avx2);
+        }
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+        {
+            isas.push(Isa::Avx512);
+        }
     }
     for isa in isas {
         let r = batch::run_many(&scs, isa);
