@@ -881,11 +881,19 @@ impl<const N: usize> Kernel<N> {
     }
 
     fn run(&mut self, isa: Isa) {
-        match isa {
+        // an instruction set the CPU lacks is never entered (run_many is safe to call with any)
+        let best = Isa::detect();
+        let usable = match isa {
+            Isa::Avx512 => best == Isa::Avx512,
+            Isa::Avx2 => best != Isa::Portable,
+            Isa::Portable => true,
+        };
+        match (isa, usable) {
+            // SAFETY: the CPU has the features these functions are compiled for (checked above)
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { self.run_avx512() },
+            (Isa::Avx512, true) => unsafe { self.run_avx512() },
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { self.run_avx2() },
+            (Isa::Avx2, true) => unsafe { self.run_avx2() },
             _ => self.run_generic(),
         }
     }
