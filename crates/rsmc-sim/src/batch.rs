@@ -281,10 +281,7 @@ struct Scratch<const N: usize> {
     k2: Deriv<N>,
     k3: Deriv<N>,
     k4: Deriv<N>,
-    w1: [V; N],
-    w2: [V; N],
     h0: [V; N],
-    hs: [V; N],
 }
 
 impl<const N: usize> Scratch<N> {
@@ -294,10 +291,7 @@ impl<const N: usize> Scratch<N> {
             k2: Deriv::zero(),
             k3: Deriv::zero(),
             k4: Deriv::zero(),
-            w1: [splat(0.0); N],
-            w2: [splat(0.0); N],
             h0: [splat(0.0); N],
-            hs: [splat(0.0); N],
         })
     }
 }
@@ -662,6 +656,181 @@ impl<const N: usize> Kernel<N> {
         }
     }
 
+    /// h(x̂) of lane `l` at (x1, x2): the grid factorisation, and whether it was in range
+    /// (else the caller redoes the lane with the direct formula).
+    #[inline(always)]
+    fn h_lane(&self, l: usize, x1: f64, x2: f64) -> ([f64; N], bool) {
+        let k = self.rk[l];
+        let s = x1 + x2;
+        let two_k = k + k;
+        let a_arg = -k * (x1 * x1 + x2 * x2) + two_k * self.c0[l] * s;
+        let rho_arg = two_k * self.delta[l] * s;
+        let ok = a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0;
+        let a = vmath::exp(if ok { a_arg } else { 0.0 });
+        let rho = vmath::exp(if ok { rho_arg } else { 0.0 });
+        let mut h = [1.0; N];
+        if N > 1 {
+            h[1] = rho;
+        }
+        for jn in 2..N {
+            h[jn] = h[jn / 2] * h[jn - jn / 2];
+        }
+        for jn in 0..N {
+            h[jn] *= a * self.gamma[jn][l];
+        }
+        (h, ok)
+    }
+
+    /// The observer derivative of lane `l` (`AdaptiveObserver::derivative_with`) into `out`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn obs_lane(
+        &self,
+        l: usize,
+        x1: f64,
+        x2: f64,
+        w1: &[f64; N],
+        w2: &[f64; N],
+        h: &[f64; N],
+        f_hat: f64,
+        g_hat: f64,
+        y: f64,
+        u: f64,
+        sigma_y: f64,
+        out: &mut Deriv<N>,
+    ) {
+        let yt = y - x1;
+        let ay = yt.abs();
+        out.o[0][l] = x2 + self.k1[l] * yt;
+        out.o[1][l] = f_hat + g_hat * u + self.dsum[l] * sigma_y + self.k2[l] * yt;
+        let (a1, b1) = (yt, self.kappa1[l] * ay);
+        let (a2, b2) = (yt * u, self.kappa2[l] * ay);
+        let mut w2d = [0.0; N];
+        for jn in 0..N {
+            out.w1[jn][l] = self.f1[l] * (h[jn] * a1 - b1 * w1[jn]);
+            w2d[jn] = self.f2[l] * (h[jn] * a2 - b2 * w2[jn]);
+        }
+        let mut prod = [0.0; N];
+        for jn in 0..N {
+            prod[jn] = w2d[jn] * h[jn];
+        }
+        let g_rate = rsmc_core::rbf::tree_sum(prod);
+        let mut hfh = 0.0;
+        for jn in 0..N {
+            hfh += h[jn] * self.f2[l] * h[jn];
+        }
+        let active = g_hat <= self.g_min[l] && g_rate < 0.0 && hfh > 0.0;
+        let cc = if active { g_rate / hfh } else { 0.0 };
+        for jn in 0..N {
+            let corrected = w2d[jn] - cc * self.f2[l] * h[jn];
+            out.w2[jn][l] = if active { corrected } else { w2d[jn] };
+        }
+    }
+
+    /// A later RK4 stage of lane `l` (the derivative at x + c·k), all in scalars so that the
+    /// loop over lanes that calls it vectorises as one body; `direct` takes h from the direct
+    /// formula (the cold path for lanes outside the factorisation's range). Returns whether the
+    /// factorisation was in range.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn stage_lane(
+        &self,
+        l: usize,
+        c: f64,
+        k: &Deriv<N>,
+        d: f64,
+        inputs: &StageInputs<'_>,
+        out: &mut Deriv<N>,
+        direct: bool,
+    ) -> bool {
+        let q = self.q[l] + c * k.p[0][l];
+        let qd = self.qd[l] + c * k.p[1][l];
+        let x1 = self.xh1[l] + c * k.o[0][l];
+        let x2 = self.xh2[l] + c * k.o[1][l];
+        let mut w1 = [0.0; N];
+        let mut w2 = [0.0; N];
+        for jn in 0..N {
+            w1[jn] = self.w1[jn][l] + c * k.w1[jn][l];
+            w2[jn] = self.w2[jn][l] + c * k.w2[jn][l];
+        }
+        let y = if inputs.transparent[l] {
+            q + inputs.noise[l]
+        } else {
+            inputs.y[l]
+        };
+        let (h, ok) = if direct {
+            (self.rbf[l].h_direct([x1, x2]), true)
+        } else {
+            self.h_lane(l, x1, x2)
+        };
+        // f̂, ĝ: the core's pairwise sums
+        let mut pa = [0.0; N];
+        let mut pb = [0.0; N];
+        for jn in 0..N {
+            pa[jn] = w1[jn] * h[jn];
+            pb[jn] = w2[jn] * h[jn];
+        }
+        let f_hat = rsmc_core::rbf::tree_sum(pa);
+        let g_hat = rsmc_core::rbf::tree_sum(pb);
+        // the plant
+        let f = -(self.mgl[l] * vmath::sin(q)) / (2.0 * self.j[l]);
+        out.p[0][l] = qd;
+        out.p[1][l] = f + inputs.u_applied[l] / self.j[l] + d;
+        self.obs_lane(
+            l,
+            x1,
+            x2,
+            &w1,
+            &w2,
+            &h,
+            f_hat,
+            g_hat,
+            y,
+            inputs.held.u[l],
+            inputs.held.sigma_y[l],
+            out,
+        );
+        ok
+    }
+
+    /// A later RK4 stage of every lane, fused into one vectorised loop.
+    #[inline(always)]
+    fn stage_fused(
+        &self,
+        c: &V,
+        k: &Deriv<N>,
+        d: &V,
+        inputs: &StageInputs<'_>,
+        out: &mut Deriv<N>,
+    ) {
+        let mut all_ok = true;
+        for l in 0..LANES {
+            all_ok &= self.stage_lane(l, c[l], k, d[l], inputs, out, false);
+        }
+        if !all_ok {
+            self.stage_direct_where_needed(c, k, d, inputs, out);
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn stage_direct_where_needed(
+        &self,
+        c: &V,
+        k: &Deriv<N>,
+        d: &V,
+        inputs: &StageInputs<'_>,
+        out: &mut Deriv<N>,
+    ) {
+        for l in 0..LANES {
+            let x1 = self.xh1[l] + c[l] * k.o[0][l];
+            let x2 = self.xh2[l] + c[l] * k.o[1][l];
+            if !self.h_lane(l, x1, x2).1 {
+                self.stage_lane(l, c[l], k, d[l], inputs, out, true);
+            }
+        }
+    }
+
     /// `ẋ` of the plant: `[q̇, f(q) + u/J + d]`.
     #[inline(always)]
     fn plant_derivative(&self, q: &V, qd: &V, d: &V, u: &V, out: &mut [V; 2]) {
@@ -670,48 +839,6 @@ impl<const N: usize> Kernel<N> {
             out[0][l] = qd[l];
             out[1][l] = f + u[l] / self.j[l] + d[l];
         }
-    }
-
-    /// A later RK4 stage: the derivative at `x + c·k` into `out`.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn stage(
-        &self,
-        c: &V,
-        k: &Deriv<N>,
-        d: &V,
-        inputs: &StageInputs<'_>,
-        out: &mut Deriv<N>,
-        w1: &mut [V; N],
-        w2: &mut [V; N],
-        h: &mut [V; N],
-    ) {
-        let mut q = splat(0.0);
-        let mut qd = splat(0.0);
-        let mut x1 = splat(0.0);
-        let mut x2 = splat(0.0);
-        let mut ym = splat(0.0);
-        for l in 0..LANES {
-            q[l] = self.q[l] + c[l] * k.p[0][l];
-            qd[l] = self.qd[l] + c[l] * k.p[1][l];
-            x1[l] = self.xh1[l] + c[l] * k.o[0][l];
-            x2[l] = self.xh2[l] + c[l] * k.o[1][l];
-            ym[l] = if inputs.transparent[l] {
-                q[l] + inputs.noise[l]
-            } else {
-                inputs.y[l]
-            };
-        }
-        for jn in 0..N {
-            for l in 0..LANES {
-                w1[jn][l] = self.w1[jn][l] + c[l] * k.w1[jn][l];
-                w2[jn][l] = self.w2[jn][l] + c[l] * k.w2[jn][l];
-            }
-        }
-        self.h(&x1, &x2, h);
-        let (f_hat, g_hat) = Self::dot2(w1, w2, h);
-        self.plant_derivative(&q, &qd, d, inputs.u_applied, &mut out.p);
-        self.observer_derivative([&x1, &x2], w1, w2, h, &f_hat, &g_hat, &ym, inputs.held, out);
     }
 
     /// One RK4 step of every lane from time `t` (the body of `closed_loop_rk4_step` with the
@@ -736,10 +863,7 @@ impl<const N: usize> Kernel<N> {
             k2,
             k3,
             k4,
-            w1: sw1,
-            w2: sw2,
             h0: h,
-            hs,
         } = scratch;
         // --- the law at the sample (begin_step): estimates, discrete projection, eq. (38)
         self.h(&self.xh1, &self.xh2, h);
@@ -843,9 +967,9 @@ impl<const N: usize> Kernel<N> {
         for l in 0..LANES {
             half[l] = dt[l] * 0.5;
         }
-        self.stage(&half, k1, &d_stage[1], &inputs, k2, sw1, sw2, hs);
-        self.stage(&half, k2, &d_stage[1], &inputs, k3, sw1, sw2, hs);
-        self.stage(&dt, k3, &d_stage[2], &inputs, k4, sw1, sw2, hs);
+        self.stage_fused(&half, k1, &d_stage[1], &inputs, k2);
+        self.stage_fused(&half, k2, &d_stage[1], &inputs, k3);
+        self.stage_fused(&dt, k3, &d_stage[2], &inputs, k4);
 
         // x + h/6 (k1 + 2 (k2 + k3) + k4), component by component as OdeState::rk4_combine
         for l in 0..LANES {
