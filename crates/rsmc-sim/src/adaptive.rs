@@ -57,11 +57,7 @@ impl<const N: usize, const M: usize> Loop<'_, N, M> {
             q_dot: xp[1],
         };
         let out = self.ctl.output(xc, &m, &self.env.reference.sample(t));
-        let u = match self.env.u_max {
-            Some(l) => out.u.clamp(-l, l),
-            None => out.u,
-        };
-        (u, out)
+        (self.env.actuate(out.u), out)
     }
 }
 

@@ -333,13 +333,6 @@ impl Default for LaneIo {
     }
 }
 
-impl LaneIo {
-    #[inline(always)]
-    fn q_before(&self, q: f64) -> f64 {
-        q
-    }
-}
-
 /// What the later stages read from the sample.
 struct StageInputs<'a> {
     y: &'a V,
@@ -588,72 +581,6 @@ impl<const N: usize> Kernel<N> {
             }
         }
         (tree_sum(pa), tree_sum(pb))
-    }
-
-    /// The observer derivative (`AdaptiveObserver::derivative_with`) at (x̂, Ŵ) with the
-    /// network outputs `h`, `f_hat`, `g_hat`, measurement `y` and the held u, σ(ỹ); written
-    /// into `out.o`, `out.w1`, `out.w2`.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn observer_derivative(
-        &self,
-        xh: [&V; 2],
-        w1: &[V; N],
-        w2: &[V; N],
-        h: &[V; N],
-        f_hat: &V,
-        g_hat: &V,
-        y: &V,
-        held: &Held,
-        out: &mut Deriv<N>,
-    ) {
-        let mut a1 = splat(0.0);
-        let mut b1 = splat(0.0);
-        let mut a2 = splat(0.0);
-        let mut b2 = splat(0.0);
-        for l in 0..LANES {
-            let yt = y[l] - xh[0][l];
-            let ay = yt.abs();
-            out.o[0][l] = xh[1][l] + self.k1[l] * yt;
-            out.o[1][l] =
-                f_hat[l] + g_hat[l] * held.u[l] + self.dsum[l] * held.sigma_y[l] + self.k2[l] * yt;
-            a1[l] = yt;
-            b1[l] = self.kappa1[l] * ay;
-            a2[l] = yt * held.u[l];
-            b2[l] = self.kappa2[l] * ay;
-        }
-        for jn in 0..N {
-            for l in 0..LANES {
-                out.w1[jn][l] = self.f1[l] * (h[jn][l] * a1[l] - b1[l] * w1[jn][l]);
-                out.w2[jn][l] = self.f2[l] * (h[jn][l] * a2[l] - b2[l] * w2[jn][l]);
-            }
-        }
-        // projection of Ŵ2's update: keep ĝ ≥ g_min
-        let mut prod = [splat(0.0); N];
-        for jn in 0..N {
-            for l in 0..LANES {
-                prod[jn][l] = out.w2[jn][l] * h[jn][l];
-            }
-        }
-        let g_rate = tree_sum(prod);
-        let mut hfh = splat(0.0);
-        for jn in 0..N {
-            for l in 0..LANES {
-                hfh[l] += h[jn][l] * self.f2[l] * h[jn][l];
-            }
-        }
-        let mut c = splat(0.0);
-        let mut active = [false; LANES];
-        for l in 0..LANES {
-            active[l] = g_hat[l] <= self.g_min[l] && g_rate[l] < 0.0 && hfh[l] > 0.0;
-            c[l] = if active[l] { g_rate[l] / hfh[l] } else { 0.0 };
-        }
-        for jn in 0..N {
-            for l in 0..LANES {
-                let corrected = out.w2[jn][l] - c[l] * self.f2[l] * h[jn][l];
-                out.w2[jn][l] = if active[l] { corrected } else { out.w2[jn][l] };
-            }
-        }
     }
 
     /// h(x̂) of lane `l` at (x1, x2): the grid factorisation, and whether it was in range
@@ -952,17 +879,25 @@ impl<const N: usize> Kernel<N> {
             held: &held,
         };
         self.plant_derivative(&self.q, &self.qd, &d_stage[0], &u_applied, &mut k1.p);
-        self.observer_derivative(
-            [&self.xh1, &self.xh2],
-            &self.w1,
-            &self.w2,
-            h,
-            &f_hat,
-            &g_hat,
-            y,
-            &held,
-            k1,
-        );
+        for l in 0..LANES {
+            let w1: [f64; N] = std::array::from_fn(|jn| self.w1[jn][l]);
+            let w2: [f64; N] = std::array::from_fn(|jn| self.w2[jn][l]);
+            let hl: [f64; N] = std::array::from_fn(|jn| h[jn][l]);
+            self.obs_lane(
+                l,
+                self.xh1[l],
+                self.xh2[l],
+                &w1,
+                &w2,
+                &hl,
+                f_hat[l],
+                g_hat[l],
+                y[l],
+                held.u[l],
+                held.sigma_y[l],
+                k1,
+            );
+        }
         let mut half = splat(0.0);
         for l in 0..LANES {
             half[l] = dt[l] * 0.5;
@@ -1086,7 +1021,7 @@ impl<const N: usize> Kernel<N> {
             io.d_stage[0][l] = dist.at(t);
             io.d_stage[1][l] = dist.at(t + half);
             io.d_stage[2][l] = dist.at(t + dt);
-            io.q_t[l] = io.q_before(self.q[l]);
+            io.q_t[l] = self.q[l];
         }
     }
 

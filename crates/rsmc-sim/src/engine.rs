@@ -48,6 +48,23 @@ pub struct Environment {
     pub u_max: Option<f64>,
 }
 
+impl Environment {
+    /// The torque that reaches the plant for a commanded `u` (the actuator limit).
+    #[inline]
+    pub fn actuate(&self, u: f64) -> f64 {
+        limit(u, self.u_max)
+    }
+}
+
+/// `u` limited to `|u| ≤ u_max` when there is a limit.
+#[inline]
+pub fn limit(u: f64, u_max: Option<f64>) -> f64 {
+    match u_max {
+        Some(l) => u.clamp(-l, l),
+        None => u,
+    }
+}
+
 /// Loop settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopConfig {
@@ -180,10 +197,7 @@ impl<P: Plant<f64>> LoopInputs<f64, P::State> for StepInputs<'_, P> {
     }
     #[inline]
     fn actuate(&self, u: f64) -> f64 {
-        match self.u_max {
-            Some(l) => u.clamp(-l, l),
-            None => u,
-        }
+        limit(u, self.u_max)
     }
 }
 
@@ -278,10 +292,7 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
             }
             Mode::Sampled => {
                 let out = ctl.step(&mut xc, &meas, &r, dt, cfg.discretization);
-                let u = match env.u_max {
-                    Some(l) => out.u.clamp(-l, l),
-                    None => out.u,
-                };
+                let u = env.actuate(out.u);
                 let dist = &env.disturbance;
                 for i in 0..sub {
                     let ts = t + i as f64 * h_plant;
@@ -330,10 +341,7 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         let meas = env.sensor.sample(plant.joint(&xp));
         let mut xc_end = xc;
         let (out, _) = ctl.begin_step(&mut xc_end, &meas, &r);
-        let u_end = match env.u_max {
-            Some(l) => out.u.clamp(-l, l),
-            None => out.u,
-        };
+        let u_end = env.actuate(out.u);
         trace.rows.push(row(plant, &xp, t, &r, &meas, &out, u_end));
         acc.push(t, plant.joint(&xp)[0], r.r, last_u);
     }
