@@ -202,9 +202,12 @@ impl WithNodes for Job<'_> {
 
 /// Per-lane parameters, state and bookkeeping of one batch.
 struct Kernel<const N: usize> {
-    // plant
+    // plant: J (for the checks), and f(q) = f_coef·sin q, u/J = u·inv_j with the two constants
+    // formed once (a division per stage is the slowest instruction in the loop; this differs
+    // from the scalar engine's −(mgl sin q)/(2J) and u/J by rounding only)
     j: V,
-    mgl: V,
+    f_coef: V,
+    inv_j: V,
     x0: [V; 2],
     q: V,
     qd: V,
@@ -380,20 +383,6 @@ fn sign(x: f64) -> f64 {
     }
 }
 
-#[inline(always)]
-fn switch(kind: SwitchKind, s: f64, width: f64) -> f64 {
-    match kind {
-        SwitchKind::Sign => sign(s),
-        SwitchKind::Tanh => vmath::tanh(s / width),
-        SwitchKind::Saturation => {
-            let r = s / width;
-            // max/min, not clamp: the core's NaN behaviour (NaN → −1 … 1, never a panic)
-            #[allow(clippy::manual_clamp)]
-            r.max(-1.0).min(1.0)
-        }
-    }
-}
-
 /// `rsmc_core::real::finite_or_zero`.
 #[inline(always)]
 fn finite_or_zero(x: f64) -> f64 {
@@ -455,10 +444,11 @@ impl<const N: usize> Kernel<N> {
         let x0: [V; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
         Kernel {
             j: v(&|s| s.plant.model.j),
-            mgl: std::array::from_fn(|l| {
+            f_coef: std::array::from_fn(|l| {
                 let p = &lane(l).plant.model;
-                p.m * p.gravity * p.l
+                -(p.m * p.gravity * p.l) / (2.0 * p.j)
             }),
+            inv_j: v(&|s| 1.0 / s.plant.model.j),
             x0,
             q: x0[0],
             qd: x0[1],
@@ -530,8 +520,8 @@ impl<const N: usize> Kernel<N> {
             let rho_arg = two_k * self.delta[l] * s;
             let ok = a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0;
             direct |= !ok;
-            a[l] = vmath::exp(if ok { a_arg } else { 0.0 });
-            rho[l] = vmath::exp(if ok { rho_arg } else { 0.0 });
+            a[l] = vmath::exp_in_range(if ok { a_arg } else { 0.0 });
+            rho[l] = vmath::exp_in_range(if ok { rho_arg } else { 0.0 });
         }
         // ρ^j by the product tree of the core, built in `out`, then scaled by A·γ_j
         out[0] = splat(1.0);
@@ -593,8 +583,8 @@ impl<const N: usize> Kernel<N> {
         let a_arg = -k * (x1 * x1 + x2 * x2) + two_k * self.c0[l] * s;
         let rho_arg = two_k * self.delta[l] * s;
         let ok = a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0;
-        let a = vmath::exp(if ok { a_arg } else { 0.0 });
-        let rho = vmath::exp(if ok { rho_arg } else { 0.0 });
+        let a = vmath::exp_in_range(if ok { a_arg } else { 0.0 });
+        let rho = vmath::exp_in_range(if ok { rho_arg } else { 0.0 });
         let mut h = [1.0; N];
         if N > 1 {
             h[1] = rho;
@@ -632,25 +622,22 @@ impl<const N: usize> Kernel<N> {
         out.o[1][l] = f_hat + g_hat * u + self.dsum[l] * sigma_y + self.k2[l] * yt;
         let (a1, b1) = (yt, self.kappa1[l] * ay);
         let (a2, b2) = (yt * u, self.kappa2[l] * ay);
-        let mut w2d = [0.0; N];
+        // The projection of eq. (10) keeping ĝ ≥ g_min, in closed form for one F2 on every
+        // node: with hh = Σ h_j², Σ_j Ŵ̇2_j h_j = F2 (a2·hh − b2·ĝ) and hᵀF2h = F2·hh, so the
+        // corrected rate F2 (h_j a2 − b2 Ŵ2_j) − c F2 h_j is F2 (h_j a2' − b2 Ŵ2_j) with
+        // a2' = a2 − c = b2·ĝ/hh. The same law as `AdaptiveObserver::derivative_with`, in a
+        // third of its operations; it differs from it by rounding only.
+        let mut hh = 0.0;
+        for jn in 0..N {
+            hh += h[jn] * h[jn];
+        }
+        let f2 = self.f2[l];
+        let g_rate = f2 * (a2 * hh - b2 * g_hat);
+        let active = g_hat <= self.g_min[l] && g_rate < 0.0 && f2 * hh > 0.0;
+        let a2 = if active { b2 * g_hat / hh } else { a2 };
         for jn in 0..N {
             out.w1[jn][l] = self.f1[l] * (h[jn] * a1 - b1 * w1[jn]);
-            w2d[jn] = self.f2[l] * (h[jn] * a2 - b2 * w2[jn]);
-        }
-        let mut prod = [0.0; N];
-        for jn in 0..N {
-            prod[jn] = w2d[jn] * h[jn];
-        }
-        let g_rate = rsmc_core::rbf::tree_sum(prod);
-        let mut hfh = 0.0;
-        for jn in 0..N {
-            hfh += h[jn] * self.f2[l] * h[jn];
-        }
-        let active = g_hat <= self.g_min[l] && g_rate < 0.0 && hfh > 0.0;
-        let cc = if active { g_rate / hfh } else { 0.0 };
-        for jn in 0..N {
-            let corrected = w2d[jn] - cc * self.f2[l] * h[jn];
-            out.w2[jn][l] = if active { corrected } else { w2d[jn] };
+            out.w2[jn][l] = f2 * (h[jn] * a2 - b2 * w2[jn]);
         }
     }
 
@@ -700,9 +687,9 @@ impl<const N: usize> Kernel<N> {
         let f_hat = rsmc_core::rbf::tree_sum(pa);
         let g_hat = rsmc_core::rbf::tree_sum(pb);
         // the plant
-        let f = -(self.mgl[l] * vmath::sin(q)) / (2.0 * self.j[l]);
+        let f = self.f_coef[l] * vmath::sin(q);
         out.p[0][l] = qd;
-        out.p[1][l] = f + inputs.u_applied[l] / self.j[l] + d;
+        out.p[1][l] = f + inputs.u_applied[l] * self.inv_j[l] + d;
         self.obs_lane(
             l,
             x1,
@@ -762,9 +749,9 @@ impl<const N: usize> Kernel<N> {
     #[inline(always)]
     fn plant_derivative(&self, q: &V, qd: &V, d: &V, u: &V, out: &mut [V; 2]) {
         for l in 0..LANES {
-            let f = -(self.mgl[l] * vmath::sin(q[l])) / (2.0 * self.j[l]);
+            let f = self.f_coef[l] * vmath::sin(q[l]);
             out[0][l] = qd[l];
-            out[1][l] = f + u[l] / self.j[l] + d[l];
+            out[1][l] = f + u[l] * self.inv_j[l] + d[l];
         }
     }
 
@@ -825,22 +812,59 @@ impl<const N: usize> Kernel<N> {
         let mut floor = [false; LANES];
         let mut saturated = [false; LANES];
         let mut nonfinite = [false; LANES];
+        // σ(ỹ) and the switching function, each in its own loop with the shape's choice made
+        // outside it, so that every loop here vectorises (a `match` inside a lane loop keeps it
+        // scalar)
         let shape = self.shape;
+        let mut sy = splat(0.0);
+        match shape.robust {
+            SwitchKind::Tanh => {
+                for l in 0..LANES {
+                    sy[l] = vmath::tanh((y[l] - self.xh1[l]) / self.robust_eps[l]);
+                }
+            }
+            _ => {
+                for l in 0..LANES {
+                    sy[l] = sign(y[l] - self.xh1[l]);
+                }
+            }
+        }
+        let mut s = splat(0.0);
+        for l in 0..LANES {
+            s[l] = self.lambda[l] * (self.xh1[l] - r[l]) + (self.xh2[l] - r_dot[l]);
+        }
+        let mut sw = splat(0.0);
+        match shape.switching {
+            SwitchKind::Sign => {
+                for l in 0..LANES {
+                    sw[l] = sign(s[l]);
+                }
+            }
+            SwitchKind::Tanh => {
+                for l in 0..LANES {
+                    sw[l] = vmath::tanh(s[l] / self.width[l]);
+                }
+            }
+            SwitchKind::Saturation => {
+                for l in 0..LANES {
+                    // max/min, not clamp: the core's NaN behaviour (NaN → −1 … 1, never a panic)
+                    #[allow(clippy::manual_clamp)]
+                    let v = (s[l] / self.width[l]).max(-1.0).min(1.0);
+                    sw[l] = v;
+                }
+            }
+        }
+        let exponential = shape.exponential;
         for l in 0..LANES {
             let yt = y[l] - self.xh1[l];
-            let sy = match shape.robust {
-                SwitchKind::Tanh => vmath::tanh(yt / self.robust_eps[l]),
-                _ => sign(yt),
-            };
-            let v = -self.dsum[l] * sy;
-            let s = self.lambda[l] * (self.xh1[l] - r[l]) + (self.xh2[l] - r_dot[l]);
+            let v = -self.dsum[l] * sy[l];
             let g_floor = g_hat[l].is_nan() || g_hat[l] < self.g_min[l];
             let g_eff = if g_floor { self.g_min[l] } else { g_hat[l] };
-            let sw = switch(shape.switching, s, self.width[l]);
-            let rate = if shape.exponential {
-                -self.eta[l] * sw - self.mu[l] * s
+            let reach = -self.eta[l] * sw[l];
+            let rate = if exponential {
+                reach - self.mu[l] * s[l]
             } else {
-                -self.eta[l] * sw
+                reach
             };
             let numerator = -self.lambda[l] * (self.xh2[l] + self.k1[l] * yt - r_dot[l]) - f_hat[l]
                 + v
@@ -863,7 +887,7 @@ impl<const N: usize> Kernel<N> {
             };
             u[l] = uu;
             u_applied[l] = ua;
-            sigma_y[l] = sy;
+            sigma_y[l] = sy[l];
             floor[l] = g_floor || projected[l];
             saturated[l] = uu != cmd || ua != uu;
             nonfinite[l] = !raw.is_finite();

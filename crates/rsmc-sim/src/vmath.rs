@@ -33,30 +33,28 @@ const LOG2E: f64 = std::f64::consts::LOG2_E;
 const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
 const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
 
-/// Taylor coefficients 1/k!, k = 2 … 15.
-const INV_FACT: [f64; 14] = [
-    1.0 / 2.0,
-    1.0 / 6.0,
-    1.0 / 24.0,
-    1.0 / 120.0,
-    1.0 / 720.0,
-    1.0 / 5040.0,
-    1.0 / 40320.0,
-    1.0 / 362880.0,
-    1.0 / 3628800.0,
-    1.0 / 39916800.0,
-    1.0 / 479001600.0,
-    1.0 / 6227020800.0,
-    1.0 / 87178291200.0,
-    1.0 / 1307674368000.0,
+/// (e^r − 1 − r)/r² on |r| ≤ ln 2 / 2 as a polynomial of degree 9, highest power first: the
+/// Chebyshev interpolant computed in 40-digit arithmetic (mpmath's `chebyfit`), relative error
+/// 1.3e-17 in e^r — below a tenth of an ulp, where Taylor needs degree 15 for the same.
+const EXP_TAIL: [f64; 10] = [
+    2.510_038_549_551_031_907_76e-8,
+    2.762_008_844_540_974_816_1e-7,
+    2.755_726_845_999_706_477_17e-6,
+    2.480_152_129_595_437_513_12e-5,
+    1.984_126_986_305_361_687_79e-4,
+    1.388_888_891_721_371_690_14e-3,
+    8.333_333_333_330_061_832_52e-3,
+    4.166_666_666_662_412_787_3e-2,
+    1.666_666_666_666_666_745_27e-1,
+    5.000_000_000_000_001_022_11e-1,
 ];
 
-/// e^r − 1 − r for |r| ≤ 0.35 (Taylor to degree 15, Horner).
+/// e^r − 1 − r for |r| ≤ 0.35.
 #[inline(always)]
 fn expm1_tail(r: f64) -> f64 {
-    let mut p = INV_FACT[13];
-    for k in (0..13).rev() {
-        p = INV_FACT[k] + r * p;
+    let mut p = EXP_TAIL[0];
+    for c in &EXP_TAIL[1..] {
+        p = c + r * p;
     }
     r * r * p
 }
@@ -86,6 +84,17 @@ pub fn exp(x: f64) -> f64 {
     }
 }
 
+/// e^x for |x| ≤ 700 (where neither overflow nor underflow can happen), without the range
+/// handling of [`exp`]: the same bits as [`exp`] there, in fewer operations, for callers that
+/// have bounded their argument (the RBF factorisation keeps its arguments within ±60).
+#[inline(always)]
+pub fn exp_in_range(x: f64) -> f64 {
+    let (nf, n) = round_magic(x * LOG2E);
+    let r = (x - nf * LN2_HI) - nf * LN2_LO;
+    let p = 1.0 + (r + expm1_tail(r));
+    p * pow2(n)
+}
+
 /// e^x − 1, accurate near 0.
 #[inline(always)]
 pub fn expm1(x: f64) -> f64 {
@@ -105,49 +114,40 @@ const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
 const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
 const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
 const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
-const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
+const FRAC_1_PI: f64 = std::f64::consts::FRAC_1_PI;
 
-/// sin r and cos r for |r| ≤ π/4 (Taylor to degree 17 and 18).
-#[inline(always)]
-fn sin_cos_kernel(r: f64) -> (f64, f64) {
-    let z = r * r;
-    // sin: r − r³/3! + … ; cos: 1 − r²/2! + …
-    let s = {
-        let mut p = -1.0 / 355_687_428_096_000.0; // −1/17!
-        p = 1.0 / 1_307_674_368_000.0 + z * p; // 1/15!
-        p = -1.0 / 6_227_020_800.0 + z * p;
-        p = 1.0 / 39_916_800.0 + z * p;
-        p = -1.0 / 362_880.0 + z * p;
-        p = 1.0 / 5040.0 + z * p;
-        p = -1.0 / 120.0 + z * p;
-        p = 1.0 / 6.0 + z * p;
-        r - r * z * p
-    };
-    let c = {
-        let mut p = 1.0 / 6_402_373_705_728_000.0; // 1/18!
-        p = -1.0 / 20_922_789_888_000.0 + z * p; // −1/16!
-        p = 1.0 / 87_178_291_200.0 + z * p;
-        p = -1.0 / 479_001_600.0 + z * p;
-        p = 1.0 / 3_628_800.0 + z * p;
-        p = -1.0 / 40320.0 + z * p;
-        p = 1.0 / 720.0 + z * p;
-        p = -1.0 / 24.0 + z * p;
-        p = 0.5 + z * p;
-        1.0 - z * p
-    };
-    (s, c)
-}
+/// (r − sin r)/r³ on |r| ≤ π/2 as a polynomial of degree 8 in z = r², highest power first:
+/// the Chebyshev interpolant computed in 40-digit arithmetic (mpmath's `chebyfit`), error
+/// 5e-22 — one polynomial of 9 terms where the reduction to |r| ≤ π/4 needs sin's and cos's.
+const SIN_TAIL: [f64; 9] = [
+    8.006_027_518_524_349_267_63e-18,
+    -2.810_468_385_617_107_298_14e-15,
+    7.647_139_107_307_692_700_16e-13,
+    -1.605_904_347_913_443_710_29e-10,
+    2.505_210_838_238_836_806_54e-8,
+    -2.755_731_922_397_124_554_41e-6,
+    1.984_126_984_126_980_607_63e-4,
+    -8.333_333_333_333_333_300_77e-3,
+    1.666_666_666_666_666_666_66e-1,
+];
 
 /// sin x for |x| up to about 1e5 with full accuracy (beyond, the three-part reduction loses
-/// bits; the engine fails a run long before |q| gets there).
+/// bits; the engine fails a run long before |q| gets there): x = kπ + r with |r| ≤ π/2, and
+/// sin x = (−1)^k sin r.
 #[inline(always)]
 pub fn sin(x: f64) -> f64 {
-    let (kf, k) = round_magic(x * TWO_OVER_PI);
-    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3 - kf * PIO2_3T;
-    let (s, c) = sin_cos_kernel(r);
-    let q = k & 3;
-    let v = if q & 1 == 0 { s } else { c };
-    if q & 2 == 0 {
+    let (kf, k) = round_magic(x * FRAC_1_PI);
+    // kπ in the parts of 2·(π/2): doubling is exact, so each product kf·PI_i stays exact
+    let r = ((x - kf * (2.0 * PIO2_1)) - kf * (2.0 * PIO2_2))
+        - kf * (2.0 * PIO2_3)
+        - kf * (2.0 * PIO2_3T);
+    let z = r * r;
+    let mut p = SIN_TAIL[0];
+    for c in &SIN_TAIL[1..] {
+        p = c + z * p;
+    }
+    let v = r - r * z * p;
+    if k & 1 == 0 {
         v
     } else {
         -v
@@ -206,6 +206,9 @@ mod tests {
         assert_eq!(exp(800.0), f64::INFINITY);
         assert!(exp(f64::NAN).is_nan());
         assert_eq!(exp(-740.0), 0.0); // below the normal range: 0, not a subnormal
+        for x in points(-700.0, 700.0, 100_000) {
+            assert_eq!(exp_in_range(x).to_bits(), exp(x).to_bits(), "{x}");
+        }
     }
 
     #[test]
