@@ -108,6 +108,30 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Sweep one or two parameter paths over a grid, across named cases: points.csv, a table
+    /// per metric, line plots or heat-maps.
+    Sweep {
+        /// The sweep file (TOML; see docs/studies.md).
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "results/sweep")]
+        out: PathBuf,
+        /// Overwrite a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Tune parameter paths by CMA-ES, Nelder–Mead or particle swarm: best.toml, history.csv, a
+    /// convergence plot, and the tuned against the initial parameters (also on held-out plants).
+    Tune {
+        /// The tuning file (TOML; see docs/studies.md).
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "results/tune")]
+        out: PathBuf,
+        /// Overwrite a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+    },
     /// List every parameter path of a scenario (default: the paper's step case) with its type,
     /// value, default, range, unit and source.
     Params {
@@ -186,6 +210,27 @@ fn report_study(
     }
 }
 
+fn report_study_outcome(
+    r: Result<rsmc_cli::studies::StudyOutcome, rsmc_sim::Error>,
+    out: &std::path::Path,
+) -> ExitCode {
+    match r {
+        Ok(o) if o.interrupted => {
+            eprintln!(
+                "rsmc: interrupted; {} — kept in {}",
+                o.summary,
+                out.display()
+            );
+            ExitCode::from(130)
+        }
+        Ok(o) => {
+            println!("{}", o.summary);
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(&e),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     interrupt::install();
@@ -230,6 +275,12 @@ fn main() -> ExitCode {
                 }
                 Err(e) => fail(&e),
             }
+        }
+        Command::Sweep { file, out, force } => {
+            report_study_outcome(rsmc_cli::studies::sweep(&file, &out, force), &out)
+        }
+        Command::Tune { file, out, force } => {
+            report_study_outcome(rsmc_cli::studies::tune(&file, &out, force), &out)
         }
         Command::Params { scenario, json } => match commands::params(scenario.as_deref(), json) {
             Ok(text) => {

@@ -268,6 +268,201 @@ pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
     drawn.map(|_| svg)
 }
 
+/// A heat-map: `z[i][j]` at column `xs[j]`, row `ys[i]` (labels as written), coloured on a
+/// blue–yellow ramp between its finite minimum and maximum (log10 of the values when `log` and
+/// all are positive), each cell labelled with its value when the grid is small; NaN cells grey.
+pub struct Heatmap<'a> {
+    /// Title of the figure.
+    pub title: &'a str,
+    /// Column labels and their axis label.
+    pub xs: &'a [String],
+    /// x-axis label.
+    pub x_label: &'a str,
+    /// Row labels.
+    pub ys: &'a [String],
+    /// y-axis label.
+    pub y_label: &'a str,
+    /// The values, a row per y.
+    pub z: &'a [Vec<f64>],
+    /// Colour by log10.
+    pub log: bool,
+}
+
+fn ramp(t: f64) -> RGBColor {
+    // viridis-like: dark blue → teal → yellow, by three linear pieces
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (stops.len() - 1) as f64;
+    let i = (x.floor() as usize).min(stops.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (stops[i], stops[i + 1]);
+    let c = |p: f64, q: f64| (p + (q - p) * f).round() as u8;
+    RGBColor(c(a.0, b.0), c(a.1, b.1), c(a.2, b.2))
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    h: &Heatmap<'_>,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(h.title, ("sans-serif", 20))
+        .map_err(|e| e.to_string())?;
+    let (nx, ny) = (h.xs.len().max(1), h.ys.len().max(1));
+    let log = h.log && h.z.iter().flatten().all(|v| !v.is_finite() || *v > 0.0);
+    let tf = |v: f64| if log { v.log10() } else { v };
+    let finite: Vec<f64> =
+        h.z.iter()
+            .flatten()
+            .map(|&v| tf(v))
+            .filter(|v| v.is_finite() && v.abs() <= DRAW_LIMIT)
+            .collect();
+    let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (main, legend) = root.split_horizontally(root.dim_in_pixel().0.saturating_sub(110));
+    let xs = h.xs.to_vec();
+    let ys = h.ys.to_vec();
+    let mut chart = ChartBuilder::on(&main)
+        .margin(8)
+        .x_label_area_size(44)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(h.x_label)
+        .y_desc(h.y_label)
+        .x_labels(nx.min(12))
+        .y_labels(ny.min(12))
+        .x_label_formatter(&|v| xs.get(v.floor() as usize).cloned().unwrap_or_default())
+        .y_label_formatter(&|v| ys.get(v.floor() as usize).cloned().unwrap_or_default())
+        .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let small = nx * ny <= 144;
+    for (i, row) in h.z.iter().enumerate() {
+        interrupted()?;
+        for (j, &v) in row.iter().enumerate() {
+            let t = tf(v);
+            let color = if t.is_finite() && t.abs() <= DRAW_LIMIT {
+                ramp(if hi > lo { (t - lo) / (hi - lo) } else { 0.5 })
+            } else {
+                RGBColor(200, 200, 200)
+            };
+            let (x0, y0) = (j as f64, i as f64);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x0, y0), (x0 + 1.0, y0 + 1.0)],
+                    color.filled(),
+                )))
+                .map_err(|e| e.to_string())?;
+            if small {
+                let text = if v.is_finite() {
+                    crate::plot::short(v)
+                } else {
+                    "—".into()
+                };
+                let dark = t.is_finite() && hi > lo && (t - lo) / (hi - lo) < 0.55;
+                let style =
+                    ("sans-serif", 11)
+                        .into_font()
+                        .color(if dark { &WHITE } else { &BLACK });
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        text,
+                        (x0 + 0.12, y0 + 0.62),
+                        style,
+                    )))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+    }
+    // the colour bar
+    if lo.is_finite() && hi.is_finite() {
+        let (bx, by) = (
+            if hi > lo { lo } else { lo - 0.5 },
+            if hi > lo { hi } else { hi + 0.5 },
+        );
+        let mut bar = ChartBuilder::on(&legend)
+            .margin_top(20)
+            .margin_bottom(50)
+            .margin_right(8)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..1.0, bx..by)
+            .map_err(|e| e.to_string())?;
+        bar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(if log { "log10" } else { "" })
+            .label_style(("sans-serif", 11))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let steps = 64;
+        for k in 0..steps {
+            let a = bx + (by - bx) * k as f64 / steps as f64;
+            let b = bx + (by - bx) * (k + 1) as f64 / steps as f64;
+            bar.draw_series(std::iter::once(Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                ramp((k as f64 + 0.5) / steps as f64).filled(),
+            )))
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Four significant digits, short.
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.2e}")
+    } else {
+        format!("{}", (v * 1e4).round() / 1e4)
+            .chars()
+            .take(7)
+            .collect()
+    }
+}
+
+/// Writes `stem.png` and `stem.svg` of a heat-map; returns the SVG text.
+pub fn heatmap(stem: &Path, h: &Heatmap<'_>) -> Result<String, Error> {
+    register_font();
+    let size = (900u32, 620u32);
+    let mut svg = String::new();
+    draw_heatmap(
+        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+        h,
+    )
+    .map_err(|e| draw_error(stem, e))?;
+    write_atomic(&stem.with_extension("svg"), svg.as_bytes())?;
+    let png_path = stem.with_extension("png");
+    let tmp = temporary_for(&png_path);
+    let drawn = draw_heatmap(BitMapBackend::new(&tmp, size).into_drawing_area(), h)
+        .map_err(|e| draw_error(&png_path, e))
+        .and_then(|_| std::fs::rename(&tmp, &png_path).map_err(|e| Error::io(&png_path, e)));
+    if drawn.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    finish_temporary(&tmp);
+    drawn.map(|_| svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -383,6 +383,15 @@ fn sign(x: f64) -> f64 {
     }
 }
 
+/// F1 or F2 as the kernel uses it: 0 for a frozen network (as `setup::rsmc` builds it).
+fn gain(o: &crate::spec::ObserverSpec, f: f64) -> f64 {
+    if o.adapt {
+        f
+    } else {
+        0.0
+    }
+}
+
 /// `rsmc_core::real::finite_or_zero`.
 #[inline(always)]
 fn finite_or_zero(x: f64) -> f64 {
@@ -461,8 +470,8 @@ impl<const N: usize> Kernel<N> {
             k1: std::array::from_fn(|l| c(l).observer.k1),
             k2: std::array::from_fn(|l| c(l).observer.k2),
             dsum: std::array::from_fn(|l| c(l).observer.d1 + c(l).observer.d2),
-            f1: std::array::from_fn(|l| c(l).observer.f1),
-            f2: std::array::from_fn(|l| c(l).observer.f2),
+            f1: std::array::from_fn(|l| gain(&c(l).observer, c(l).observer.f1)),
+            f2: std::array::from_fn(|l| gain(&c(l).observer, c(l).observer.f2)),
             kappa1: std::array::from_fn(|l| c(l).observer.kappa1),
             kappa2: std::array::from_fn(|l| c(l).observer.kappa2),
             g_min: std::array::from_fn(|l| c(l).observer.g_min),

@@ -51,7 +51,10 @@ pub mod schema;
 pub mod sensor;
 pub mod setup;
 pub mod spec;
+pub mod study;
+pub mod sweep;
 pub mod trace;
+pub mod tune;
 pub mod validate;
 pub mod vmath;
 

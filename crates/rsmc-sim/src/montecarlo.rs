@@ -43,7 +43,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, ScenarioError};
-use crate::params::{self, ParamType};
+
 use crate::{Metrics, RunResult, Scenario};
 
 /// A distribution of one parameter.
@@ -166,7 +166,8 @@ impl Distribution {
     }
 
     /// One draw.
-    fn draw(&self, rng: &mut Pcg64Mcg) -> f64 {
+    /// One draw.
+    pub fn draw(&self, rng: &mut Pcg64Mcg) -> f64 {
         let inside = |x: f64, low: Option<f64>, high: Option<f64>| {
             low.is_none_or(|l| x >= l) && high.is_none_or(|h| x <= h)
         };
@@ -273,17 +274,7 @@ impl StudyFile {
 
     /// From TOML text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<StudyFile, Error> {
-        toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            Error::Scenario(ScenarioError {
-                file: file.into(),
-                line,
-                field: String::new(),
-                message: e.message().trim().replace('\n', " "),
-            })
-        })
+        crate::study::parse_toml(text, file)
     }
 }
 
@@ -322,14 +313,7 @@ pub const METRICS: [(&str, MetricFn); 13] = [
     ("control_energy", |m| Some(m.control_energy)),
 ];
 
-fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error {
-    Error::Scenario(ScenarioError {
-        file: file.into(),
-        line: None,
-        field: field.into(),
-        message: message.into(),
-    })
-}
+use crate::study::study_error;
 
 impl Study {
     /// Reads and checks a study file: the base scenario exists and parses, every path exists
@@ -353,70 +337,13 @@ impl Study {
                 format!("= {}: must be in 1..=100000000", file.samples),
             ));
         }
-        let mut base = match file.scenario.strip_prefix("builtin:") {
-            Some(b) => crate::paper::Experiment::ALL
-                .iter()
-                .find(|e| e.file().trim_end_matches(".toml") == b)
-                .ok_or_else(|| {
-                    study_error(
-                        name,
-                        "scenario",
-                        format!(
-                            "= \"{}\": no such built-in; one of {}",
-                            file.scenario,
-                            crate::paper::Experiment::ALL
-                                .iter()
-                                .map(|e| format!("builtin:{}", e.file().trim_end_matches(".toml")))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    )
-                })?
-                .scenario()?,
-            None => Scenario::from_file(&dir.join(&file.scenario))?,
-        };
-        // fixed changes, in an order that lets a shorter duration follow its tail window
-        let mut sets: Vec<_> = file.set.iter().collect();
-        sets.sort_by_key(|(p, _)| (p.as_str() == "duration", p.as_str()));
-        for (p, v) in sets {
-            let value = match v {
-                toml::Value::Float(x) => crate::Value::Float(*x),
-                toml::Value::Integer(i) if *i >= 0 => match params::find(p).map(|d| d.ty()) {
-                    Some(ParamType::Float) => crate::Value::Float(*i as f64),
-                    _ => crate::Value::Int(*i as u64),
-                },
-                toml::Value::Boolean(b) => crate::Value::Bool(*b),
-                toml::Value::String(s) => crate::Value::Choice(s.clone()),
-                other => {
-                    return Err(study_error(
-                        name,
-                        &format!("set.{p}"),
-                        format!("= {other}: must be a number, a flag or a name"),
-                    ))
-                }
-            };
-            base.set(p, value)
-                .map_err(|e| study_error(name, &format!("set.{}", e.field), e.message.clone()))?;
-        }
+        let mut base = crate::study::load_scenario(&file.scenario, dir, name, "scenario")?;
+        crate::study::apply_set(&mut base, &file.set, name, "set")?;
         let mut vary = Vec::new();
         for (p, d) in &file.vary {
             let field = format!("vary.{p}");
-            let def = params::find(p)
-                .ok_or_else(|| study_error(name, &field, params::unknown_path(p)))?;
-            def.get(&base)
-                .map_err(|why| study_error(name, &field, why))?;
-            if def.ty() != ParamType::Float {
-                return Err(study_error(
-                    name,
-                    &field,
-                    format!(
-                        "is a {} parameter; only float parameters can be varied",
-                        def.ty().name()
-                    ),
-                ));
-            }
+            let range = crate::study::float_path(&base, p, name, &field)?;
             d.check().map_err(|m| study_error(name, &field, m))?;
-            let range = def.range(&base);
             let (lo, hi) = d.support();
             if !(range.contains(lo) && range.contains(hi)) {
                 return Err(study_error(

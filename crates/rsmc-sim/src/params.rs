@@ -137,6 +137,10 @@ impl Range {
     pub fn any() -> Self {
         Self::new("any finite value")
     }
+    /// A flag.
+    pub fn flag() -> Self {
+        Self::new("true or false")
+    }
     /// `> 0`.
     pub fn positive() -> Self {
         Self::above(0.0, "> 0")
@@ -978,7 +982,7 @@ pub static PARAMS: &[Param] = &[
         "PID differentiates −y instead of e",
         "ours (Pid::baseline)",
         Access::Bool(|s| Ok(&mut pid(s)?.derivative_on_measurement)),
-        |_| Range::any()
+        |_| Range::flag()
     ),
     // observer (eqs. 8-10)
     param!(
@@ -1079,7 +1083,15 @@ pub static PARAMS: &[Param] = &[
         "adapt on the filtered regressor h̄",
         "ours (eq. 7 uses h)",
         Access::Bool(|s| Ok(&mut observer(s)?.regressor_filter)),
-        |_| Range::any()
+        |_| Range::flag()
+    ),
+    param!(
+        "controller.observer.adapt",
+        "",
+        "adapt Ŵ by eq. (10); false holds Ŵ at its initial value (the ablation)",
+        "ours (the paper adapts)",
+        Access::Bool(|s| Ok(&mut observer(s)?.adapt)),
+        |_| Range::flag()
     ),
     param!(
         "controller.observer.filter_a",

@@ -202,6 +202,9 @@ pub struct ObserverCfg {
     /// Use the filtered regressor h̄̇ = h − a h̄ in the adaptation law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regressor_filter: Option<bool>,
+    /// Adapt Ŵ by eq. (10); `false` holds Ŵ at its initial value (the ablation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adapt: Option<bool>,
     /// a of the regressor filter.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub filter_a: Option<f64>,

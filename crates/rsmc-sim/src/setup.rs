@@ -58,8 +58,9 @@ pub fn rsmc<const N: usize, const M: usize>(c: &RsmcSpec) -> RsmcNq<f64, N, M> {
         k2: o.k2,
         d1: o.d1,
         d2: o.d2,
-        f1: [o.f1; N],
-        f2: [o.f2; N],
+        // a frozen network: eq. (10) with F = 0 is Ŵ̇ = 0, and hᵀF2h = 0 stops the projection
+        f1: [if o.adapt { o.f1 } else { 0.0 }; N],
+        f2: [if o.adapt { o.f2 } else { 0.0 }; N],
         kappa1: o.kappa1,
         kappa2: o.kappa2,
         g_min: o.g_min,

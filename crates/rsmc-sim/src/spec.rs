@@ -146,6 +146,10 @@ pub struct ObserverSpec {
     pub robust_eps: f64,
     /// Filtered regressor in the adaptation law.
     pub regressor_filter: bool,
+    /// Adapt Ŵ by eq. (10); `false` holds Ŵ at its initial value — a high-gain observer with
+    /// the robust term and a fixed network (implemented as F1 = F2 = 0, which stops eq. (10)
+    /// and, with hᵀF2h = 0, the projection).
+    pub adapt: bool,
     /// a of the regressor filter (used with `regressor_filter`).
     pub filter_a: f64,
     /// x̂(0).
@@ -269,6 +273,7 @@ impl RsmcSpec {
                     _ => defaults::ROBUST_EPS,
                 },
                 regressor_filter: false,
+                adapt: true,
                 filter_a: p.filter_a,
                 x_hat0: c.initial.x_hat,
                 g_hat0: 1.0 / j,
@@ -741,6 +746,7 @@ fn resolve_controller(c: &ControllerCfg) -> Result<ControllerSpec, PathError> {
                     robust_switch: o.robust_switch.unwrap_or(od.robust_switch),
                     robust_eps: o.robust_eps.unwrap_or(od.robust_eps),
                     regressor_filter: o.regressor_filter.unwrap_or(od.regressor_filter),
+                    adapt: o.adapt.unwrap_or(od.adapt),
                     filter_a: o.filter_a.unwrap_or(od.filter_a),
                     x_hat0: o.x_hat0.unwrap_or(od.x_hat0),
                     g_hat0: o.g_hat0.unwrap_or(od.g_hat0),
@@ -865,6 +871,7 @@ impl Scenario {
                     robust_switch: Some(o.robust_switch),
                     robust_eps: Some(o.robust_eps),
                     regressor_filter: Some(o.regressor_filter),
+                    adapt: Some(o.adapt),
                     filter_a: Some(o.filter_a),
                     x_hat0: Some(o.x_hat0),
                     g_hat0: Some(o.g_hat0),

@@ -1,0 +1,391 @@
+//! `rsmc sweep` and `rsmc tune`: grids and optimisation over parameter paths, with their
+//! tables and figures.
+//!
+//! A sweep directory holds `sweep.toml` (as run), `points.csv` (one row per point),
+//! `summary.md` (a table per metric) and the figures: line plots for one axis (a line per
+//! case), heat-maps for two (one per metric and case). A tuning directory holds `tune.toml`,
+//! `history.csv` (every evaluation), `best.toml` (a runnable scenario), `convergence.svg/.png`
+//! and `summary.md` (the tuned against the initial parameters on the tuning plants, the
+//! comparison scenarios and the held-out set). Ctrl-C keeps what finished: the points run so
+//! far, or the best candidate so far with its history.
+
+use std::path::Path;
+
+use rsmc_sim::output::{stop_requested, ResultDir};
+use rsmc_sim::report::{exact, sig, Table};
+use rsmc_sim::sweep::{PointResult, Sweep};
+use rsmc_sim::tune::{self, Eval, Tuning};
+use rsmc_sim::Error;
+
+use crate::plot::{figure, heatmap, Heatmap, Panel, Series, Style};
+use crate::render::markdown_table;
+
+/// Points per unit of progress and of what Ctrl-C keeps.
+const CHUNK: usize = 256;
+
+/// What a study command did.
+pub struct StudyOutcome {
+    /// One line for the terminal.
+    pub summary: String,
+    /// Stopped on Ctrl-C / SIGTERM.
+    pub interrupted: bool,
+}
+
+fn toml_text<T: serde::Serialize>(v: &T, name: &str) -> Result<String, Error> {
+    toml::to_string(v).map_err(|e| Error::io(name, std::io::Error::other(e)))
+}
+
+fn cell(x: f64) -> String {
+    if x.is_nan() {
+        "—".into()
+    } else {
+        sig(x)
+    }
+}
+
+/// `rsmc sweep FILE --out DIR`.
+pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error> {
+    let sw = Sweep::from_file(path)?;
+    let mut dir = ResultDir::create(out, force, "sweep")?;
+    dir.write("sweep.toml", toml_text(&sw.file, "sweep.toml")?.as_bytes())?;
+    let n = sw.len();
+    let bar = crate::progress(n as u64, "points");
+    let mut results: Vec<PointResult> = Vec::with_capacity(n);
+    let mut interrupted = false;
+    let mut start = 0;
+    while start < n {
+        if stop_requested() {
+            interrupted = true;
+            break;
+        }
+        let end = (start + CHUNK).min(n);
+        let chunk = sw.run_range(start..end);
+        if chunk.iter().any(|p| p.status == "interrupted") {
+            interrupted = true;
+            results.extend(chunk.into_iter().filter(|p| p.status != "interrupted"));
+            break;
+        }
+        results.extend(chunk);
+        bar.set_position(end as u64);
+        start = end;
+    }
+    bar.finish_and_clear();
+    dir.write("points.csv", sw.points_csv(&results).as_bytes())?;
+    if interrupted {
+        dir.finish(true)?;
+        return Ok(StudyOutcome {
+            summary: format!("{} of {n} points finished", results.len()),
+            interrupted: true,
+        });
+    }
+    let mut md = format!(
+        "# Sweep `{}`\n\n{}\n\n{} points ({} case(s) × {}); `points.csv` has every one.\n\n",
+        sw.file.name,
+        sw.file.description,
+        n,
+        sw.cases.len(),
+        sw.axes
+            .iter()
+            .map(|a| format!("{} values of `{}`", a.values.len(), a.path))
+            .collect::<Vec<_>>()
+            .join(" × ")
+    );
+    let failed = results.iter().filter(|p| p.status != "completed").count();
+    if failed > 0 {
+        md += &format!("{failed} point(s) did not complete (their metrics are blank).\n\n");
+    }
+    let value = |case: usize, at: &[usize], m: usize| -> f64 {
+        results
+            .iter()
+            .find(|p| p.case == case && p.at == at)
+            .map_or(f64::NAN, |p| p.metrics[m])
+    };
+    let a0 = &sw.axes[0];
+    let l0 = a0.labels();
+    if sw.axes.len() == 1 {
+        for (m, metric) in sw.metrics.iter().enumerate() {
+            let mut header = vec![format!("`{}`", a0.path)];
+            header.extend(sw.cases.iter().map(|(c, _)| c.clone()));
+            let rows = (0..a0.values.len())
+                .map(|i| {
+                    let mut r = vec![l0[i].clone()];
+                    r.extend((0..sw.cases.len()).map(|c| cell(value(c, &[i], m))));
+                    r
+                })
+                .collect();
+            md += &format!(
+                "## {metric}\n\n{}\n",
+                markdown_table(&Table { header, rows })
+            );
+        }
+        let xs: Vec<f64> = a0
+            .numeric()
+            .into_iter()
+            .map(|x| if a0.log { x.log10() } else { x })
+            .collect();
+        let panels: Vec<Panel> = sw
+            .metrics
+            .iter()
+            .enumerate()
+            .map(|(m, metric)| Panel {
+                title: metric.clone(),
+                y_label: metric.clone(),
+                series: sw
+                    .cases
+                    .iter()
+                    .enumerate()
+                    .map(|(c, (cname, _))| {
+                        let ys: Vec<f64> =
+                            (0..a0.values.len()).map(|i| value(c, &[i], m)).collect();
+                        Series::new(cname, &xs, &ys, c, Style::Solid)
+                    })
+                    .collect(),
+            })
+            .collect();
+        let x_label = if a0.log {
+            format!("log10 {}", a0.path)
+        } else {
+            a0.path.clone()
+        };
+        figure(
+            &dir.path("sweep"),
+            &format!(
+                "{}: {} over {}",
+                sw.file.name,
+                sw.metrics.join(", "),
+                a0.path
+            ),
+            &x_label,
+            &panels,
+        )?;
+        md += "![the metrics over the axis](sweep.svg)\n";
+    } else {
+        let a1 = &sw.axes[1];
+        let l1 = a1.labels();
+        for (c, (cname, _)) in sw.cases.iter().enumerate() {
+            for (m, metric) in sw.metrics.iter().enumerate() {
+                let z: Vec<Vec<f64>> = (0..a0.values.len())
+                    .map(|i| (0..a1.values.len()).map(|j| value(c, &[i, j], m)).collect())
+                    .collect();
+                let mut header = vec![format!("`{}` \\ `{}`", a0.path, a1.path)];
+                header.extend(l1.iter().cloned());
+                let rows = z
+                    .iter()
+                    .enumerate()
+                    .map(|(i, row)| {
+                        let mut r = vec![l0[i].clone()];
+                        r.extend(row.iter().map(|&v| cell(v)));
+                        r
+                    })
+                    .collect();
+                let stem = if sw.cases.len() == 1 {
+                    format!("heat-{metric}")
+                } else {
+                    format!("heat-{metric}-{cname}")
+                };
+                heatmap(
+                    &dir.path(&stem),
+                    &Heatmap {
+                        title: &format!("{}: {metric} ({cname})", sw.file.name),
+                        xs: &l1,
+                        x_label: &a1.path,
+                        ys: &l0,
+                        y_label: &a0.path,
+                        z: &z,
+                        log: metric != "overshoot_pct",
+                    },
+                )?;
+                md += &format!(
+                    "## {metric} — {cname}\n\n{}\n![{metric}, {cname}]({stem}.svg)\n\n",
+                    markdown_table(&Table { header, rows })
+                );
+            }
+        }
+    }
+    dir.write("summary.md", md.as_bytes())?;
+    let stopped = stop_requested();
+    dir.finish(stopped)?;
+    Ok(StudyOutcome {
+        summary: format!(
+            "{}: {n} points, {failed} did not complete; wrote {}",
+            sw.file.name,
+            out.display()
+        ),
+        interrupted: stopped,
+    })
+}
+
+fn history_csv(t: &Tuning, h: &[Eval]) -> String {
+    let mut header = vec!["evaluation".to_string(), "generation".to_string()];
+    header.extend(t.file.param.iter().map(|p| p.path.clone()));
+    header.push("cost".into());
+    header.extend(t.metrics.iter().map(|m| format!("mean {m}")));
+    header.push("failed_plants".into());
+    let rows: Vec<Vec<String>> = h
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let mut r = vec![i.to_string(), e.generation.to_string()];
+            r.extend(e.x.iter().map(|&x| exact(x)));
+            r.push(exact(e.cost));
+            r.extend(
+                e.metrics
+                    .iter()
+                    .map(|&x| if x.is_nan() { String::new() } else { exact(x) }),
+            );
+            r.push(e.failed.to_string());
+            r
+        })
+        .collect();
+    let hd: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    rsmc_sim::report::csv_text(&hd, &rows)
+}
+
+/// `rsmc tune FILE --out DIR`.
+pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error> {
+    let t = Tuning::from_file(path)?;
+    let mut dir = ResultDir::create(out, force, "tune")?;
+    dir.write("tune.toml", toml_text(&t.file, "tune.toml")?.as_bytes())?;
+    let total = t.file.generations;
+    let bar = crate::progress(total as u64, "generations");
+    let progress = |done: usize, of: usize, best: f64| {
+        bar.set_length(of as u64);
+        bar.set_position(done as u64);
+        bar.set_message(format!("best cost {}", sig(best)));
+    };
+    let o = tune::run(&t, &progress);
+    bar.finish_and_clear();
+    dir.write("history.csv", history_csv(&t, &o.history).as_bytes())?;
+    let mut best_sc = t
+        .with_x(&t.base, &o.best.x)
+        .map_err(|m| Error::io("best.toml", std::io::Error::other(m)))?;
+    best_sc.name = format!("{}-best", t.file.name);
+    best_sc.description = format!(
+        "{} tuned by `rsmc tune` ({}, cost {} against {} at the start)",
+        t.base.name,
+        t.file.method.name(),
+        sig(o.best.cost),
+        sig(o.initial.cost)
+    );
+    best_sc.simulation.output_every = t.base.simulation.output_every;
+    dir.write("best.toml", best_sc.to_toml().as_bytes())?;
+
+    // convergence: best so far against evaluations, log10 of the cost
+    let mut best = f64::INFINITY;
+    let (mut xs, mut ys, mut each) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, e) in o.history.iter().enumerate() {
+        best = best.min(e.cost);
+        xs.push(i as f64);
+        ys.push(best.max(1e-300).log10());
+        each.push(e.cost.max(1e-300).log10());
+    }
+    figure(
+        &dir.path("convergence"),
+        &format!("{}: {} convergence", t.file.name, t.file.method.name()),
+        "evaluation",
+        &[Panel {
+            title: "cost (log10): best so far, and every candidate".into(),
+            y_label: "log10 cost".into(),
+            series: vec![
+                Series::new("every candidate", &xs, &each, 0, Style::Faint),
+                Series::new("best so far", &xs, &ys, 3, Style::Solid),
+            ],
+        }],
+    )?;
+    if o.interrupted {
+        dir.finish(true)?;
+        return Ok(StudyOutcome {
+            summary: format!(
+                "{} evaluations finished; best cost {} (best.toml)",
+                o.history.len(),
+                sig(o.best.cost)
+            ),
+            interrupted: true,
+        });
+    }
+
+    let mut md = format!(
+        "# Tuning `{}`\n\n{}\n\n{} with population {} over {} generations/iterations: {} \
+         evaluations on {} plant(s) each. Cost = Σ weight·metric + {}·Σ relative constraint \
+         violations (a failed run costs {}).\n\n",
+        t.file.name,
+        t.file.description,
+        t.file.method.name(),
+        t.file.population,
+        t.file.generations,
+        o.history.len(),
+        t.plants.len(),
+        sig(t.file.penalty),
+        sig(tune::FAILED_COST),
+    );
+    let header = vec!["parameter".into(), "initial".into(), "tuned".into()];
+    let rows = t
+        .file
+        .param
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            vec![
+                format!("`{}`", p.path),
+                sig(o.initial.x[i]),
+                sig(o.best.x[i]),
+            ]
+        })
+        .collect();
+    md += &markdown_table(&Table { header, rows });
+    md += "\n![convergence](convergence.svg)\n\n";
+
+    // the comparison: the tuned against the initial parameters
+    let mut header = vec![
+        "scenario".to_string(),
+        "parameters".to_string(),
+        "cost".to_string(),
+    ];
+    header.extend(t.metrics.iter().cloned());
+    let mut rows = Vec::new();
+    let mut add = |label: &str, which: &str, e: &Eval| {
+        let mut r = vec![label.to_string(), which.to_string(), sig(e.cost)];
+        r.extend(e.metrics.iter().map(|&v| cell(v)));
+        rows.push(r);
+    };
+    add("the tuning plant(s)", "initial", &o.initial);
+    add("the tuning plant(s)", "tuned", &o.best);
+    for (name, sc) in &t.compare[1..] {
+        let tc = Tuning {
+            plants: vec![sc.clone()],
+            ..t.clone()
+        };
+        let ev = tc.evaluate(&[o.initial.x.clone(), o.best.x.clone()], 0);
+        add(name, "initial", &ev[0]);
+        add(name, "tuned", &ev[1]);
+    }
+    if !t.holdout.is_empty() {
+        let th = Tuning {
+            plants: t.holdout.clone(),
+            ..t.clone()
+        };
+        let ev = th.evaluate(&[o.initial.x.clone(), o.best.x.clone()], 0);
+        let label = format!("held out ({} plants)", t.holdout.len());
+        add(&label, "initial", &ev[0]);
+        add(&label, "tuned", &ev[1]);
+    }
+    md += &format!(
+        "## Tuned against initial\n\nCosts and metrics are means over the plants of each row; \
+         the held-out plants are drawn with another seed and never seen by the optimiser.\n\n{}",
+        markdown_table(&Table { header, rows })
+    );
+    dir.write("summary.md", md.as_bytes())?;
+    let stopped = stop_requested();
+    dir.finish(stopped)?;
+    Ok(StudyOutcome {
+        summary: format!(
+            "{}: {} evaluations, cost {} → {}; wrote {} (best.toml runs with `rsmc run`)",
+            t.file.name,
+            o.history.len(),
+            sig(o.initial.cost),
+            sig(o.best.cost),
+            out.display()
+        ),
+        interrupted: stopped,
+    })
+}

@@ -1,0 +1,206 @@
+//! `rsmc sweep` and `rsmc tune` through the binary: the files they promise, a runnable
+//! best.toml, Ctrl-C keeping the best so far, bad files named.
+
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_rsmc")
+}
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rsmc-studies-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn rsmc(args: &[&str]) -> Output {
+    Command::new(bin()).args(args).output().unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+const SHORT: &str =
+    "[set]\nduration = 1.0\n\"simulation.dt\" = 1e-3\n\"simulation.metrics_tail\" = 0.5\n";
+
+#[test]
+fn sweeps_write_points_tables_and_figures() {
+    let d = tmp("sweep");
+    let two = d.join("two.toml");
+    std::fs::write(
+        &two,
+        format!(
+            "name = \"two\"\nscenario = \"builtin:paper-step\"\n[[axis]]\npath = \"controller.lambda\"\n\
+             from = 5.0\nto = 50.0\nsteps = 4\nscale = \"log\"\n[[axis]]\npath = \"controller.mu\"\n\
+             values = [1.0, 5.0, 20.0]\n{SHORT}"
+        ),
+    )
+    .unwrap();
+    let out = d.join("out2");
+    let o = rsmc(&[
+        "sweep",
+        two.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
+    assert!(csv.starts_with("case,controller.lambda,controller.mu,status,iae,"));
+    for f in [
+        "summary.md",
+        "sweep.toml",
+        "heat-iae.svg",
+        "heat-iae.png",
+        "heat-overshoot_pct.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let one = d.join("one.toml");
+    std::fs::write(
+        &one,
+        format!(
+            "name = \"one\"\nscenario = \"builtin:paper-step\"\nmetrics = [\"iae\", \"g_floor_fraction\"]\n\
+             [[case]]\nname = \"a\"\n[[case]]\nname = \"m2\"\nset = {{ \"plant.m\" = 2.0 }}\n\
+             [[axis]]\npath = \"controller.rbf.nodes\"\nvalues = [3, 7]\n{SHORT}"
+        ),
+    )
+    .unwrap();
+    let out = d.join("out1");
+    let o = rsmc(&[
+        "sweep",
+        one.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.join("sweep.svg").exists() && out.join("sweep.png").exists());
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("| `controller.rbf.nodes` | a | m2 |"), "{md}");
+    // a bad axis value is named, nothing is written
+    let bad = d.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "name = \"b\"\nscenario = \"builtin:paper-step\"\n[[axis]]\npath = \"controller.rbf.nodes\"\nvalues = [4]\n",
+    )
+    .unwrap();
+    let out = d.join("outbad");
+    let o = rsmc(&[
+        "sweep",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("axis[0].values[0]: controller.rbf.nodes"),
+        "{}",
+        text(&o)
+    );
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+fn tune_file(d: &std::path::Path, method: &str, generations: usize) -> PathBuf {
+    let p = d.join(format!("tune-{method}.toml"));
+    std::fs::write(
+        &p,
+        format!(
+            "name = \"t\"\nscenario = \"builtin:paper-step\"\nmethod = \"{method}\"\npopulation = 8\n\
+             generations = {generations}\ncompare = [\"builtin:paper-sine\"]\n\
+             [[param]]\npath = \"controller.lambda\"\nlow = 2.0\nhigh = 200.0\nscale = \"log\"\n\
+             [objective]\niae = 1.0\n[constraints]\novershoot_pct = {{ max = 2.0 }}\n\
+             [holdout]\nsamples = 4\nseed = 9\n[holdout.vary.\"plant.m\"]\ndist = \"uniform\"\nlow = 0.8\nhigh = 2.0\n{SHORT}"
+        ),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn tuning_writes_a_runnable_best_scenario_and_its_history() {
+    let d = tmp("tune");
+    let f = tune_file(&d, "nelder_mead", 8);
+    let out = d.join("out");
+    let o = rsmc(&["tune", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in [
+        "tune.toml",
+        "history.csv",
+        "best.toml",
+        "convergence.svg",
+        "convergence.png",
+        "summary.md",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        md.contains("held out (4 plants)") && md.contains("paper-sine"),
+        "{md}"
+    );
+    // best.toml is a scenario `rsmc run` takes, with the best λ of the history
+    let run = d.join("run");
+    let o = rsmc(&[
+        "run",
+        out.join("best.toml").to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let best = rsmc_sim::Scenario::from_file(&out.join("best.toml")).unwrap();
+    let hist = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    let lowest = hist
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[3].parse::<f64>().unwrap(), c[2].parse::<f64>().unwrap())
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap();
+    assert_eq!(
+        best.get("controller.lambda").unwrap(),
+        rsmc_sim::Value::Float(lowest.1)
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn ctrl_c_keeps_the_best_so_far() {
+    let d = tmp("tune-int");
+    // particle swarm runs its whole budget (CMA-ES stops itself once it has converged)
+    let f = tune_file(&d, "particle_swarm", 100_000);
+    let out = d.join("out");
+    let mut child = Command::new(bin())
+        .args(["tune", f.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let sent = Instant::now();
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let code = child.wait().unwrap().code();
+    assert!(
+        sent.elapsed() < Duration::from_secs(1),
+        "{:?}",
+        sent.elapsed()
+    );
+    assert_eq!(code, Some(130));
+    assert!(out.join("best.toml").exists() && out.join("history.csv").exists());
+    let hist = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    assert!(hist.lines().count() > 10, "{hist}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -1,0 +1,183 @@
+//! What the study files share (Monte Carlo, sweeps, tuning): the base scenario with its fixed
+//! changes, a value of a study file set on a parameter path, and the metrics a study reads —
+//! the run's indices ([`crate::montecarlo::METRICS`]) and three of the estimator's own, which
+//! say whether the network learns.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::error::{Error, ScenarioError};
+use crate::params::{self, ParamType};
+use crate::{RunResult, Scenario};
+
+/// A study file of type `T` from TOML text; `file` names it in errors, with the line.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, Error> {
+    toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        Error::Scenario(ScenarioError {
+            file: file.into(),
+            line,
+            field: String::new(),
+            message: e.message().trim().replace('\n', " "),
+        })
+    })
+}
+
+/// An error in study file `file` at `field`.
+pub fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error {
+    Error::Scenario(ScenarioError {
+        file: file.into(),
+        line: None,
+        field: field.into(),
+        message: message.into(),
+    })
+}
+
+/// A paper scenario by the name of its file (`builtin:paper-step`), or a scenario file
+/// relative to `dir`; `name` and `field` name the study file and its key in errors.
+pub fn load_scenario(
+    scenario: &str,
+    dir: &Path,
+    name: &str,
+    field: &str,
+) -> Result<Scenario, Error> {
+    match scenario.strip_prefix("builtin:") {
+        Some(b) => crate::paper::Experiment::ALL
+            .iter()
+            .find(|e| e.file().trim_end_matches(".toml") == b)
+            .ok_or_else(|| {
+                study_error(
+                    name,
+                    field,
+                    format!(
+                        "= \"{scenario}\": no such built-in; one of {}",
+                        crate::paper::Experiment::ALL
+                            .iter()
+                            .map(|e| format!("builtin:{}", e.file().trim_end_matches(".toml")))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?
+            .scenario(),
+        None => Scenario::from_file(&dir.join(scenario)),
+    }
+}
+
+/// A study file's TOML value as a parameter value for `path` (integers become floats where
+/// the path is a float).
+pub fn value_for(path: &str, v: &toml::Value) -> Result<crate::Value, String> {
+    Ok(match v {
+        toml::Value::Float(x) => crate::Value::Float(*x),
+        toml::Value::Integer(i) if *i >= 0 => match params::find(path).map(|d| d.ty()) {
+            Some(ParamType::Float) => crate::Value::Float(*i as f64),
+            _ => crate::Value::Int(*i as u64),
+        },
+        toml::Value::Integer(i) => crate::Value::Float(*i as f64),
+        toml::Value::Boolean(b) => crate::Value::Bool(*b),
+        toml::Value::String(s) => crate::Value::Choice(s.clone()),
+        other => return Err(format!("= {other}: must be a number, a flag or a name")),
+    })
+}
+
+/// Applies `set` to `sc`, in an order that lets a shorter duration follow its tail window;
+/// errors name `prefix.PATH` of study file `name`.
+pub fn apply_set(
+    sc: &mut Scenario,
+    set: &BTreeMap<String, toml::Value>,
+    name: &str,
+    prefix: &str,
+) -> Result<(), Error> {
+    let mut sets: Vec<_> = set.iter().collect();
+    sets.sort_by_key(|(p, _)| (p.as_str() == "duration", p.as_str()));
+    for (p, v) in sets {
+        let value = value_for(p, v).map_err(|m| study_error(name, &format!("{prefix}.{p}"), m))?;
+        sc.set(p, value)
+            .map_err(|e| study_error(name, &format!("{prefix}.{}", e.field), e.message.clone()))?;
+    }
+    Ok(())
+}
+
+/// A float parameter at `path` of `base` that a study may vary or tune: its range's text, or
+/// the error naming `field` of study file `name`.
+pub fn float_path(
+    base: &Scenario,
+    path: &str,
+    name: &str,
+    field: &str,
+) -> Result<params::Range, Error> {
+    let def =
+        params::find(path).ok_or_else(|| study_error(name, field, params::unknown_path(path)))?;
+    def.get(base).map_err(|why| study_error(name, field, why))?;
+    if def.ty() != ParamType::Float {
+        return Err(study_error(
+            name,
+            field,
+            format!(
+                "is a {} parameter; only float parameters can be varied or tuned",
+                def.ty().name()
+            ),
+        ));
+    }
+    Ok(def.range(base))
+}
+
+/// The estimator's metrics: RMS of f − f̂ and of g − ĝ over the second half of the run (from the
+/// trace, so they need one), and the fraction of the controller updates that divided by g_min.
+pub const ESTIMATION_METRICS: [&str; 3] = ["rms_f_error", "rms_g_error", "g_floor_fraction"];
+
+/// Does metric `name` need the run's trace?
+pub fn needs_trace(name: &str) -> bool {
+    matches!(name, "rms_f_error" | "rms_g_error")
+}
+
+/// Every metric a sweep or a tuning objective can read.
+pub fn metric_names() -> Vec<&'static str> {
+    crate::montecarlo::METRICS
+        .iter()
+        .map(|(n, _)| *n)
+        .chain(ESTIMATION_METRICS)
+        .collect()
+}
+
+/// An unknown metric's message.
+pub fn unknown_metric(m: &str) -> String {
+    format!("unknown metric `{m}`; one of {}", metric_names().join(", "))
+}
+
+fn rms_second_half(r: &RunResult, f: impl Fn(&crate::trace::TraceRow) -> f64) -> Option<f64> {
+    let rows = &r.output.trace.rows;
+    let half = 0.5 * r.output.metrics.duration_s;
+    let (mut s, mut n) = (0.0, 0usize);
+    for row in rows.iter().filter(|row| row.t >= half) {
+        let v = f(row);
+        if v.is_finite() {
+            s += v * v;
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (s / n as f64).sqrt())
+}
+
+/// Metric `name` of run `r` (`None` where it does not exist: a rise never reached, f̂ of a
+/// controller without a network, an estimation metric of a run without a trace).
+pub fn metric(r: &RunResult, name: &str) -> Option<f64> {
+    if let Some((_, f)) = crate::montecarlo::METRICS.iter().find(|(n, _)| *n == name) {
+        return f(&r.output.metrics);
+    }
+    match name {
+        "rms_f_error" => rms_second_half(r, |row| row.f - row.f_hat),
+        "rms_g_error" => rms_second_half(r, |row| row.g - row.g_hat),
+        "g_floor_fraction" => {
+            let c = &r.output.counters;
+            let network = matches!(
+                r.scenario.controller,
+                crate::spec::ControllerSpec::RsmcNq(_)
+            );
+            (network && c.steps > 0).then(|| c.g_floor_steps as f64 / c.steps as f64)
+        }
+        _ => None,
+    }
+}
