@@ -346,7 +346,7 @@ where
         .disable_mesh()
         .x_desc(h.x_label)
         .y_desc(h.y_label)
-        .x_labels(nx.min(12))
+        .x_labels(nx.min(10))
         .y_labels(ny.min(12))
         .x_label_formatter(&|v| xs.get(v.floor() as usize).cloned().unwrap_or_default())
         .y_label_formatter(&|v| ys.get(v.floor() as usize).cloned().unwrap_or_default())

@@ -35,6 +35,18 @@ fn toml_text<T: serde::Serialize>(v: &T, name: &str) -> Result<String, Error> {
     toml::to_string(v).map_err(|e| Error::io(name, std::io::Error::other(e)))
 }
 
+/// An axis's values as tables and figures show them (4 significant digits; CSV keeps every one).
+fn shown(a: &rsmc_sim::sweep::Axis) -> Vec<String> {
+    a.values
+        .iter()
+        .zip(a.labels())
+        .map(|(v, l)| match v {
+            rsmc_sim::Value::Float(x) => sig(*x),
+            _ => l,
+        })
+        .collect()
+}
+
 fn cell(x: f64) -> String {
     if x.is_nan() {
         "—".into()
@@ -101,7 +113,7 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
             .map_or(f64::NAN, |p| p.metrics[m])
     };
     let a0 = &sw.axes[0];
-    let l0 = a0.labels();
+    let l0 = shown(a0);
     if sw.axes.len() == 1 {
         for (m, metric) in sw.metrics.iter().enumerate() {
             let mut header = vec![format!("`{}`", a0.path)];
@@ -149,19 +161,14 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
         };
         figure(
             &dir.path("sweep"),
-            &format!(
-                "{}: {} over {}",
-                sw.file.name,
-                sw.metrics.join(", "),
-                a0.path
-            ),
+            &format!("{}: the metrics over {}", sw.file.name, a0.path),
             &x_label,
             &panels,
         )?;
         md += "![the metrics over the axis](sweep.svg)\n";
     } else {
         let a1 = &sw.axes[1];
-        let l1 = a1.labels();
+        let l1 = shown(a1);
         for (c, (cname, _)) in sw.cases.iter().enumerate() {
             for (m, metric) in sw.metrics.iter().enumerate() {
                 let z: Vec<Vec<f64>> = (0..a0.values.len())

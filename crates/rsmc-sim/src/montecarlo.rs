@@ -291,29 +291,8 @@ pub struct Study {
     pub draw_seeds: bool,
 }
 
-/// Reads one metric of a run (`None` where it does not exist).
-pub type MetricFn = fn(&Metrics) -> Option<f64>;
-
-/// The metrics a specification may bound, with their accessors.
-pub const METRICS: [(&str, MetricFn); 13] = [
-    ("rise_time_s", |m| m.rise_time_s),
-    ("settling_time_s", |m| m.settling_time_s),
-    ("overshoot_pct", |m| m.overshoot_pct),
-    ("steady_state_error", |m| Some(m.steady_state_error)),
-    ("iae", |m| Some(m.iae)),
-    ("ise", |m| Some(m.ise)),
-    ("itae", |m| Some(m.itae)),
-    ("rmse", |m| Some(m.rmse)),
-    ("rmse_tail", |m| Some(m.rmse_tail)),
-    ("max_abs_error", |m| Some(m.max_abs_error)),
-    ("max_abs_u", |m| Some(m.max_abs_u)),
-    ("u_total_variation_per_s", |m| {
-        Some(m.u_total_variation_per_s)
-    }),
-    ("control_energy", |m| Some(m.control_energy)),
-];
-
 use crate::study::study_error;
+pub use crate::study::{MetricFn, METRICS};
 
 impl Study {
     /// Reads and checks a study file: the base scenario exists and parses, every path exists

@@ -1,6 +1,6 @@
 //! What the study files share (Monte Carlo, sweeps, tuning): the base scenario with its fixed
 //! changes, a value of a study file set on a parameter path, and the metrics a study reads —
-//! the run's indices ([`crate::montecarlo::METRICS`]) and three of the estimator's own, which
+//! the run's indices ([`METRICS`]) and three of the estimator's own, which
 //! say whether the network learns.
 
 use std::collections::BTreeMap;
@@ -8,7 +8,29 @@ use std::path::Path;
 
 use crate::error::{Error, ScenarioError};
 use crate::params::{self, ParamType};
-use crate::{RunResult, Scenario};
+use crate::{Metrics, RunResult, Scenario};
+
+/// Reads one metric of a run (`None` where it does not exist).
+pub type MetricFn = fn(&Metrics) -> Option<f64>;
+
+/// The metrics a specification may bound, with their accessors.
+pub const METRICS: [(&str, MetricFn); 13] = [
+    ("rise_time_s", |m| m.rise_time_s),
+    ("settling_time_s", |m| m.settling_time_s),
+    ("overshoot_pct", |m| m.overshoot_pct),
+    ("steady_state_error", |m| Some(m.steady_state_error)),
+    ("iae", |m| Some(m.iae)),
+    ("ise", |m| Some(m.ise)),
+    ("itae", |m| Some(m.itae)),
+    ("rmse", |m| Some(m.rmse)),
+    ("rmse_tail", |m| Some(m.rmse_tail)),
+    ("max_abs_error", |m| Some(m.max_abs_error)),
+    ("max_abs_u", |m| Some(m.max_abs_u)),
+    ("u_total_variation_per_s", |m| {
+        Some(m.u_total_variation_per_s)
+    }),
+    ("control_energy", |m| Some(m.control_energy)),
+];
 
 /// A study file of type `T` from TOML text; `file` names it in errors, with the line.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, Error> {
@@ -135,7 +157,7 @@ pub fn needs_trace(name: &str) -> bool {
 
 /// Every metric a sweep or a tuning objective can read.
 pub fn metric_names() -> Vec<&'static str> {
-    crate::montecarlo::METRICS
+    METRICS
         .iter()
         .map(|(n, _)| *n)
         .chain(ESTIMATION_METRICS)
@@ -164,7 +186,7 @@ fn rms_second_half(r: &RunResult, f: impl Fn(&crate::trace::TraceRow) -> f64) ->
 /// Metric `name` of run `r` (`None` where it does not exist: a rise never reached, f̂ of a
 /// controller without a network, an estimation metric of a run without a trace).
 pub fn metric(r: &RunResult, name: &str) -> Option<f64> {
-    if let Some((_, f)) = crate::montecarlo::METRICS.iter().find(|(n, _)| *n == name) {
+    if let Some((_, f)) = METRICS.iter().find(|(n, _)| *n == name) {
         return f(&r.output.metrics);
     }
     match name {
