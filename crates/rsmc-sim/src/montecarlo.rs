@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, ScenarioError};
 
-use crate::{Metrics, RunResult, Scenario};
+use crate::{RunResult, Scenario};
 
 /// A distribution of one parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
