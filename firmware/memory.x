@@ -1,0 +1,6 @@
+/* QEMU's mps2-an386 (Cortex-M4F): 4 MB of code SRAM at 0, 4 MB of data SRAM at 0x20000000 */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 4M
+  RAM   : ORIGIN = 0x20000000, LENGTH = 4M
+}

@@ -1,0 +1,171 @@
+//! The firmware: the control loop of `lib.rs` on the Cortex-M4F of QEMU's `mps2-an386`,
+//! reporting through semihosting; on the host, the same loop printing the same lines.
+//!
+//! Output, one line per item: `case NAME STEPS fnv=HEX q_end=BITS u_max=BITS` (the FNV-1a of
+//! the bits of every q and u, so two runs match only if every value does), then on the target
+//! `stack_used=BYTES` and `control_stack=BYTES` (painted stack read back, whole run and the
+//! update loop alone) and `ticks=N updates=M` (SysTick at 25 MHz
+//! around M controller updates; under `-icount shift=0` one tick is 40 instructions).
+#![cfg_attr(target_os = "none", no_std, no_main)]
+
+use rsmc_firmware::{run, Case, Fnv, Sample};
+
+/// Control periods per case: 5 s at 1 kHz.
+const STEPS: u32 = 5000;
+/// Updates timed for the instruction count.
+const TIMED: u32 = 2000;
+
+fn case_line(case: Case, mut out: impl FnMut(core::fmt::Arguments<'_>)) {
+    let mut h = Fnv::default();
+    let mut u_max = 0.0f32;
+    let mut q_end = 0.0f32;
+    run::<f32>(case, STEPS, |s: &Sample<f32>| {
+        h.push(s.q);
+        h.push(s.u);
+        u_max = u_max.max(s.u.abs());
+        q_end = s.q;
+    });
+    out(format_args!(
+        "case {} {} fnv={:08x} q_end={:08x} u_max={:08x}",
+        case.name(),
+        STEPS,
+        h.0,
+        q_end.to_bits(),
+        u_max.to_bits()
+    ));
+}
+
+#[cfg(not(target_os = "none"))]
+fn main() {
+    // `workload N`: only N updates of the timed workload (for callgrind's count)
+    if std::env::args().nth(1).as_deref() == Some("workload") {
+        let n = std::env::args()
+            .nth(2)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(TIMED);
+        println!("{}", rsmc_firmware::tick_workload(n));
+        return;
+    }
+    for case in Case::ALL {
+        case_line(case, |a| println!("{a}"));
+    }
+    // the f32 loop against the same loop in f64: max |Δq|, max |Δu| per case
+    for case in Case::ALL {
+        let mut q64 = Vec::new();
+        let mut u64 = Vec::new();
+        run::<f64>(case, STEPS, |s| {
+            q64.push(s.q);
+            u64.push(s.u);
+        });
+        let (mut dq, mut du, mut umax) = (0.0f64, 0.0f64, 0.0f64);
+        run::<f32>(case, STEPS, |s| {
+            let k = s.k as usize;
+            dq = dq.max((s.q as f64 - q64[k]).abs());
+            du = du.max((s.u as f64 - u64[k]).abs());
+            umax = umax.max(u64[k].abs());
+        });
+        println!(
+            "f32-vs-f64 {} max_dq={dq:.3e} max_du={du:.3e} max_u={umax:.3e}",
+            case.name()
+        );
+    }
+}
+
+#[cfg(target_os = "none")]
+mod target {
+    use core::fmt::Write as _;
+    use core::panic::PanicInfo;
+
+    use cortex_m::peripheral::syst::SystClkSource;
+    use cortex_m_rt::entry;
+    use cortex_m_semihosting::{debug, hio};
+
+    use super::*;
+
+    const PAINT: u32 = 0xC0DE_CAFE;
+
+    extern "C" {
+        static mut __sheap: u32;
+        static _stack_start: u32;
+    }
+
+    /// Paints the free stack from the end of the statics up to just below the current frame.
+    fn paint_stack() {
+        let sp = cortex_m::register::msp::read() as usize;
+        // SAFETY: [__sheap, sp − 256) is RAM that nothing uses yet (no heap; the stack is above)
+        unsafe {
+            let mut p = core::ptr::addr_of_mut!(__sheap) as usize;
+            while p + 4 <= sp - 256 {
+                core::ptr::write_volatile(p as *mut u32, PAINT);
+                p += 4;
+            }
+        }
+    }
+
+    /// Bytes of stack ever used: from the top down to the lowest word no longer painted.
+    fn stack_used() -> usize {
+        // SAFETY: reads the RAM painted above
+        unsafe {
+            let top = core::ptr::addr_of!(_stack_start) as usize;
+            let mut p = core::ptr::addr_of_mut!(__sheap) as usize;
+            while p < top && core::ptr::read_volatile(p as *const u32) == PAINT {
+                p += 4;
+            }
+            top - p
+        }
+    }
+
+    #[entry]
+    fn main() -> ! {
+        paint_stack();
+        let mut stdout = hio::hstdout().ok();
+        let mut say = |a: core::fmt::Arguments<'_>| {
+            if let Some(o) = stdout.as_mut() {
+                let _ = o.write_fmt(a);
+                let _ = o.write_str("\n");
+            }
+        };
+        for case in Case::ALL {
+            case_line(case, &mut say);
+        }
+        say(format_args!("stack_used={}", stack_used()));
+        // the update loop alone: paint again, run it, read back
+        paint_stack();
+        let v0 = core::hint::black_box(rsmc_firmware::tick_workload(100));
+        say(format_args!(
+            "control_stack={} ({:08x})",
+            stack_used(),
+            v0.to_bits()
+        ));
+        // SysTick at the core clock (25 MHz on mps2), free-running from its 24-bit maximum
+        if let Some(mut p) = cortex_m::Peripherals::take() {
+            p.SYST.set_clock_source(SystClkSource::Core);
+            p.SYST.set_reload(0x00FF_FFFF);
+            p.SYST.clear_current();
+            p.SYST.enable_counter();
+            let t0 = cortex_m::peripheral::SYST::get_current();
+            let v = rsmc_firmware::tick_workload(TIMED);
+            let t1 = cortex_m::peripheral::SYST::get_current();
+            let t2 = cortex_m::peripheral::SYST::get_current();
+            let empty = rsmc_firmware::tick_workload(0);
+            let t3 = cortex_m::peripheral::SYST::get_current();
+            say(format_args!(
+                "ticks={} empty_ticks={} updates={} checksum={:08x}",
+                t0.wrapping_sub(t1) & 0x00FF_FFFF,
+                t2.wrapping_sub(t3) & 0x00FF_FFFF,
+                TIMED,
+                (v + empty).to_bits()
+            ));
+        }
+        debug::exit(debug::EXIT_SUCCESS);
+        #[allow(clippy::empty_loop)]
+        loop {}
+    }
+
+    #[panic_handler]
+    fn panic(_: &PanicInfo) -> ! {
+        debug::exit(debug::EXIT_FAILURE);
+        #[allow(clippy::empty_loop)]
+        loop {}
+    }
+}
