@@ -77,8 +77,22 @@ pub struct Sample<T> {
     pub u: T,
 }
 
-/// Runs `steps` control periods of `case`, calling `each` with every sample.
-pub fn run<T: Real>(case: Case, steps: u32, mut each: impl FnMut(&Sample<T>)) {
+/// Runs `steps` control periods of `case` with a fresh controller, calling `each` with every
+/// sample.
+pub fn run<T: Real>(case: Case, steps: u32, each: impl FnMut(&Sample<T>)) {
+    let mut ctl = controller::<T>();
+    run_with(&mut ctl, case, steps, each);
+}
+
+/// Runs `steps` control periods of `case` on `ctl` (reset first: a firmware passes the
+/// controller it keeps in a `static`), calling `each` with every sample.
+pub fn run_with<T: Real>(
+    ctl: &mut Controller<T>,
+    case: Case,
+    steps: u32,
+    mut each: impl FnMut(&Sample<T>),
+) {
+    ctl.reset();
     let mut plant = SingleLink::<T>::textbook();
     if case == Case::StepM2 {
         plant.m = T::lit(2.0);
@@ -95,13 +109,13 @@ pub fn run<T: Real>(case: Case, steps: u32, mut each: impl FnMut(&Sample<T>)) {
             t0: T::zero(),
         },
     };
-    let mut ctl = controller::<T>();
     let mut x = [T::zero(); 2];
     let dt = T::lit(DT);
     let h = dt / T::lit(SUBSTEPS as f64);
     for k in 0..steps {
         let t = T::lit(k as f64) * dt;
-        let out = control_update(&mut ctl, plant.joint(&x)[0], &reference.sample(t));
+        // read the position, update, write the torque (held by the plant until the next tick)
+        let out = control_update(ctl, plant.joint(&x)[0], &reference.sample(t));
         each(&Sample {
             k,
             q: x[0],

@@ -8,18 +8,18 @@
 //! around M controller updates; under `-icount shift=0` one tick is 40 instructions).
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
-use rsmc_firmware::{run, Case, Fnv, Sample};
+use rsmc_firmware::{run_with, Case, Controller, Fnv, Sample};
 
 /// Control periods per case: 5 s at 1 kHz.
 const STEPS: u32 = 5000;
 /// Updates timed for the instruction count.
 const TIMED: u32 = 2000;
 
-fn case_line(case: Case, mut out: impl FnMut(core::fmt::Arguments<'_>)) {
+fn case_line(ctl: &mut Controller<f32>, case: Case, mut out: impl FnMut(core::fmt::Arguments<'_>)) {
     let mut h = Fnv::default();
     let mut u_max = 0.0f32;
     let mut q_end = 0.0f32;
-    run::<f32>(case, STEPS, |s: &Sample<f32>| {
+    run_with(ctl, case, STEPS, |s: &Sample<f32>| {
         h.push(s.q);
         h.push(s.u);
         u_max = u_max.max(s.u.abs());
@@ -46,19 +46,20 @@ fn main() {
         println!("{}", rsmc_firmware::tick_workload(n));
         return;
     }
+    let mut ctl = rsmc_firmware::controller::<f32>();
     for case in Case::ALL {
-        case_line(case, |a| println!("{a}"));
+        case_line(&mut ctl, case, |a| println!("{a}"));
     }
     // the f32 loop against the same loop in f64: max |Δq|, max |Δu| per case
     for case in Case::ALL {
         let mut q64 = Vec::new();
         let mut u64 = Vec::new();
-        run::<f64>(case, STEPS, |s| {
+        rsmc_firmware::run::<f64>(case, STEPS, |s| {
             q64.push(s.q);
             u64.push(s.u);
         });
         let (mut dq, mut du, mut umax) = (0.0f64, 0.0f64, 0.0f64);
-        run::<f32>(case, STEPS, |s| {
+        rsmc_firmware::run::<f32>(case, STEPS, |s| {
             let k = s.k as usize;
             dq = dq.max((s.q as f64 - q64[k]).abs());
             du = du.max((s.u as f64 - u64[k]).abs());
@@ -125,8 +126,15 @@ mod target {
                 let _ = o.write_str("\n");
             }
         };
+        // the controller lives in a `static` (cortex-m's singleton: no allocator, taken once)
+        let Some(ctl) = cortex_m::singleton!(: Controller<f32> = rsmc_firmware::controller())
+        else {
+            debug::exit(debug::EXIT_FAILURE);
+            #[allow(clippy::empty_loop)]
+            loop {}
+        };
         for case in Case::ALL {
-            case_line(case, &mut say);
+            case_line(ctl, case, &mut say);
         }
         say(format_args!("stack_used={}", stack_used()));
         // the update loop alone: paint again, run it, read back

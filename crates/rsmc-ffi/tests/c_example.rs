@@ -60,8 +60,22 @@ fn rust_loop() -> String {
 #[test]
 fn the_c_example_matches_rust_to_the_bit() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let lib = target_dir().join("librsmc_ffi.a");
-    assert!(lib.exists(), "{} (built with the crate)", lib.display());
+    // the static library, as a C project would build it (`cargo test` builds the crate as an
+    // rlib only); its own target directory, so the outer build's lock is never waited on
+    let target = target_dir().join("c-example");
+    let built = Command::new(env!("CARGO"))
+        .args(["build", "-q", "-p", "rsmc-ffi", "--lib", "--target-dir"])
+        .arg(&target)
+        .current_dir(&root)
+        .output()
+        .expect("cargo");
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    let lib = target.join("debug/librsmc_ffi.a");
+    assert!(lib.exists(), "{}", lib.display());
     let exe = target_dir().join("rsmc-c-loop");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let built = Command::new(&cc)
