@@ -61,5 +61,5 @@ pub mod vmath;
 pub use error::{Error, ScenarioError};
 pub use metrics::Metrics;
 pub use params::Value;
-pub use run::{run, run_guarded, RunResult};
+pub use run::{run, run_all, run_guarded, RunResult};
 pub use spec::Scenario;

@@ -127,6 +127,12 @@ impl WithNodes for RsmcRun<'_> {
     }
 }
 
+/// Runs `scenarios` on every core (rayon), each guarded as [`run_guarded`]; results in order.
+pub fn run_all(scenarios: &[Scenario]) -> Vec<RunResult> {
+    use rayon::prelude::*;
+    scenarios.par_iter().map(run_guarded).collect()
+}
+
 /// Runs a validated scenario, turning a panic inside the run (a bug) into a failed result so
 /// that multi-run commands record it and go on.
 pub fn run_guarded(sc: &Scenario) -> RunResult {

@@ -1,0 +1,121 @@
+"""rsmc: robust sliding-mode control of robot joints with an adaptive RBF-neural-network observer.
+
+The RSMC-NQ-ARBFNN-O controller of Tan, Tien & Tung (eq. 38 on the observer of eqs. 8-10, for
+the single-link robot of eqs. 1-3), simulated at Rust speed, with numpy arrays in and out::
+
+    import rsmc
+    sc = rsmc.Scenario.builtin("paper-step")
+    sc["plant.m"] = 2.0                    # any parameter by its dotted path
+    r = sc.run()                           # the GIL is released while it runs
+    r.signals["q"], r.metrics["iae"]
+
+    rsmc.metrics(t, y, reference=0.1)      # step metrics, IAE/ISE/ITAE for any (t, y) data
+
+Bad input raises :class:`ScenarioError`, a :class:`ValueError`, with the message the ``rsmc``
+command prints: the parameter path, the value and the allowed range. The model, its equations
+and every default with its source are in the repository's ``docs/model.md``.
+"""
+
+from __future__ import annotations
+
+import json as _json
+from typing import Any, Mapping, Sequence
+
+from . import _rsmc
+from ._rsmc import Result, Scenario, ScenarioError
+
+__all__ = [
+    "Scenario",
+    "Result",
+    "ScenarioError",
+    "load",
+    "run",
+    "compare",
+    "metrics",
+    "reproduce",
+    "montecarlo",
+    "sweep",
+    "tune",
+    "SUPPORTED_NODES",
+]
+
+SUPPORTED_NODES: list[int] = _rsmc.supported_nodes()
+"""The RBF node counts the network supports (``controller.rbf.nodes``)."""
+
+
+def load(source: str | Mapping[str, Any] | Scenario, **overrides: Any) -> Scenario:
+    """A scenario from a built-in name (``"paper-step"``), a file path, TOML text or a dict laid
+    out as the TOML file, with ``overrides`` set by path (``controller__lambda=30`` for
+    ``controller.lambda``; or pass a dict as ``overrides={"controller.lambda": 30}``)."""
+    if isinstance(source, Scenario):
+        sc = Scenario.from_toml(source.to_toml(), source.name)
+    elif isinstance(source, Mapping):
+        sc = Scenario.from_json(_json.dumps(dict(source)))
+    elif "\n" in source or "=" in source:
+        sc = Scenario.from_toml(source)
+    elif source.endswith(".toml"):
+        sc = Scenario.from_file(source)
+    else:
+        sc = Scenario.builtin(source)
+    extra = overrides.pop("overrides", None) or {}
+    for key, value in {**extra, **{k.replace("__", "."): v for k, v in overrides.items()}}.items():
+        sc.set(key, value)
+    return sc
+
+
+def run(source: str | Mapping[str, Any] | Scenario, **overrides: Any) -> Result:
+    """Loads (see :func:`load`) and runs one scenario; the GIL is released during the run."""
+    return load(source, **overrides).run()
+
+
+def compare(scenarios: Sequence[str | Mapping[str, Any] | Scenario]) -> list[Result]:
+    """Runs several scenarios on every core (the GIL released), results in order."""
+    return _rsmc.run_many([load(s) for s in scenarios])
+
+
+def metrics(t, y, reference, u=None, step_time: float = 0.0, tail: float | None = None) -> dict:
+    """Step metrics, IAE/ISE/ITAE, RMSE and a chattering index of any sampled response.
+
+    ``t`` (s, strictly increasing) and ``y`` (rad) are float64 arrays of one length;
+    ``reference`` is a number (a step from 0 to it at ``step_time``: rise, settling and overshoot
+    are computed) or an array of the reference at each sample; ``u`` (N·m) gives max|u|, the
+    control energy and the total variation of u per second. The conventions are the CLI's
+    (docs/model.md, "Metrics"): the 10-90 % rise time and the 2 % settling time are interpolated
+    between samples, the integrals are trapezoidal, ``rmse_tail`` covers the last ``tail`` seconds
+    (default: a fifth of the record).
+    """
+    import numpy as _np
+
+    t = _np.ascontiguousarray(t, dtype=_np.float64)
+    y = _np.ascontiguousarray(y, dtype=_np.float64)
+    if not _np.isscalar(reference):
+        reference = _np.ascontiguousarray(reference, dtype=_np.float64)
+    if u is not None:
+        u = _np.ascontiguousarray(u, dtype=_np.float64)
+    return _rsmc.metrics(t, y, reference, u=u, step_time=step_time, tail=tail)
+
+
+def reproduce() -> dict:
+    """The paper's experiments: Table 1 (rows as dicts) and the acceptance checks."""
+    return _rsmc.reproduce()
+
+
+def montecarlo(path: str, samples: int | None = None, seed: int | None = None) -> dict:
+    """A Monte Carlo study file (see docs/studies.md) on every core: per-sample arrays
+    (``index``, ``seed``, ``passed``, ``values[path]``, ``metrics[name]``) and the ``summary``."""
+    return _rsmc.montecarlo(path, samples=samples, seed=seed)
+
+
+def sweep(path: str) -> dict:
+    """A sweep file on every core: ``metrics[name]`` arrays of ``shape`` (cases, axis values…)."""
+    import numpy as _np
+
+    out = _rsmc.sweep(path)
+    out["metrics"] = {k: _np.asarray(v).reshape(out["shape"]) for k, v in out["metrics"].items()}
+    return out
+
+
+def tune(path: str) -> dict:
+    """A tuning file: the ``best`` and ``initial`` parameters by path, their costs, the history
+    as arrays (``cost``, ``generation``, ``x[path]``) and ``best_scenario``."""
+    return _rsmc.tune(path)

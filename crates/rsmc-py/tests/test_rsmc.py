@@ -1,0 +1,166 @@
+"""rsmc from Python: the CLI's numbers to the last bit, arrays, exceptions, the GIL released
+during runs, step metrics against python-control's step_info, and the studies as arrays.
+
+Run by tools/python/test.sh (which builds the package and the CLI); RSMC_BIN names the CLI,
+RSMC_ROOT the repository."""
+
+import json
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rsmc
+
+ROOT = Path(os.environ.get("RSMC_ROOT", Path(__file__).resolve().parents[3]))
+BIN = os.environ.get("RSMC_BIN", str(ROOT / "target/debug/rsmc"))
+
+
+def short(name="paper-step", **kw):
+    sc = rsmc.load(name, overrides={"simulation.metrics_tail": 0.5, "duration": 2.0})
+    for k, v in kw.items():
+        sc.set(k, v)
+    return sc
+
+
+def test_same_numbers_as_the_cli_to_the_last_bit(tmp_path):
+    path = ROOT / "scenarios/paper-step.toml"
+    out = tmp_path / "cli"
+    subprocess.run(
+        [BIN, "run", str(path), "--set", "plant.m=2", "--out", str(out), "--no-plots"],
+        check=True,
+        capture_output=True,
+    )
+    cli = json.loads((out / "metrics.json").read_text())
+    r = rsmc.run(str(path), plant__m=2.0)
+    assert r.status == "completed"
+    for k, v in r.metrics.items():
+        assert cli[k] == v, k  # JSON keeps every bit (shortest round-trip)
+    # the trace: trace.csv has ten significant digits
+    csv = np.genfromtxt(out / "trace.csv", delimiter=",", names=True)
+    for name in ("t", "q", "u", "f_hat", "g_hat"):
+        np.testing.assert_allclose(r.signals[name], csv[name], rtol=1e-9, atol=1e-300)
+
+
+def test_shapes_dtypes_and_names():
+    r = short().run()
+    n = len(r.signals["t"])
+    assert n == 2001  # 2 s at dt 1e-4, every 10th step (1 ms), both ends
+    assert set(r.signals) == set(r.units)
+    for name, a in r.signals.items():
+        assert a.dtype == np.float64 and a.shape == (n,), name
+    assert r.units["u"] == "N·m"
+    assert r.metrics["rise_time_s"] is not None and r.metrics["overshoot_pct"] == 0.0
+    assert r.counters["steps"] == 20000
+    assert "Result(" in repr(r) and "Scenario(" in repr(r.scenario)
+    assert {p["path"] for p in r.scenario.params()} >= {"controller.lambda", "plant.m"}
+
+
+def test_loading_from_a_dict_a_string_and_a_file_agree():
+    text = (ROOT / "scenarios/paper-step.toml").read_text()
+    a = rsmc.load(text)
+    b = rsmc.load(str(ROOT / "scenarios/paper-step.toml"))
+    import tomllib
+
+    c = rsmc.load(tomllib.loads(text))
+    assert a.to_toml() == b.to_toml() == c.to_toml()
+    assert a["controller.observer.k1"] == 400.0
+
+
+def test_bad_input_raises_a_value_error_with_the_cli_message(tmp_path):
+    sc = short()
+    with pytest.raises(rsmc.ScenarioError) as e:
+        sc["controller.observer.k1"] = -1.0
+    assert isinstance(e.value, ValueError)
+    assert "controller.observer.k1: = -1: must be > 0" in str(e.value)
+    assert sc["controller.observer.k1"] == 400.0  # nothing changed
+    with pytest.raises(ValueError, match="controller.rbf.nodes: = 4: must be one of"):
+        sc["controller.rbf.nodes"] = 4
+    with pytest.raises(ValueError, match="unknown parameter path"):
+        sc.get("controller.lamda")
+    with pytest.raises(ValueError, match="no built-in scenario"):
+        rsmc.Scenario.builtin("paper-stp")
+    bad = tmp_path / "bad.toml"
+    bad.write_text((ROOT / "scenarios/paper-step.toml").read_text().replace("k1 = 400.0", "k1 = -400.0"))
+    cli = subprocess.run([BIN, "run", str(bad), "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    with pytest.raises(ValueError) as e:
+        rsmc.Scenario.from_file(str(bad))
+    assert cli.returncode == 2
+    assert str(e.value) in cli.stderr  # the CLI's message, word for word
+    with pytest.raises(ValueError, match="t: must be finite and strictly increasing"):
+        rsmc.metrics([0.0, 0.0, 1.0], [0.0, 1.0, 1.0], reference=1.0)
+
+
+def test_the_gil_is_released_while_a_simulation_runs():
+    # A second Python thread counts while the first runs a simulation: with the GIL held by the
+    # run it could not count at all. (A count, not a timing.)
+    sc = rsmc.load("paper-step")  # 10 s at 1e-4: ~20 ms of Rust
+    counter = [0]
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            counter[0] += 1
+
+    t = threading.Thread(target=count)
+    t.start()
+    time.sleep(0.05)
+    during = []
+    for _ in range(5):
+        before = counter[0]
+        sc.run()
+        during.append(counter[0] - before)
+    stop.set()
+    t.join()
+    assert min(during) > 100, during
+
+
+def test_two_threads_run_two_simulations_in_parallel_and_compare_uses_every_core():
+    scs = [short(**{"plant.m": m}) for m in (1.0, 1.5, 2.0, 2.5)]
+    rs = rsmc.compare(scs)
+    assert [r.scenario["plant.m"] for r in rs] == [1.0, 1.5, 2.0, 2.5]
+    for sc, r in zip(scs, rs):
+        assert sc.run().metrics == r.metrics  # parallel and serial: the same bits
+
+
+def test_step_metrics_against_python_control_step_info():
+    control = pytest.importorskip("control")
+    # a second-order response with 20 % overshoot, sampled at 1 kHz, and a first-order one
+    for sys_, amp in ((control.tf([4.0], [1.0, 1.6, 4.0]), 1.0), (control.tf([2.0], [1.0, 2.0]), 0.5)):
+        t = np.linspace(0.0, 12.0, 12001)
+        t, y = control.step_response(amp * sys_, T=t)
+        # the same final value for both (python-control would take y[-1], rsmc the reference)
+        info = control.step_info(
+            y, T=t, yfinal=amp, SettlingTimeThreshold=0.02, RiseTimeLimits=(0.1, 0.9)
+        )
+        m = rsmc.metrics(t, y, reference=amp)
+        dt = t[1] - t[0]
+        # python-control reports the sample at or after each crossing; rsmc interpolates
+        assert abs(m["rise_time_s"] - info["RiseTime"]) <= dt
+        assert abs(m["settling_time_s"] - info["SettlingTime"]) <= dt
+        assert abs(m["overshoot_pct"] - info["Overshoot"]) <= 1e-3 + 1e-3 * info["Overshoot"]
+        # and the integrals against numpy's trapezoid rule
+        e = amp - y
+        assert m["iae"] == pytest.approx(np.trapezoid(np.abs(e), t), rel=1e-12)
+        assert m["ise"] == pytest.approx(np.trapezoid(e * e, t), rel=1e-12)
+        assert m["itae"] == pytest.approx(np.trapezoid(t * np.abs(e), t), rel=1e-12)
+
+
+def test_the_studies_return_arrays():
+    mc = rsmc.montecarlo(str(ROOT / "studies/mc-rsmc.toml"), samples=64, seed=3)
+    assert mc["index"].shape == (64,) and mc["passed"].dtype == np.bool_
+    assert set(mc["values"]) == {"plant.m", "plant.J", "plant.l", "sensor.noise_std", "disturbance.value"}
+    assert mc["metrics"]["iae"].shape == (64,)
+    assert mc["summary"]["samples"] == 64
+    again = rsmc.montecarlo(str(ROOT / "studies/mc-rsmc.toml"), samples=64, seed=3)
+    np.testing.assert_array_equal(again["metrics"]["iae"], mc["metrics"]["iae"])
+    sw = rsmc.sweep(str(ROOT / "studies/ablation.toml"))
+    assert sw["metrics"]["iae"].shape == (5, 2)
+    assert sw["cases"][0] == "nominal"
+    rep = rsmc.reproduce()
+    assert len(rep["table1"]) == 6  # paper, rsmc, difference for each controller
+    assert all(ok for _, ok in rep["checks"])
