@@ -8,6 +8,7 @@ pub mod montecarlo;
 pub mod plot;
 pub mod render;
 pub mod reproduce;
+pub mod serve;
 pub mod studies;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};

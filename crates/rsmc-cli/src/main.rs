@@ -132,6 +132,15 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Serve the tuning page (the simulation runs in the browser, in WebAssembly) on
+    /// 127.0.0.1; prints the address. Ctrl-C stops it.
+    Serve {
+        /// A scenario for the page to start from (default: the paper's step case).
+        scenario: Option<PathBuf>,
+        /// Port (0: any free one).
+        #[arg(long, default_value_t = 8080)]
+        port: u16,
+    },
     /// List every parameter path of a scenario (default: the paper's step case) with its type,
     /// value, default, range, unit and source.
     Params {
@@ -281,6 +290,18 @@ fn main() -> ExitCode {
         }
         Command::Tune { file, out, force } => {
             report_study_outcome(rsmc_cli::studies::tune(&file, &out, force), &out)
+        }
+        Command::Serve { scenario, port } => {
+            match rsmc_cli::serve::serve(scenario.as_deref(), port, |addr| {
+                println!("rsmc: the page is on {addr} (Ctrl-C stops)");
+            }) {
+                Err(rsmc_sim::Error::Interrupted) => {
+                    println!("rsmc: stopped");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(&e),
+                Ok(()) => ExitCode::SUCCESS,
+            }
         }
         Command::Params { scenario, json } => match commands::params(scenario.as_deref(), json) {
             Ok(text) => {

@@ -54,6 +54,7 @@ pub mod spec;
 pub mod study;
 pub mod sweep;
 pub mod trace;
+#[cfg(feature = "tune")]
 pub mod tune;
 pub mod validate;
 pub mod vmath;

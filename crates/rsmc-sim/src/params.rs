@@ -1444,6 +1444,12 @@ pub struct ParamInfo {
     pub default: Option<Value>,
     /// The allowed values.
     pub range: String,
+    /// The range's lower bound, where it has one (a slider's end).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+    /// The range's upper bound, where it has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
     /// Unit.
     pub unit: &'static str,
     /// What it is.
@@ -1489,12 +1495,15 @@ pub fn list(sc: &Scenario) -> Vec<ParamInfo> {
             } else {
                 p.get(&base).ok()
             };
+            let range = p.range(sc);
             Some(ParamInfo {
                 path: p.path,
                 ty: p.ty(),
                 value,
                 default,
-                range: p.range(sc).text,
+                range: range.text,
+                min: range.min.map(|b| b.0).filter(|x| x.is_finite()),
+                max: range.max.map(|b| b.0).filter(|x| x.is_finite()),
                 unit: p.unit,
                 doc: p.doc,
                 source: p.source,

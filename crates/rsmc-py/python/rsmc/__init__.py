@@ -19,6 +19,7 @@ and every default with its source are in the repository's ``docs/model.md``.
 from __future__ import annotations
 
 import json as _json
+import os as _os
 from typing import Any, Mapping, Sequence
 
 from . import _rsmc
@@ -44,17 +45,17 @@ SUPPORTED_NODES: list[int] = _rsmc.supported_nodes()
 
 
 def load(source: str | Mapping[str, Any] | Scenario, **overrides: Any) -> Scenario:
-    """A scenario from a built-in name (``"paper-step"``), a file path, TOML text or a dict laid
-    out as the TOML file, with ``overrides`` set by path (``controller__lambda=30`` for
+    """A scenario from an existing file path (or one ending in ``.toml``), TOML text, a built-in
+    name (``"paper-step"``) or a dict laid out as the TOML file, with ``overrides`` set by path (``controller__lambda=30`` for
     ``controller.lambda``; or pass a dict as ``overrides={"controller.lambda": 30}``)."""
     if isinstance(source, Scenario):
         sc = Scenario.from_toml(source.to_toml(), source.name)
     elif isinstance(source, Mapping):
         sc = Scenario.from_json(_json.dumps(dict(source)))
+    elif _os.path.exists(source) or source.endswith(".toml"):
+        sc = Scenario.from_file(source)
     elif "\n" in source or "=" in source:
         sc = Scenario.from_toml(source)
-    elif source.endswith(".toml"):
-        sc = Scenario.from_file(source)
     else:
         sc = Scenario.builtin(source)
     extra = overrides.pop("overrides", None) or {}
