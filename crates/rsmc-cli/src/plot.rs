@@ -94,6 +94,47 @@ fn register_font() {
 /// resolution for anything else, and plotters' tick search does not finish on such axes.
 pub const DRAW_LIMIT: f64 = 1e12;
 
+/// Pixel columns a series is decimated to (the plot area of a 960-px figure is narrower).
+pub const PIXEL_COLUMNS: usize = 960;
+
+/// The points of a line to draw at `columns` pixel columns over [x0, x1]: in each column the
+/// first, the lowest, the highest and the last point, in x order — so a chattering signal keeps
+/// its true envelope (an average would hide it) and a figure's size does not grow with the
+/// number of samples. Series at most 4 points per column are returned as they are.
+pub fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, columns: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 4 * columns || x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
+        return points.to_vec();
+    }
+    let w = (x1 - x0) / columns as f64;
+    let column = |x: f64| (((x - x0) / w).floor().max(0.0) as usize).min(columns - 1);
+    let mut out = Vec::with_capacity(4 * columns);
+    let mut i = 0;
+    while i < points.len() {
+        let c = column(points[i].0);
+        let start = i;
+        let (mut lo, mut hi) = (i, i);
+        while i < points.len() && column(points[i].0) == c {
+            if points[i].1 < points[lo].1 {
+                lo = i;
+            }
+            if points[i].1 > points[hi].1 {
+                hi = i;
+            }
+            i += 1;
+        }
+        let mut keep = [start, lo, hi, i - 1];
+        keep.sort_unstable();
+        let mut last = usize::MAX;
+        for k in keep {
+            if k != last {
+                out.push(points[k]);
+                last = k;
+            }
+        }
+    }
+    out
+}
+
 /// A point that can be drawn: finite and within [`DRAW_LIMIT`].
 pub fn drawable(p: &(f64, f64)) -> bool {
     p.0.is_finite() && p.1.is_finite() && p.0.abs() <= DRAW_LIMIT && p.1.abs() <= DRAW_LIMIT
@@ -192,7 +233,8 @@ where
         for s in panel.series.iter().filter(|s| s.style != Style::Invisible) {
             interrupted()?;
             let color = PALETTE[s.color % PALETTE.len()];
-            let pts = s.points.iter().copied().filter(drawable);
+            let kept: Vec<(f64, f64)> = s.points.iter().copied().filter(drawable).collect();
+            let pts = decimate(&kept, x0, x1, PIXEL_COLUMNS).into_iter();
             let legend_style = match s.style {
                 Style::Solid => color.stroke_width(2),
                 Style::Dashed => color.stroke_width(2),
@@ -466,6 +508,85 @@ pub fn heatmap(stem: &Path, h: &Heatmap<'_>) -> Result<String, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// u chattering between ±1 every sample, with one spike: the decimated line keeps the
+    /// envelope and the spike, and the figure's size does not grow with the samples.
+    fn chattering(n: usize) -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|i| {
+                let t = 10.0 * i as f64 / (n - 1) as f64;
+                let u = if i == n / 3 {
+                    7.5
+                } else if i % 2 == 0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                (t, u)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn decimation_keeps_the_envelope_and_bounds_the_points() {
+        for n in [10_000, 1_000_000] {
+            let p = chattering(n);
+            let d = decimate(&p, 0.0, 10.0, PIXEL_COLUMNS);
+            assert!(d.len() <= 4 * PIXEL_COLUMNS, "{n}: {}", d.len());
+            let max = d.iter().map(|q| q.1).fold(f64::MIN, f64::max);
+            let min = d.iter().map(|q| q.1).fold(f64::MAX, f64::min);
+            assert_eq!((min, max), (-1.0, 7.5), "{n}");
+            // every column keeps both rails: the band is drawn solid, as the trace is
+            let cols_with_both = (0..PIXEL_COLUMNS)
+                .filter(|&c| {
+                    let in_c: Vec<f64> = d
+                        .iter()
+                        .filter(|q| {
+                            ((q.0 / 10.0 * PIXEL_COLUMNS as f64) as usize).min(PIXEL_COLUMNS - 1)
+                                == c
+                        })
+                        .map(|q| q.1)
+                        .collect();
+                    in_c.contains(&1.0) && in_c.contains(&-1.0)
+                })
+                .count();
+            assert!(cols_with_both >= PIXEL_COLUMNS - 1, "{n}: {cols_with_both}");
+            // x stays in order
+            assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
+        }
+        // short series are drawn as they are
+        let p = chattering(100);
+        assert_eq!(decimate(&p, 0.0, 10.0, PIXEL_COLUMNS), p);
+    }
+
+    #[test]
+    fn a_figure_does_not_grow_with_the_samples() {
+        let dir = std::env::temp_dir().join(format!("rsmc-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut sizes = Vec::new();
+        for n in [20_000, 2_000_000] {
+            let p = chattering(n);
+            let (x, y): (Vec<f64>, Vec<f64>) = p.into_iter().unzip();
+            let svg = figure(
+                &dir.join(format!("u{n}")),
+                "u",
+                "t (s)",
+                &[Panel {
+                    title: "u".into(),
+                    y_label: "N·m".into(),
+                    series: vec![Series::new("u", &x, &y, 0, Style::Solid)],
+                }],
+            )
+            .unwrap();
+            sizes.push(svg.len());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(sizes[1] < 1_000_000, "{sizes:?}");
+        assert!(
+            (sizes[1] as f64) < 1.1 * sizes[0] as f64,
+            "100x the samples, {sizes:?} bytes"
+        );
+    }
 
     #[test]
     fn axis_ranges_are_never_empty_or_unresolvable() {
