@@ -12,8 +12,35 @@ use crate::figures::{compare_figure, run_figures};
 /// `dir`; returns the figure stems. After an interrupt the figures are skipped: the data
 /// comes first, and the command has a second to stop.
 pub fn write_run(r: &RunResult, dir: &Path, plots: bool) -> Result<Vec<String>, Error> {
+    write_run_as(r, dir, plots, TraceFormat::Csv)
+}
+
+/// How `rsmc run` writes the trace.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum TraceFormat {
+    /// trace.csv (ten significant digits).
+    #[default]
+    Csv,
+    /// trace.npy (a NumPy structured array, every bit; `np.load("trace.npy")["q"]`).
+    Npy,
+    /// Both.
+    Both,
+}
+
+/// [`write_run`] with the trace in `format`.
+pub fn write_run_as(
+    r: &RunResult,
+    dir: &Path,
+    plots: bool,
+    format: TraceFormat,
+) -> Result<Vec<String>, Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    write_atomic(&dir.join("trace.csv"), r.output.trace.to_csv().as_bytes())?;
+    if format != TraceFormat::Npy {
+        write_atomic(&dir.join("trace.csv"), r.output.trace.to_csv().as_bytes())?;
+    }
+    if format != TraceFormat::Csv {
+        write_atomic(&dir.join("trace.npy"), &r.output.trace.to_npy())?;
+    }
     write_atomic(&dir.join("metrics.json"), r.metrics_json().as_bytes())?;
     write_atomic(&dir.join("scenario.toml"), r.scenario.to_toml().as_bytes())?;
     if plots && !stop_requested() {
@@ -57,12 +84,13 @@ pub fn run(
     out: &Path,
     force: bool,
     plots: bool,
+    format: TraceFormat,
 ) -> Result<Outcome, Error> {
     let mut sc = Scenario::from_file(path)?;
     apply_sets(&mut sc, sets, path)?;
     let mut dir = ResultDir::create(out, force, "run")?;
     let r = rsmc_sim::run_guarded(&sc);
-    let written = write_run(&r, dir.root(), plots);
+    let written = write_run_as(&r, dir.root(), plots, format);
     let interrupted = stop_requested() || matches!(written, Err(Error::Interrupted));
     match written {
         Ok(_) | Err(Error::Interrupted) => {}

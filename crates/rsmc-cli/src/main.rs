@@ -39,6 +39,9 @@ enum Command {
         /// Skip the plots.
         #[arg(long)]
         no_plots: bool,
+        /// The trace's format: csv, npy (a NumPy structured array, every bit) or both.
+        #[arg(long, value_enum, default_value_t = commands::TraceFormat::Csv)]
+        trace_format: commands::TraceFormat,
     },
     /// Run several scenarios, overlay their responses and tabulate their metrics.
     Compare {
@@ -250,7 +253,8 @@ fn main() -> ExitCode {
             out,
             force,
             no_plots,
-        } => match commands::run(&scenario, &sets, &out, force, !no_plots) {
+            trace_format,
+        } => match commands::run(&scenario, &sets, &out, force, !no_plots, trace_format) {
             Ok(o) => report_outcome(&o, &out),
             Err(e) => fail(&e),
         },

@@ -46,6 +46,21 @@ def test_same_numbers_as_the_cli_to_the_last_bit(tmp_path):
         np.testing.assert_allclose(r.signals[name], csv[name], rtol=1e-9, atol=1e-300)
 
 
+def test_the_cli_s_npy_trace_reads_back_in_numpy_with_every_bit(tmp_path):
+    out = tmp_path / "npy"
+    subprocess.run(
+        [BIN, "run", str(ROOT / "scenarios/paper-sine.toml"), "--trace-format", "npy", "--out", str(out), "--no-plots"],
+        check=True,
+        capture_output=True,
+    )
+    a = np.load(out / "trace.npy")
+    r = rsmc.run(str(ROOT / "scenarios/paper-sine.toml"))
+    assert a.shape == r.signals["t"].shape
+    for name, col in r.signals.items():
+        np.testing.assert_array_equal(a[name], col)  # every bit, NaN where it is NaN
+    assert not (out / "trace.csv").exists()
+
+
 def test_shapes_dtypes_and_names():
     r = short().run()
     n = len(r.signals["t"])

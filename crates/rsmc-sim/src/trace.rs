@@ -112,6 +112,36 @@ impl Trace {
         self.rows.iter().map(f).collect()
     }
 
+    /// The trace as a NumPy `.npy` file (format 1.0): a structured array with one little-endian
+    /// float64 field per column, named as in the CSV, so `np.load("trace.npy")["q"]` is q.
+    /// Every bit is kept (NaN where a signal does not exist), at about half the CSV's size
+    /// (128 bytes a row); chosen over Arrow IPC or `.npz` because it needs no library on either side
+    /// (numpy reads it, and writing it is a header and the raw rows).
+    pub fn to_npy(&self) -> Vec<u8> {
+        let fields: Vec<String> = COLUMNS.iter().map(|c| format!("('{c}', '<f8')")).collect();
+        let mut header = format!(
+            "{{'descr': [{}], 'fortran_order': False, 'shape': ({},), }}",
+            fields.join(", "),
+            self.rows.len()
+        );
+        // magic (6) + version (2) + length (2) + header, padded with spaces to a multiple of 64
+        // and ended by a newline
+        while (10 + header.len() + 1) % 64 != 0 {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut out = Vec::with_capacity(10 + header.len() + self.rows.len() * 8 * COLUMNS.len());
+        out.extend_from_slice(b"\x93NUMPY\x01\x00");
+        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        for r in &self.rows {
+            for v in r.values() {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        out
+    }
+
     /// CSV text with a header line (through the `csv` crate); a NaN (a signal the controller
     /// does not have) is an empty field.
     pub fn to_csv(&self) -> String {
@@ -130,5 +160,35 @@ impl Trace {
             let _ = w.write_record(None::<&[u8]>);
         }
         String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_has_numpy_s_header_and_every_bit() {
+        let row = TraceRow {
+            t: 0.5,
+            q: f64::NAN,
+            ..Default::default()
+        };
+        let tr = Trace { rows: vec![row; 3] };
+        let b = tr.to_npy();
+        assert_eq!(&b[..8], b"\x93NUMPY\x01\x00");
+        let hl = u16::from_le_bytes([b[8], b[9]]) as usize;
+        assert_eq!((10 + hl) % 64, 0);
+        let h = std::str::from_utf8(&b[10..10 + hl]).unwrap();
+        assert!(
+            h.starts_with("{'descr': [('t', '<f8'), ('q', '<f8')"),
+            "{h}"
+        );
+        assert!(h.contains("'shape': (3,)") && h.ends_with('\n'), "{h}");
+        assert_eq!(b.len(), 10 + hl + 3 * 8 * COLUMNS.len());
+        let t = f64::from_le_bytes(b[10 + hl..18 + hl].try_into().unwrap());
+        let q = f64::from_le_bytes(b[18 + hl..26 + hl].try_into().unwrap());
+        assert_eq!(t, 0.5);
+        assert!(q.is_nan());
     }
 }
