@@ -235,11 +235,7 @@ fn history_csv(t: &Tuning, h: &[Eval]) -> String {
             let mut r = vec![i.to_string(), e.generation.to_string()];
             r.extend(e.x.iter().map(|&x| exact(x)));
             r.push(exact(e.cost));
-            r.extend(
-                e.metrics
-                    .iter()
-                    .map(|&x| if x.is_nan() { String::new() } else { exact(x) }),
-            );
+            r.extend(e.metrics.iter().map(|&x| rsmc_sim::study::csv_cell(x)));
             r.push(e.failed.to_string());
             r
         })

@@ -299,11 +299,7 @@ impl Study {
     /// and applies and is a number, every distribution's support lies inside its path's range,
     /// every bounded metric exists.
     pub fn from_file(path: &Path) -> Result<Study, Error> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let file = StudyFile::from_toml(&text, &name)?;
-        let dir = path.parent().unwrap_or(Path::new("."));
-        Study::resolve(file, dir, &name)
+        crate::study::read_file(path, Study::resolve)
     }
 
     /// Checks a parsed study; `dir` resolves a relative scenario path, `name` names the file
@@ -458,12 +454,7 @@ impl Sample {
                 .iter()
                 .map(|(_, f)| f(&r.output.metrics).unwrap_or(f64::NAN))
                 .collect(),
-            failure: r
-                .notes
-                .iter()
-                .find(|n| n.starts_with("FAILED") || n.starts_with("interrupted"))
-                .cloned()
-                .unwrap_or_default(),
+            failure: crate::study::failure_note(r),
         }
     }
 }

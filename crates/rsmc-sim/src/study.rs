@@ -47,6 +47,36 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Res
     })
 }
 
+/// Reads study file `path` as a `T` and checks it with `resolve(file, its directory, its name)`:
+/// the one reader of Monte Carlo, sweep and tuning files.
+pub fn read_file<T: serde::de::DeserializeOwned, R>(
+    path: &Path,
+    resolve: impl FnOnce(T, &Path, &str) -> Result<R, Error>,
+) -> Result<R, Error> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let file = parse_toml::<T>(&text, &name)?;
+    resolve(file, path.parent().unwrap_or(Path::new(".")), &name)
+}
+
+/// The note that says why a run failed or stopped (empty for a completed run).
+pub fn failure_note(r: &RunResult) -> String {
+    r.notes
+        .iter()
+        .find(|n| n.starts_with("FAILED") || n.starts_with("interrupted"))
+        .cloned()
+        .unwrap_or_default()
+}
+
+/// A number for a CSV cell: every digit, empty for NaN (a metric that does not exist).
+pub fn csv_cell(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        crate::report::exact(x)
+    }
+}
+
 /// An error in study file `file` at `field`.
 pub fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error {
     Error::Scenario(ScenarioError {

@@ -274,10 +274,7 @@ fn resolve_axis(a: &AxisFile, k: usize, name: &str) -> Result<Axis, Error> {
 impl Sweep {
     /// Reads and checks a sweep file.
     pub fn from_file(path: &Path) -> Result<Sweep, Error> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let file = study::parse_toml::<SweepFile>(&text, &name)?;
-        Sweep::resolve(file, path.parent().unwrap_or(Path::new(".")), &name)
+        study::read_file(path, Sweep::resolve)
     }
 
     /// Checks a parsed sweep: the base and every case load, every axis value applies to every
@@ -429,12 +426,7 @@ impl Sweep {
                     .iter()
                     .map(|m| study::metric(&r, m).unwrap_or(f64::NAN))
                     .collect(),
-                failure: r
-                    .notes
-                    .iter()
-                    .find(|n| n.starts_with("FAILED") || n.starts_with("interrupted"))
-                    .cloned()
-                    .unwrap_or_default(),
+                failure: study::failure_note(&r),
             },
             Err(why) => PointResult {
                 case,
@@ -488,24 +480,17 @@ impl Sweep {
         header.extend(self.metrics.iter().cloned());
         header.push("failure".into());
         let labels: Vec<Vec<String>> = self.axes.iter().map(|a| a.labels()).collect();
-        let rows: Vec<Vec<String>> =
-            points
-                .iter()
-                .map(|p| {
-                    let mut row = vec![self.cases[p.case].0.clone()];
-                    row.extend(p.at.iter().zip(&labels).map(|(&j, l)| l[j].clone()));
-                    row.push(p.status.clone());
-                    row.extend(p.metrics.iter().map(|&x| {
-                        if x.is_nan() {
-                            String::new()
-                        } else {
-                            exact(x)
-                        }
-                    }));
-                    row.push(p.failure.clone());
-                    row
-                })
-                .collect();
+        let rows: Vec<Vec<String>> = points
+            .iter()
+            .map(|p| {
+                let mut row = vec![self.cases[p.case].0.clone()];
+                row.extend(p.at.iter().zip(&labels).map(|(&j, l)| l[j].clone()));
+                row.push(p.status.clone());
+                row.extend(p.metrics.iter().map(|&x| study::csv_cell(x)));
+                row.push(p.failure.clone());
+                row
+            })
+            .collect();
         let h: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
         crate::report::csv_text(&h, &rows)
     }

@@ -255,10 +255,7 @@ fn draw_plants(
 impl Tuning {
     /// Reads and checks a tuning file.
     pub fn from_file(path: &Path) -> Result<Tuning, Error> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let file = study::parse_toml::<TuneFile>(&text, &name)?;
-        Tuning::resolve(file, path.parent().unwrap_or(Path::new(".")), &name)
+        study::read_file(path, Tuning::resolve)
     }
 
     /// Checks a parsed file: every path is a float inside its range over the whole box, the
