@@ -7,42 +7,23 @@ use rsmc_sim::report::{metrics_csv, metrics_table};
 use rsmc_sim::{Error, RunResult, Scenario};
 
 use crate::figures::{compare_figure, run_figures};
+use crate::streamed::{stream_run, write_summary, Progress};
+use rsmc_sim::kinds::TraceFormatKind;
 
-/// Writes a run's `trace.csv`, `metrics.json`, `scenario.toml` (resolved) and figures into
-/// `dir`; returns the figure stems. After an interrupt the figures are skipped: the data
-/// comes first, and the command has a second to stop.
+/// Writes an in-memory run's trace (the files its `simulation.trace_format` names),
+/// `metrics.json`, `scenario.toml` (resolved) and figures into `dir`; returns the figure stems.
+/// After an interrupt the figures are skipped: the data comes first, and the command has a
+/// second to stop.
 pub fn write_run(r: &RunResult, dir: &Path, plots: bool) -> Result<Vec<String>, Error> {
-    write_run_as(r, dir, plots, TraceFormat::Csv)
-}
-
-/// How `rsmc run` writes the trace.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum TraceFormat {
-    /// trace.csv (ten significant digits).
-    #[default]
-    Csv,
-    /// trace.npy (a NumPy structured array, every bit; `np.load("trace.npy")["q"]`).
-    Npy,
-    /// Both.
-    Both,
-}
-
-/// [`write_run`] with the trace in `format`.
-pub fn write_run_as(
-    r: &RunResult,
-    dir: &Path,
-    plots: bool,
-    format: TraceFormat,
-) -> Result<Vec<String>, Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    if format != TraceFormat::Npy {
+    let format = r.scenario.simulation.trace_format;
+    if format.csv() {
         write_atomic(&dir.join("trace.csv"), r.output.trace.to_csv().as_bytes())?;
     }
-    if format != TraceFormat::Csv {
+    if format.npy() {
         write_atomic(&dir.join("trace.npy"), &r.output.trace.to_npy())?;
     }
-    write_atomic(&dir.join("metrics.json"), r.metrics_json().as_bytes())?;
-    write_atomic(&dir.join("scenario.toml"), r.scenario.to_toml().as_bytes())?;
+    write_summary(r, dir)?;
     if plots && !stop_requested() {
         run_figures(r, dir)
     } else {
@@ -76,25 +57,33 @@ impl Outcome {
     }
 }
 
-/// `rsmc run SCENARIO --out DIR [--set PATH=VALUE ...]`. A failed or interrupted run is
-/// written too (trace up to the stop, `metrics.json` with its status).
+/// `rsmc run SCENARIO --out DIR [--set PATH=VALUE ...] [--trace-format F]`: the trace
+/// streamed to disk as the run goes, the figures from its envelope, progress on long runs
+/// (see [`crate::streamed`]). A failed or interrupted run is written too (trace up to the stop,
+/// `metrics.json` with its status).
 pub fn run(
     path: &Path,
     sets: &[String],
     out: &Path,
     force: bool,
     plots: bool,
-    format: TraceFormat,
+    format: Option<TraceFormatKind>,
 ) -> Result<Outcome, Error> {
     let mut sc = Scenario::from_file(path)?;
     apply_sets(&mut sc, sets, path)?;
+    if let Some(f) = format {
+        sc.simulation.trace_format = f;
+    }
     let mut dir = ResultDir::create(out, force, "run")?;
-    let r = rsmc_sim::run_guarded(&sc);
-    let written = write_run_as(&r, dir.root(), plots, format);
-    let interrupted = stop_requested() || matches!(written, Err(Error::Interrupted));
-    match written {
-        Ok(_) | Err(Error::Interrupted) => {}
-        Err(e) => return Err(e),
+    let mut progress = Progress::new("rsmc run", sc.duration);
+    let r = stream_run(&sc, dir.root(), plots, Some(&mut progress))?;
+    let mut interrupted = stop_requested();
+    if plots && !interrupted {
+        match run_figures(&r, dir.root()) {
+            Ok(_) => {}
+            Err(Error::Interrupted) => interrupted = true,
+            Err(e) => return Err(e),
+        }
     }
     dir.record(&sc.name, r.status_word())?;
     dir.finish(interrupted)?;
@@ -125,6 +114,15 @@ pub fn apply_sets(sc: &mut Scenario, sets: &[String], file: &Path) -> Result<(),
     Ok(())
 }
 
+/// How [`run_all`] keeps the runs' traces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Keep {
+    /// Every row in memory (figures that zoom into part of a run).
+    Rows,
+    /// Streamed to disk, the envelope in memory (figures of whole runs of any length).
+    Envelope,
+}
+
 /// Runs `scenarios` one after the other into `dir/runs/NN-NAME/` (or `runs/NAME/`),
 /// recording each in the manifest; stops between runs on Ctrl-C. A run that fails is
 /// recorded and the others go on.
@@ -133,6 +131,7 @@ pub fn run_all(
     dir: &mut ResultDir,
     label: &str,
     numbered: bool,
+    keep: Keep,
 ) -> Result<(Vec<RunResult>, bool), Error> {
     let bar = crate::progress(scenarios.len() as u64, label);
     let mut results = Vec::new();
@@ -143,13 +142,20 @@ pub fn run_all(
             break;
         }
         bar.set_message(sc.name.clone());
-        let r = rsmc_sim::run_guarded(sc);
         let unit = if numbered {
             format!("{:02}-{}", i + 1, sc.name)
         } else {
             sc.name.clone()
         };
-        write_run(&r, &dir.path("runs").join(&unit), false)?;
+        let at = dir.path("runs").join(&unit);
+        let r = match keep {
+            Keep::Rows => {
+                let r = rsmc_sim::run_guarded(sc);
+                write_run(&r, &at, false)?;
+                r
+            }
+            Keep::Envelope => stream_run(sc, &at, true, None)?,
+        };
         dir.record(&unit, r.status_word())?;
         interrupted |= matches!(
             r.output.status,
@@ -172,7 +178,8 @@ pub fn compare(paths: &[PathBuf], out: &Path, force: bool) -> Result<Outcome, Er
         .map(|p| Scenario::from_file(p))
         .collect::<Result<Vec<_>, _>>()?;
     let mut dir = ResultDir::create(out, force, "compare")?;
-    let (results, mut interrupted) = run_all(&scenarios, &mut dir, "compare", true)?;
+    let (results, mut interrupted) =
+        run_all(&scenarios, &mut dir, "compare", true, Keep::Envelope)?;
     if !interrupted {
         let refs: Vec<&RunResult> = results.iter().collect();
         match compare_figure(&refs, &dir.path("compare")) {

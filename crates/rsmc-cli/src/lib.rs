@@ -9,6 +9,7 @@ pub mod plot;
 pub mod render;
 pub mod reproduce;
 pub mod serve;
+pub mod streamed;
 pub mod studies;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};

@@ -5,9 +5,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 use rsmc_cli::render::plain_table;
 use rsmc_cli::{commands, interrupt, reproduce};
+use rsmc_sim::kinds::TraceFormatKind;
 
 #[derive(Parser)]
 #[command(
@@ -39,9 +41,13 @@ enum Command {
         /// Skip the plots.
         #[arg(long)]
         no_plots: bool,
-        /// The trace's format: csv, npy (a NumPy structured array, every bit) or both.
-        #[arg(long, value_enum, default_value_t = commands::TraceFormat::Csv)]
-        trace_format: commands::TraceFormat,
+        /// The trace files: csv (ten significant digits), npy (a NumPy structured array, every
+        /// bit; `np.load("trace.npy")["q"]`), both or none; overrides the scenario's
+        /// `simulation.trace_format` (csv by default).
+        #[arg(long, value_name = "FORMAT",
+              value_parser = clap::builder::PossibleValuesParser::new(TraceFormatKind::NAMES)
+                  .map(|s| TraceFormatKind::from_name(&s).unwrap_or(TraceFormatKind::Csv)))]
+        trace_format: Option<TraceFormatKind>,
     },
     /// Run several scenarios, overlay their responses and tabulate their metrics.
     Compare {

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::prelude::*;
+use rsmc_sim::envelope::Envelope;
 use rsmc_sim::output::{finish_temporary, temporary_for, write_atomic};
 use rsmc_sim::Error;
 
@@ -90,54 +91,30 @@ fn register_font() {
     });
 }
 
-/// Values beyond this magnitude are not drawn: a diverged run's 1e308 would leave no
-/// resolution for anything else, and plotters' tick search does not finish on such axes.
-pub const DRAW_LIMIT: f64 = 1e12;
+pub use rsmc_sim::envelope::DRAW_LIMIT;
 
 /// Pixel columns a series is decimated to (the plot area of a 960-px figure is narrower).
 pub const PIXEL_COLUMNS: usize = 960;
 
 /// The points of a line to draw at `columns` pixel columns over [x0, x1]: in each column the
-/// first, the lowest, the highest and the last point, in x order — so a chattering signal keeps
-/// its true envelope (an average would hide it) and a figure's size does not grow with the
-/// number of samples. Series at most 4 points per column are returned as they are.
+/// first, the lowest, the highest and the last point, in x order ([`rsmc_sim::envelope`]) —
+/// so a chattering signal keeps its true envelope (an average would hide it) and a figure's
+/// size does not grow with the number of samples. Series at most 4 points per column are
+/// returned as they are.
 pub fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, columns: usize) -> Vec<(f64, f64)> {
     if points.len() <= 4 * columns || x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
         return points.to_vec();
     }
-    let w = (x1 - x0) / columns as f64;
-    let column = |x: f64| (((x - x0) / w).floor().max(0.0) as usize).min(columns - 1);
-    let mut out = Vec::with_capacity(4 * columns);
-    let mut i = 0;
-    while i < points.len() {
-        let c = column(points[i].0);
-        let start = i;
-        let (mut lo, mut hi) = (i, i);
-        while i < points.len() && column(points[i].0) == c {
-            if points[i].1 < points[lo].1 {
-                lo = i;
-            }
-            if points[i].1 > points[hi].1 {
-                hi = i;
-            }
-            i += 1;
-        }
-        let mut keep = [start, lo, hi, i - 1];
-        keep.sort_unstable();
-        let mut last = usize::MAX;
-        for k in keep {
-            if k != last {
-                out.push(points[k]);
-                last = k;
-            }
-        }
+    let mut env = Envelope::<(f64, f64), 1>::fixed(x0, x1, columns);
+    for p in points {
+        env.push(*p);
     }
-    out
+    env.samples()
 }
 
 /// A point that can be drawn: finite and within [`DRAW_LIMIT`].
 pub fn drawable(p: &(f64, f64)) -> bool {
-    p.0.is_finite() && p.1.is_finite() && p.0.abs() <= DRAW_LIMIT && p.1.abs() <= DRAW_LIMIT
+    rsmc_sim::envelope::drawable(p.0, p.1)
 }
 
 /// An axis range that covers `[lo, hi]` with a margin and is never empty, inverted or too
@@ -189,11 +166,14 @@ fn interrupted() -> Result<(), String> {
     }
 }
 
+/// Draws the panels; `joins`: lines as joined paths (SVG, whose renderers bound the mitres)
+/// or, for the raster, as separate segments.
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     x_label: &str,
     panels: &[Panel],
+    joins: bool,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -244,6 +224,19 @@ where
                 Style::Dashed => chart
                     .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
                     .map_err(|e| e.to_string())?,
+                // plotters' raster backend joins wide segments with unbounded mitres, so the
+                // sharp turns of a chattering signal shoot spikes out of the chart
+                // (plotters-rs/plotters#549, #347): draw the raster's lines as separate
+                // segments, which have no joins
+                _ if !joins => {
+                    let pts: Vec<(f64, f64)> = pts.collect();
+                    chart
+                        .draw_series(
+                            pts.windows(2)
+                                .map(|w| PathElement::new(vec![w[0], w[1]], legend_style)),
+                        )
+                        .map_err(|e| e.to_string())?
+                }
                 _ => chart
                     .draw_series(LineSeries::new(pts, legend_style))
                     .map_err(|e| e.to_string())?,
@@ -287,6 +280,7 @@ pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
         title,
         x_label,
         panels,
+        true,
     )
     .map_err(|e| draw_error(stem, e))?;
     let svg_path = stem.with_extension("svg");
@@ -300,6 +294,7 @@ pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
         title,
         x_label,
         panels,
+        false,
     )
     .map_err(|e| draw_error(&png_path, e))
     .and_then(|_| std::fs::rename(&tmp, &png_path).map_err(|e| Error::io(&png_path, e)));
@@ -585,6 +580,80 @@ mod tests {
         assert!(
             (sizes[1] as f64) < 1.1 * sizes[0] as f64,
             "100x the samples, {sizes:?} bytes"
+        );
+    }
+
+    /// The raster's lines stay inside their chart however sharply the signal turns (the mitres
+    /// of plotters' joined wide lines shot chattering spikes across the title and the next
+    /// panel): every pixel of the series' colour lies within the rows its SVG polyline spans.
+    #[test]
+    fn raster_lines_of_a_chattering_signal_stay_in_their_chart() {
+        let n = 20_000;
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|k| {
+                let rail = if k % 2 == 0 { 35.0 } else { -33.0 };
+                (k as f64 * 1e-2, rail + (k % 7) as f64 * 0.3)
+            })
+            .unzip();
+        let panels = [Panel {
+            title: "u".into(),
+            y_label: "N·m".into(),
+            series: vec![Series::new("u", &x, &y, 0, Style::Solid)],
+        }];
+        let (w, h) = (960usize, 310usize);
+        register_font();
+        let mut svg = String::new();
+        draw(
+            SVGBackend::with_string(&mut svg, (w as u32, h as u32)).into_drawing_area(),
+            "chatter",
+            "t (s)",
+            &panels,
+            true,
+        )
+        .unwrap();
+        // the polyline with the most points is the series
+        let line = svg
+            .split("<polyline")
+            .skip(1)
+            .max_by_key(|p| p.len())
+            .unwrap();
+        let pts = line
+            .split("points=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        let ys: Vec<f64> = pts
+            .split_whitespace()
+            .map(|p| p.split(',').nth(1).unwrap().parse().unwrap())
+            .collect();
+        let (top, bottom) = ys
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        let mut buf = vec![0u8; w * h * 3];
+        draw(
+            BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area(),
+            "chatter",
+            "t (s)",
+            &panels,
+            false,
+        )
+        .unwrap();
+        let c = PALETTE[0];
+        let outside: Vec<(usize, usize)> = (0..h)
+            .flat_map(|r| (0..700).map(move |col| (r, col))) // left of the legend
+            .filter(|&(r, col)| {
+                let i = (r * w + col) * 3;
+                buf[i..i + 3] == [c.0, c.1, c.2]
+                    && ((r as f64) < top - 2.0 || (r as f64) > bottom + 2.0)
+            })
+            .collect();
+        assert!(
+            outside.is_empty(),
+            "{} pixels of the line outside rows {top}..{bottom}, e.g. {:?}",
+            outside.len(),
+            &outside[..outside.len().min(5)]
         );
     }
 

@@ -8,7 +8,7 @@ use rsmc_sim::paper::{Experiment, Report, Study};
 use rsmc_sim::report::exact;
 use rsmc_sim::{Error, RunResult};
 
-use crate::commands::run_all;
+use crate::commands::{run_all, Keep};
 use crate::figures::{control_panel, response_panels, series, sliding_panel};
 use crate::plot::{figure, Panel, Style, REF};
 use crate::render::{render, Figure};
@@ -27,7 +27,7 @@ pub fn reproduce(out: &Path, force: bool) -> Result<Option<Reproduction>, Error>
     let experiments = rsmc_sim::paper::scenarios()?;
     let scenarios: Vec<_> = experiments.iter().map(|(_, s)| s.clone()).collect();
     let mut dir = ResultDir::create(out, force, "reproduce")?;
-    let (results, interrupted) = run_all(&scenarios, &mut dir, "reproduce", false)?;
+    let (results, interrupted) = run_all(&scenarios, &mut dir, "reproduce", false, Keep::Rows)?;
     if interrupted {
         dir.finish(true)?;
         return Ok(None);

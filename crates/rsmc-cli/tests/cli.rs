@@ -315,3 +315,102 @@ fn csv_files_quote_names_with_commas() {
     assert_eq!(csv.lines().next().unwrap().split(',').count(), 15);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `rsmc run` streams its trace: the files equal, byte for byte, those of the same run kept in
+/// memory by the library; the format comes from the scenario or the command line; progress
+/// lines say the simulated time, the speed and the time left.
+#[test]
+fn run_streams_the_trace_in_the_chosen_format_with_progress() {
+    let out = tmp("stream");
+    std::fs::create_dir_all(&out).unwrap();
+    let file = out.join("sine.toml");
+    std::fs::write(
+        &file,
+        "name = \"sine\"\nduration = 3.0\n[reference]\nkind = \"sine\"\n[controller]\n\
+         [simulation]\ntrace_format = \"npy\"\n",
+    )
+    .unwrap();
+    let sc = rsmc_sim::Scenario::from_file(&file).unwrap();
+    let mem = rsmc_sim::run(&sc).output.trace;
+    assert_eq!(mem.rows.len(), 3001);
+
+    let run = |dir: &str, extra: &[&str]| {
+        let d = out.join(dir);
+        let mut args = vec!["run", file.to_str().unwrap(), "--out", d.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = Command::new(env!("CARGO_BIN_EXE_rsmc"))
+            .args(&args)
+            .env("RSMC_PROGRESS_SECONDS", "0")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+        (d, String::from_utf8_lossy(&o.stderr).to_string())
+    };
+    // the scenario's format, with plots (from the envelope) and progress
+    let (d, err) = run("npy", &[]);
+    assert_eq!(std::fs::read(d.join("trace.npy")).unwrap(), mem.to_npy());
+    assert!(!d.join("trace.csv").exists());
+    assert!(d.join("response.svg").is_file() && d.join("estimates.png").is_file());
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("rsmc run: t = "))
+        .unwrap_or_else(|| panic!("no progress line in {err}"));
+    assert!(
+        line.contains("/ 3.0 s (") && line.contains("× real time, ") && line.ends_with(" left"),
+        "{line}"
+    );
+    // the command line overrides it; the resolved scenario says what was written
+    let (d, _) = run("both", &["--trace-format", "both", "--no-plots"]);
+    assert_eq!(
+        std::fs::read_to_string(d.join("trace.csv")).unwrap(),
+        mem.to_csv()
+    );
+    assert_eq!(std::fs::read(d.join("trace.npy")).unwrap(), mem.to_npy());
+    assert!(std::fs::read_to_string(d.join("scenario.toml"))
+        .unwrap()
+        .contains("trace_format = \"both\""));
+    let (d, _) = run("none", &["--trace-format", "none", "--no-plots"]);
+    assert!(!d.join("trace.csv").exists() && !d.join("trace.npy").exists());
+    assert!(d.join("metrics.json").is_file());
+    // a bad format is refused, naming the allowed values
+    let o = rsmc(&["run", file.to_str().unwrap(), "--trace-format", "parquet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("csv, npy, both, none"), "{}", text(&o));
+    let o = rsmc(&[
+        "run",
+        file.to_str().unwrap(),
+        "--set",
+        "simulation.trace_format=parquet",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("simulation.trace_format") && text(&o).contains("parquet"),
+        "{}",
+        text(&o)
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A trace that cannot be put in place is an I/O error naming the file (exit 4), and no
+/// temporary is left behind.
+#[test]
+fn a_trace_that_cannot_be_written_is_named_and_leaves_nothing() {
+    let out = tmp("stream-fail");
+    std::fs::create_dir_all(out.join("trace.csv")).unwrap(); // a directory where the file goes
+    std::fs::write(out.join("trace.csv/keep"), "x").unwrap();
+    let o = rsmc(&[
+        "run",
+        &scenario("paper-step.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--no-plots",
+    ]);
+    assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+    assert!(text(&o).contains("trace.csv"), "{}", text(&o));
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!name.contains(".tmp-"), "temporary left: {name}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

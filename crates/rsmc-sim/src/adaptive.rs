@@ -13,6 +13,7 @@ use rsmc_core::{Plant, RsmcNq, SingleLink, Switching};
 
 use crate::engine::{Counters, Environment, LoopConfig, RunOutput, Status};
 use crate::metrics::{MetricsAccumulator, StepSpec};
+use crate::record::{Recorder, REFUSED};
 use crate::trace::{Trace, TraceRow};
 
 struct Loop<'a, const N: usize, const M: usize> {
@@ -88,7 +89,10 @@ pub struct AdaptiveOptions {
     pub atol: f64,
 }
 
-/// Solves the loop adaptively; samples every `cfg.dt` for the trace and the metrics.
+/// Solves the loop adaptively; samples every `cfg.dt` for the trace and the metrics, the
+/// recorded rows handed to `rec` (the output's trace is empty). The solver returns its whole
+/// solution at once, so unlike the RK4 engine this path holds the run in memory whatever the
+/// recorder does.
 pub fn simulate_adaptive<const N: usize, const M: usize>(
     plant: &SingleLink<f64>,
     x0: [f64; 2],
@@ -96,6 +100,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
     env: &Environment,
     cfg: &LoopConfig,
     opts: AdaptiveOptions,
+    rec: &mut dyn Recorder,
 ) -> (RunOutput, String) {
     let AdaptiveOptions { eps, rtol, atol } = opts;
     let mut smooth = *ctl;
@@ -118,7 +123,6 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
 
     let step_spec = StepSpec::of(&env.reference);
     let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
-    let mut trace = Trace::default();
     let mut counters = Counters::default();
     let every = cfg.output_every.get();
     let (status, note) = match result {
@@ -133,6 +137,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
                 }
             }
             let n = samples.len();
+            let mut status = Status::Completed;
             for (i, &(t, y)) in samples.iter().enumerate() {
                 let t = &t;
                 let (xp, xc) = unpack::<N, M>(y);
@@ -142,8 +147,8 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
                 counters.g_floor_steps += out.g_floor_active as u64;
                 counters.saturated_steps += (out.saturated || u != out.u) as u64;
                 acc.push(*t, xp[0], r.r, u);
-                if i % every == 0 || i + 1 == n {
-                    trace.rows.push(TraceRow {
+                if (i % every == 0 || i + 1 == n)
+                    && !rec.record(&TraceRow {
                         t: *t,
                         q: xp[0],
                         q_d: r.r,
@@ -160,7 +165,13 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
                         u,
                         s: out.s,
                         y_tilde: out.y_tilde,
-                    });
+                    })
+                {
+                    status = Status::Failed {
+                        t: *t,
+                        reason: REFUSED.into(),
+                    };
+                    break;
                 }
             }
             let note = format!(
@@ -169,7 +180,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
                  tanh(ỹ/{eps:e}), u evaluated continuously (no hold)",
                 sol.steps.accepted, sol.steps.rejected, sol.evals.function
             );
-            (Status::Completed, note)
+            (status, note)
         }
         Err(e) => (
             Status::Failed {
@@ -181,7 +192,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
     };
     (
         RunOutput {
-            trace,
+            trace: Trace::default(),
             metrics: acc.finish(),
             status,
             counters,

@@ -1074,7 +1074,7 @@ impl<const N: usize> Kernel<N> {
             let steps = self.steps[l];
             let t_next = io.t[l] + self.dts[l];
             let full = (k + 1) % crate::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
-            if full && (k + 1) % 4096 == 0 && crate::output::stop_requested() {
+            if full && (k + 1) % crate::engine::POLL_EVERY == 0 && crate::output::stop_requested() {
                 self.status[l] = Status::Interrupted { t: t_next };
                 done[l] = true;
                 continue;

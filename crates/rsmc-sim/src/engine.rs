@@ -21,6 +21,7 @@ use rsmc_core::{closed_loop_rk4_step, LoopInputs, Plant, RefSample, Reference};
 
 use crate::disturbance::Disturbance;
 use crate::metrics::{Metrics, MetricsAccumulator, StepSpec};
+use crate::record::{Recorder, REFUSED};
 use crate::sensor::Sensor;
 use crate::trace::{Trace, TraceRow};
 
@@ -240,7 +241,8 @@ fn quick_ok<P: Plant<f64>>(plant: &P, xp: &P::State, bound: f64) -> bool {
 
 pub(crate) const FULL_CHECK_EVERY: u64 = 64;
 
-/// Simulates the closed loop from plant state `x0` and the controller's initial state.
+/// Simulates the closed loop from plant state `x0` and the controller's initial state,
+/// keeping every recorded row in the output's trace.
 pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     plant: &P,
     x0: P::State,
@@ -248,9 +250,41 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     env: &mut Environment,
     cfg: &LoopConfig,
 ) -> RunOutput {
-    let steps = (cfg.duration / cfg.dt).round().max(1.0) as u64;
-    let every = cfg.output_every.get() as u64;
-    let mut trace = Trace::with_capacity((steps / every + 2) as usize);
+    let mut trace = Trace::with_capacity(rows_of(cfg));
+    let mut out = simulate_into(plant, x0, ctl, env, cfg, &mut trace);
+    out.trace = trace;
+    out
+}
+
+fn steps_of(cfg: &LoopConfig) -> u64 {
+    (cfg.duration / cfg.dt).round().max(1.0) as u64
+}
+
+fn every_of(cfg: &LoopConfig) -> u64 {
+    cfg.output_every.get() as u64
+}
+
+/// The number of rows a completed fixed-step run of `cfg` records (for pre-sizing a trace).
+pub fn rows_of(cfg: &LoopConfig) -> usize {
+    (steps_of(cfg).div_ceil(every_of(cfg)) + 1) as usize
+}
+
+/// How many steps between the engine's looks at the stop flag and calls of
+/// [`Recorder::progress`] (a fraction of a millisecond of simulation).
+pub const POLL_EVERY: u64 = 4096;
+
+/// [`simulate`] with the rows handed to `rec` as they are computed (the output's trace is
+/// empty). A recorder that refuses a row stops the run as failed ([`crate::record::REFUSED`]).
+pub fn simulate_into<P: Plant<f64>, C: Controller<f64>>(
+    plant: &P,
+    x0: P::State,
+    ctl: &C,
+    env: &mut Environment,
+    cfg: &LoopConfig,
+    rec: &mut dyn Recorder,
+) -> RunOutput {
+    let steps = steps_of(cfg);
+    let every = every_of(cfg);
     let step_spec = StepSpec::of(&env.reference);
     let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
     let mut counters = Counters::default();
@@ -313,7 +347,13 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
 
         // the row of the sample at t: the state before the step, the law's values at it
         if countdown == 0 {
-            trace.rows.push(row(plant, &xp_t, t, &r, &meas, &out, u));
+            if !rec.record(&row(plant, &xp_t, t, &r, &meas, &out, u)) {
+                status = Status::Failed {
+                    t,
+                    reason: REFUSED.into(),
+                };
+                break;
+            }
             countdown = every;
         }
         countdown -= 1;
@@ -321,9 +361,12 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         last_u = u;
 
         let full = (k + 1) % FULL_CHECK_EVERY == 0 || k + 1 == steps;
-        if full && (k + 1) % 4096 == 0 && crate::output::stop_requested() {
-            status = Status::Interrupted { t: t + dt };
-            break;
+        if full && (k + 1) % POLL_EVERY == 0 {
+            if crate::output::stop_requested() {
+                status = Status::Interrupted { t: t + dt };
+                break;
+            }
+            rec.progress(t + dt);
         }
         if full || !quick_ok(plant, &xp, cfg.state_bound) {
             if let Some(reason) = check(plant, &xp, &xc, cfg.state_bound) {
@@ -342,12 +385,18 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         let mut xc_end = xc;
         let (out, _) = ctl.begin_step(&mut xc_end, &meas, &r);
         let u_end = env.actuate(out.u);
-        trace.rows.push(row(plant, &xp, t, &r, &meas, &out, u_end));
         acc.push(t, plant.joint(&xp)[0], r.r, last_u);
+        if !rec.record(&row(plant, &xp, t, &r, &meas, &out, u_end)) {
+            status = Status::Failed {
+                t,
+                reason: REFUSED.into(),
+            };
+        }
+        rec.progress(t);
     }
 
     RunOutput {
-        trace,
+        trace: Trace::default(),
         metrics: acc.finish(),
         status,
         counters,

@@ -126,6 +126,31 @@ kind_enum!(
     }
 );
 
+kind_enum!(
+    /// The files `rsmc run` writes the trace to (library runs keep it in memory).
+    TraceFormatKind {
+        /// `trace.csv`: ten significant digits, a header line.
+        Csv = "csv",
+        /// `trace.npy`: a NumPy structured array, every bit.
+        Npy = "npy",
+        /// Both files.
+        Both = "both",
+        /// No trace file (metrics and figures only).
+        None = "none",
+    }
+);
+
+impl TraceFormatKind {
+    /// `true` when `trace.csv` is written.
+    pub fn csv(self) -> bool {
+        matches!(self, Self::Csv | Self::Both)
+    }
+    /// `true` when `trace.npy` is written.
+    pub fn npy(self) -> bool {
+        matches!(self, Self::Npy | Self::Both)
+    }
+}
+
 #[allow(clippy::derivable_impls)] // the derive list is the macro's
 impl Default for DisturbanceKind {
     fn default() -> Self {

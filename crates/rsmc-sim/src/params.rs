@@ -1345,6 +1345,21 @@ pub static PARAMS: &[Param] = &[
         |_| Range::at_least(1.0, ">= 1 (keep every n-th step)")
     ),
     param!(
+        "simulation.trace_format",
+        "",
+        "the trace files of `rsmc run` (csv: ten digits; npy: every bit)",
+        OURS,
+        Access::Choice {
+            names: TraceFormatKind::NAMES,
+            get: |s| Ok(s.simulation.trace_format.name()),
+            set: |s, n| {
+                s.simulation.trace_format = TraceFormatKind::from_name(n).ok_or("trace_format")?;
+                Ok(())
+            }
+        },
+        |_| Range::names(TraceFormatKind::NAMES)
+    ),
+    param!(
         "simulation.metrics_tail",
         "s",
         "tail window of rmse_tail",

@@ -3,11 +3,13 @@
 use serde::Serialize;
 
 use crate::adaptive::{simulate_adaptive, AdaptiveOptions};
-use crate::engine::{simulate, RunOutput, Status};
+use crate::engine::{rows_of, simulate_into, RunOutput, Status};
 use crate::kinds::{SolverKind, SwitchKind};
 use crate::nodes::{self, WithNodes};
+use crate::record::Recorder;
 use crate::setup;
 use crate::spec::{ControllerSpec, RsmcSpec, Scenario};
+use crate::trace::Trace;
 
 /// A finished (or failed) run of one scenario.
 #[derive(Clone, Debug)]
@@ -94,6 +96,7 @@ struct RsmcRun<'a> {
     sc: &'a Scenario,
     spec: &'a RsmcSpec,
     notes: &'a mut Vec<String>,
+    rec: &'a mut dyn Recorder,
 }
 
 impl WithNodes for RsmcRun<'_> {
@@ -105,7 +108,9 @@ impl WithNodes for RsmcRun<'_> {
         let mut env = setup::environment(sc);
         let cfg = setup::loop_config(sc);
         match sc.simulation.solver {
-            SolverKind::Rk4 => simulate(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg),
+            SolverKind::Rk4 => {
+                simulate_into(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg, self.rec)
+            }
             SolverKind::Adaptive => {
                 let m = &sc.simulation;
                 let (out, note) = simulate_adaptive(
@@ -119,6 +124,7 @@ impl WithNodes for RsmcRun<'_> {
                         rtol: m.rtol,
                         atol: m.atol,
                     },
+                    self.rec,
                 );
                 self.notes.push(note);
                 out
@@ -136,7 +142,16 @@ pub fn run_all(scenarios: &[Scenario]) -> Vec<RunResult> {
 /// Runs a validated scenario, turning a panic inside the run (a bug) into a failed result so
 /// that multi-run commands record it and go on.
 pub fn run_guarded(sc: &Scenario) -> RunResult {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(sc))) {
+    let mut trace = Trace::with_capacity(rows_of(&setup::loop_config(sc)));
+    let mut r = run_guarded_into(sc, &mut trace);
+    r.output.trace = trace;
+    r
+}
+
+/// [`run_guarded`] with the rows handed to `rec` as the run goes (the result's trace is
+/// empty).
+pub fn run_guarded_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_into(sc, rec))) {
         Ok(r) => r,
         Err(p) => {
             let what = p
@@ -160,8 +175,18 @@ pub fn run_guarded(sc: &Scenario) -> RunResult {
     }
 }
 
-/// Runs a validated scenario.
+/// Runs a validated scenario, every recorded row kept in the result's trace.
 pub fn run(sc: &Scenario) -> RunResult {
+    let mut trace = Trace::with_capacity(rows_of(&setup::loop_config(sc)));
+    let mut r = run_into(sc, &mut trace);
+    r.output.trace = trace;
+    r
+}
+
+/// Runs a validated scenario, handing its rows to `rec` as the run goes (the result's trace
+/// is empty): [`Trace`] keeps them, [`crate::record::Discard`] drops them,
+/// [[`crate::stream::Streamed`]] writes them to disk.
+pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
     let mut notes = Vec::new();
     let output = match &sc.controller {
         ControllerSpec::RsmcNq(c) => {
@@ -176,6 +201,7 @@ pub fn run(sc: &Scenario) -> RunResult {
                 sc,
                 spec: c,
                 notes: &mut notes,
+                rec,
             };
             match nodes::dispatch(c.rbf.nodes, obs.regressor_filter, job) {
                 Some(out) => out,
@@ -191,13 +217,13 @@ pub fn run(sc: &Scenario) -> RunResult {
             let mut env = setup::environment(sc);
             let cfg = setup::loop_config(sc);
             let ctl = setup::smc(c, plant.gravity);
-            simulate(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg)
+            simulate_into(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg, rec)
         }
         ControllerSpec::Pid(c) => {
             let plant = setup::plant(sc);
             let mut env = setup::environment(sc);
             let cfg = setup::loop_config(sc);
-            simulate(&plant, setup::plant_x0(sc), c, &mut env, &cfg)
+            simulate_into(&plant, setup::plant_x0(sc), c, &mut env, &cfg, rec)
         }
     };
     let controller = sc.controller.display_name().to_string();

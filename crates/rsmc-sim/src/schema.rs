@@ -311,6 +311,9 @@ pub struct SimulationCfg {
     /// Keep every n-th step in the trace.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output_every: Option<usize>,
+    /// The trace files of `rsmc run`: csv | npy | both | none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trace_format: Option<TraceFormatKind>,
     /// Tail window for the steady-state RMSE (s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metrics_tail: Option<f64>,

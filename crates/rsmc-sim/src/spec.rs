@@ -208,6 +208,8 @@ pub struct SimulationSpec {
     pub discretization: Discretization,
     /// Keep every n-th step in the trace (≥ 1).
     pub output_every: usize,
+    /// The trace files `rsmc run` writes.
+    pub trace_format: TraceFormatKind,
     /// Tail window for `rmse_tail` (s).
     pub metrics_tail: f64,
     /// Adaptive solver: relative tolerance.
@@ -474,6 +476,7 @@ impl SimulationSpec {
             plant_substeps: defaults::PLANT_SUBSTEPS,
             discretization: Discretization::default(),
             output_every: defaults::OUTPUT_EVERY,
+            trace_format: TraceFormatKind::Csv,
             metrics_tail: default_tail(duration),
             rtol: defaults::RTOL,
             atol: defaults::ATOL,
@@ -603,6 +606,7 @@ impl Scenario {
                 .map(discretization_of)
                 .unwrap_or(d.discretization),
             output_every: s.output_every.unwrap_or(d.output_every),
+            trace_format: s.trace_format.unwrap_or(d.trace_format),
             metrics_tail: s.metrics_tail.unwrap_or(d.metrics_tail),
             rtol: s.rtol.unwrap_or(d.rtol),
             atol: s.atol.unwrap_or(d.atol),
@@ -990,6 +994,7 @@ impl Scenario {
                 plant_substeps: Some(m.plant_substeps),
                 discretization: Some(discretization_kind(m.discretization)),
                 output_every: Some(m.output_every),
+                trace_format: Some(m.trace_format),
                 metrics_tail: Some(m.metrics_tail),
                 rtol: Some(m.rtol),
                 atol: Some(m.atol),

@@ -118,26 +118,10 @@ impl Trace {
     /// (128 bytes a row); chosen over Arrow IPC or `.npz` because it needs no library on either side
     /// (numpy reads it, and writing it is a header and the raw rows).
     pub fn to_npy(&self) -> Vec<u8> {
-        let fields: Vec<String> = COLUMNS.iter().map(|c| format!("('{c}', '<f8')")).collect();
-        let mut header = format!(
-            "{{'descr': [{}], 'fortran_order': False, 'shape': ({},), }}",
-            fields.join(", "),
-            self.rows.len()
-        );
-        // magic (6) + version (2) + length (2) + header, padded with spaces to a multiple of 64
-        // and ended by a newline
-        while (10 + header.len() + 1) % 64 != 0 {
-            header.push(' ');
-        }
-        header.push('\n');
-        let mut out = Vec::with_capacity(10 + header.len() + self.rows.len() * 8 * COLUMNS.len());
-        out.extend_from_slice(b"\x93NUMPY\x01\x00");
-        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-        out.extend_from_slice(header.as_bytes());
+        let mut out = npy_header(self.rows.len() as u64);
+        out.reserve(self.rows.len() * NPY_ROW_BYTES);
         for r in &self.rows {
-            for v in r.values() {
-                out.extend_from_slice(&v.to_le_bytes());
-            }
+            npy_row(&mut out, r);
         }
         out
     }
@@ -149,18 +133,64 @@ impl Trace {
         let mut cell = String::with_capacity(24);
         let _ = w.write_record(COLUMNS);
         for r in &self.rows {
-            for v in r.values() {
-                cell.clear();
-                if v.is_finite() {
-                    use std::fmt::Write as _;
-                    let _ = write!(cell, "{v:.9e}");
-                }
-                let _ = w.write_field(&cell);
-            }
-            let _ = w.write_record(None::<&[u8]>);
+            let _ = csv_row(&mut w, &mut cell, r);
         }
         String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
     }
+}
+
+/// Bytes of one row in `.npy`.
+pub const NPY_ROW_BYTES: usize = 8 * COLUMNS.len();
+
+/// The `.npy` header (magic, version 1.0, length, the dictionary) of a trace of `rows` rows.
+/// Its length does not depend on `rows` (the dictionary is padded as for the largest count),
+/// so a file streamed with a first guess can have its header rewritten in place at the end.
+pub fn npy_header(rows: u64) -> Vec<u8> {
+    let dict = |n: u64| {
+        let fields: Vec<String> = COLUMNS.iter().map(|c| format!("('{c}', '<f8')")).collect();
+        format!(
+            "{{'descr': [{}], 'fortran_order': False, 'shape': ({n},), }}",
+            fields.join(", ")
+        )
+    };
+    // magic (6) + version (2) + length (2) + dictionary + newline, a multiple of 64
+    let total = (10 + dict(u64::MAX).len() + 1).next_multiple_of(64);
+    let mut header = dict(rows);
+    while 10 + header.len() + 1 < total {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    out
+}
+
+/// Appends one row's `.npy` bytes.
+#[inline]
+pub fn npy_row(out: &mut Vec<u8>, r: &TraceRow) {
+    for v in r.values() {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// Writes one CSV record of a row (ten significant digits; NaN as an empty field); `cell` is
+/// scratch space.
+pub fn csv_row<W: std::io::Write>(
+    w: &mut csv::Writer<W>,
+    cell: &mut String,
+    r: &TraceRow,
+) -> csv::Result<()> {
+    use std::fmt::Write as _;
+    for v in r.values() {
+        cell.clear();
+        if v.is_finite() {
+            let _ = write!(cell, "{v:.9e}");
+        }
+        w.write_field(&*cell)?;
+    }
+    w.write_record(None::<&[u8]>)
 }
 
 #[cfg(test)]
