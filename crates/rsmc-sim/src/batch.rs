@@ -136,9 +136,7 @@ pub fn run_many(scenarios: &[Scenario], isa: Isa) -> Vec<RunResult> {
     while i < scenarios.len() {
         let sc = &scenarios[i];
         if supports(sc).is_err() {
-            let mut r = crate::run_guarded(sc);
-            r.output.trace = Default::default();
-            out.push(r);
+            out.push(crate::run_guarded_into(sc, &mut crate::record::Discard));
             i += 1;
             continue;
         }

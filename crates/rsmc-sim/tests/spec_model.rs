@@ -279,6 +279,8 @@ fn the_runtime_knows_no_file_and_no_modules_import_each_other() {
         "disturbance",
         "trace",
         "metrics",
+        "record",
+        "envelope",
     ] {
         let deps = &g[runtime];
         for m in scenario_model {
