@@ -30,6 +30,45 @@ fn to_py(e: Error) -> PyErr {
     }
 }
 
+/// Runs `work` with the GIL released and Ctrl-C honoured: the work runs on a helper thread
+/// while this one checks Python's signals every 50 ms. When a handler raises (Ctrl-C's
+/// `KeyboardInterrupt`), every rsmc loop is asked to stop at its next clean point — the engine
+/// within 4 096 steps, studies between chunks — the call waits for that (a fraction of a
+/// second), withdraws the request so that the next call runs, and raises. A panic in the work
+/// becomes a `RuntimeError`.
+fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    use std::time::Duration;
+    let (tx, rx) = channel();
+    std::thread::scope(|s| {
+        s.spawn(move || {
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+            let _ = tx.send(r);
+        });
+        let mut rx = rx;
+        loop {
+            let (got, back) = py.detach(move || (rx.recv_timeout(Duration::from_millis(50)), rx));
+            rx = back;
+            match got {
+                Ok(Ok(v)) => return Ok(v),
+                Ok(Err(_)) | Err(RecvTimeoutError::Disconnected) => {
+                    return Err(PyRuntimeError::new_err(
+                        "internal error in rsmc (please report): the run panicked",
+                    ))
+                }
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals() {
+                        rsmc_sim::output::request_stop();
+                        let _ = py.detach(move || rx.recv());
+                        rsmc_sim::output::clear_stop();
+                        return Err(e);
+                    }
+                }
+            }
+        }
+    })
+}
+
 fn scenario_err(e: rsmc_sim::ScenarioError) -> PyErr {
     ScenarioError::new_err(e.to_string())
 }
@@ -165,7 +204,7 @@ impl Scenario {
     /// Runs it (the GIL released): a Result.
     fn run(&self, py: Python<'_>) -> PyResult<RunOut> {
         let sc = self.inner.clone();
-        let r = py.detach(move || rsmc_sim::run_guarded(&sc));
+        let r = interruptible(py, move || rsmc_sim::run_guarded(&sc))?;
         Ok(RunOut { inner: r })
     }
 
@@ -278,10 +317,10 @@ impl RunOut {
 
 /// Runs several scenarios on every core (the GIL released), in order.
 #[pyfunction]
-fn run_many(py: Python<'_>, scenarios: Vec<PyRef<'_, Scenario>>) -> Vec<RunOut> {
+fn run_many(py: Python<'_>, scenarios: Vec<PyRef<'_, Scenario>>) -> PyResult<Vec<RunOut>> {
     let scs: Vec<rsmc_sim::Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
-    let rs = py.detach(move || rsmc_sim::run_all(&scs));
-    rs.into_iter().map(|r| RunOut { inner: r }).collect()
+    let rs = interruptible(py, move || rsmc_sim::run_all(&scs))?;
+    Ok(rs.into_iter().map(|r| RunOut { inner: r }).collect())
 }
 
 /// Step metrics, IAE/ISE/ITAE, RMSE and a chattering index on any (t, y) data.
@@ -387,7 +426,9 @@ fn montecarlo<'py>(
         study.file.seed = s;
     }
     let st = study.clone();
-    let all = py.detach(move || rsmc_sim::montecarlo::run_range(&st, 0..st.file.samples));
+    let all = interruptible(py, move || {
+        rsmc_sim::montecarlo::run_range(&st, 0..st.file.samples)
+    })?;
     if all.iter().any(|s| s.status == "interrupted") {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
@@ -440,7 +481,7 @@ fn montecarlo<'py>(
 fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     let sw = rsmc_sim::sweep::Sweep::from_file(Path::new(path)).map_err(to_py)?;
     let s2 = sw.clone();
-    let points = py.detach(move || s2.run_range(0..s2.len()));
+    let points = interruptible(py, move || s2.run_range(0..s2.len()))?;
     if points.iter().any(|p| p.status == "interrupted") {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
@@ -480,7 +521,7 @@ fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
 fn tune<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     let t = rsmc_sim::tune::Tuning::from_file(Path::new(path)).map_err(to_py)?;
     let t2 = t.clone();
-    let o = py.detach(move || rsmc_sim::tune::run(&t2, &|_, _, _| {}));
+    let o = interruptible(py, move || rsmc_sim::tune::run(&t2, &|_, _, _| {}))?;
     if o.interrupted {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
@@ -523,13 +564,13 @@ fn tune<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
 #[pyfunction]
 fn reproduce<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     let exps = rsmc_sim::paper::scenarios().map_err(to_py)?;
-    let study = py.detach(move || {
+    let study = interruptible(py, move || {
         let scs: Vec<rsmc_sim::Scenario> = exps.iter().map(|(_, s)| s.clone()).collect();
         let rs = rsmc_sim::run_all(&scs);
         rsmc_sim::paper::Study {
             runs: exps.iter().map(|(e, _)| *e).zip(rs).collect(),
         }
-    });
+    })?;
     let rep = study.report();
     let d = PyDict::new(py);
     let rows = PyList::empty(py);

@@ -179,3 +179,35 @@ def test_the_studies_return_arrays():
     rep = rsmc.reproduce()
     assert len(rep["table1"]) == 6  # paper, rsmc, difference for each controller
     assert all(ok for _, ok in rep["checks"])
+
+
+def _interrupted_after(seconds, call):
+    """Ctrl-C (SIGINT's handler, as a terminal would run it) `seconds` into `call`: the call
+    must raise KeyboardInterrupt, and soon — a liveness bound, not a speed measurement."""
+    import _thread
+    import signal
+
+    timer = threading.Timer(seconds, lambda: _thread.interrupt_main(signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call()
+    finally:
+        timer.cancel()
+    return time.monotonic() - start - seconds
+
+
+def test_ctrl_c_stops_a_long_run_and_a_study_and_the_next_call_runs():
+    # a 10-hour run (about 80 s of Rust uninterrupted; rows every 1000 s only)
+    long = rsmc.load("paper-step", overrides={"duration": 36000.0, "simulation.output_every": 10_000_000})
+    late = _interrupted_after(0.3, long.run)
+    assert late < 1.0, f"the run went on {late:.2f} s after Ctrl-C"
+    # the stop request is withdrawn: the next call runs to the end
+    assert short().run().status == "completed"
+    # a Monte Carlo study, the same way
+    late = _interrupted_after(
+        0.3, lambda: rsmc.montecarlo(str(ROOT / "studies/mc-rsmc.toml"), samples=100_000, seed=1)
+    )
+    assert late < 1.0, f"the study went on {late:.2f} s after Ctrl-C"
+    assert short().run().status == "completed"

@@ -468,6 +468,21 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>) -> Vec<Sample> {
     indices
         .par_chunks(crate::batch::LANES)
         .flat_map_iter(|chunk| {
+            if crate::output::stop_requested() {
+                // stopping: the chunks not yet started are neither drawn nor run, and say so
+                return chunk
+                    .iter()
+                    .map(|&i| Sample {
+                        index: i,
+                        seed: 0,
+                        values: vec![f64::NAN; study.vary.len()],
+                        status: "interrupted".into(),
+                        passed: false,
+                        metrics: vec![f64::NAN; METRICS.len()],
+                        failure: "interrupted before it was drawn".into(),
+                    })
+                    .collect::<Vec<_>>();
+            }
             let drawn: Vec<_> = chunk.iter().map(|&i| (i, study.sample(i))).collect();
             let scs: Vec<Scenario> = drawn
                 .iter()

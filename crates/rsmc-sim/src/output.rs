@@ -27,7 +27,13 @@ pub fn request_stop() {
     STOP.store(true, Ordering::SeqCst);
 }
 
-/// `true` once [`request_stop`] was called.
+/// Withdraws a stop request (for a library host — Python — whose interrupted call has wound
+/// down and whose next call must run; a command-line process exits instead).
+pub fn clear_stop() {
+    STOP.store(false, Ordering::SeqCst);
+}
+
+/// `true` once [`request_stop`] was called (and not withdrawn by [`clear_stop`]).
 #[inline]
 pub fn stop_requested() -> bool {
     STOP.load(Ordering::Relaxed)
