@@ -204,3 +204,54 @@ fn ctrl_c_keeps_the_best_so_far() {
     assert!(hist.lines().count() > 10, "{hist}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn ctrl_c_keeps_the_finished_points_of_a_sweep() {
+    let d = tmp("sweep-int");
+    // 40 000 one-second points: far more than the 1.5 s before the signal can finish
+    let f = d.join("big.toml");
+    std::fs::write(
+        &f,
+        format!(
+            "name = \"big\"\nscenario = \"builtin:paper-step\"\n[[axis]]\npath = \"controller.lambda\"\n\
+             from = 5.0\nto = 50.0\nsteps = 200\n[[axis]]\npath = \"controller.mu\"\n\
+             from = 1.0\nto = 20.0\nsteps = 200\n{SHORT}"
+        ),
+    )
+    .unwrap();
+    let out = d.join("out");
+    let mut child = Command::new(bin())
+        .args(["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let sent = Instant::now();
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let code = child.wait().unwrap().code();
+    assert!(
+        sent.elapsed() < Duration::from_secs(1),
+        "{:?}",
+        sent.elapsed()
+    );
+    assert_eq!(code, Some(130));
+    let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert!(rows > 0 && rows < 40_000, "{rows} points kept");
+    assert!(csv.ends_with('\n'));
+    assert!(
+        csv.lines().skip(1).all(|l| !l.contains(",interrupted,")),
+        "only finished points are kept"
+    );
+    let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(manifest.contains("\"interrupted\": true"), "{manifest}");
+    assert!(!out.join("summary.md").exists(), "no summary of a partial sweep");
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!name.contains(".tmp-"), "temporary left: {name}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
