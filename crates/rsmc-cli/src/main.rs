@@ -118,7 +118,8 @@ enum Command {
         force: bool,
     },
     /// Sweep one or two parameter paths over a grid, across named cases: points.csv, a table
-    /// per metric, line plots or heat-maps.
+    /// per metric, line plots or heat-maps. Ctrl-C keeps the finished points; the same command
+    /// resumes.
     Sweep {
         /// The sweep file (TOML; see docs/studies.md).
         file: PathBuf,

@@ -7,7 +7,8 @@
 //! `history.csv` (every evaluation), `best.toml` (a runnable scenario), `convergence.svg/.png`
 //! and `summary.md` (the tuned against the initial parameters on the tuning plants, the
 //! comparison scenarios and the held-out set). Ctrl-C keeps what finished: the points run so
-//! far, or the best candidate so far with its history.
+//! far (in `parts/`, one file per chunk, which the same command resumes from), or the best
+//! candidate so far with its history.
 
 use std::path::Path;
 
@@ -55,28 +56,53 @@ fn cell(x: f64) -> String {
     }
 }
 
-/// `rsmc sweep FILE --out DIR`.
+/// `rsmc sweep FILE --out DIR`. Every finished chunk of points is kept in `parts/` and the
+/// manifest; after Ctrl-C the same command resumes where it stopped (the directory is reused
+/// only by the same sweep on the same scenarios; `--force` starts afresh).
 pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error> {
     let sw = Sweep::from_file(path)?;
-    let mut dir = ResultDir::create(out, force, "sweep")?;
-    dir.write("sweep.toml", toml_text(&sw.file, "sweep.toml")?.as_bytes())?;
+    let file_text = toml_text(&sw.file, "sweep.toml")?;
+    // the work, for resuming: the sweep and every case's resolved scenario
+    let mut key = file_text.clone();
+    for (name, sc) in &sw.cases {
+        key += &format!("\n[case {name}]\n{}", sc.to_toml());
+    }
+    let mut dir = ResultDir::create_or_resume(out, force, "sweep", &key)?;
+    dir.write("sweep.toml", file_text.as_bytes())?;
+    let done: std::collections::BTreeSet<String> =
+        dir.units().iter().map(|u| u.name.clone()).collect();
     let n = sw.len();
     let bar = crate::progress(n as u64, "points");
     let mut results: Vec<PointResult> = Vec::with_capacity(n);
     let mut interrupted = false;
+    let mut resumed = 0;
     let mut start = 0;
     while start < n {
+        let end = (start + CHUNK).min(n);
+        let unit = format!("{start:08}");
+        let part = format!("parts/{unit}.csv");
+        if done.contains(&unit) {
+            let p = dir.path(&part);
+            let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+            let kept = sw.read_points_csv(&text, &p.display().to_string())?;
+            resumed += kept.len();
+            results.extend(kept);
+            bar.set_position(end as u64);
+            start = end;
+            continue;
+        }
         if stop_requested() {
             interrupted = true;
             break;
         }
-        let end = (start + CHUNK).min(n);
         let chunk = sw.run_range(start..end);
         if chunk.iter().any(|p| p.status == "interrupted") {
             interrupted = true;
             results.extend(chunk.into_iter().filter(|p| p.status != "interrupted"));
             break;
         }
+        dir.write(&part, sw.points_csv(&chunk).as_bytes())?;
+        dir.record(&unit, "completed")?;
         results.extend(chunk);
         bar.set_position(end as u64);
         start = end;
@@ -86,7 +112,10 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
     if interrupted {
         dir.finish(true)?;
         return Ok(StudyOutcome {
-            summary: format!("{} of {n} points finished", results.len()),
+            summary: format!(
+                "{} of {n} points finished; the same command resumes",
+                results.len()
+            ),
             interrupted: true,
         });
     }
@@ -214,8 +243,13 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
     dir.finish(stopped)?;
     Ok(StudyOutcome {
         summary: format!(
-            "{}: {n} points, {failed} did not complete; wrote {}",
+            "{}: {n} points{}, {failed} did not complete; wrote {}",
             sw.file.name,
+            if resumed > 0 {
+                format!(" ({resumed} kept from before)")
+            } else {
+                String::new()
+            },
             out.display()
         ),
         interrupted: stopped,

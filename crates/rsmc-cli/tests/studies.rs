@@ -205,20 +205,32 @@ fn ctrl_c_keeps_the_best_so_far() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// Ctrl-C in a sweep keeps the finished points (exit 130 within a second, no summary, no
+/// temporaries), and the same command resumes: the finished chunks are read back, the rest
+/// run, and points.csv equals that of an uninterrupted sweep byte for byte.
 #[test]
-fn ctrl_c_keeps_the_finished_points_of_a_sweep() {
+fn ctrl_c_keeps_a_sweep_s_points_and_the_same_command_resumes() {
     let d = tmp("sweep-int");
-    // 40 000 one-second points: far more than the 1.5 s before the signal can finish
+    // 3 600 one-second points, in chunks of 256
     let f = d.join("big.toml");
     std::fs::write(
         &f,
         format!(
             "name = \"big\"\nscenario = \"builtin:paper-step\"\n[[axis]]\npath = \"controller.lambda\"\n\
-             from = 5.0\nto = 50.0\nsteps = 200\n[[axis]]\npath = \"controller.mu\"\n\
-             from = 1.0\nto = 20.0\nsteps = 200\n{SHORT}"
+             from = 5.0\nto = 50.0\nsteps = 60\n[[axis]]\npath = \"controller.mu\"\n\
+             from = 1.0\nto = 20.0\nsteps = 60\n{SHORT}"
         ),
     )
     .unwrap();
+    let reference = d.join("reference");
+    let o = rsmc(&[
+        "sweep",
+        f.to_str().unwrap(),
+        "--out",
+        reference.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+
     let out = d.join("out");
     let mut child = Command::new(bin())
         .args(["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()])
@@ -226,7 +238,18 @@ fn ctrl_c_keeps_the_finished_points_of_a_sweep() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    // the signal once the first chunk is on record
+    let waited = Instant::now();
+    while !std::fs::read_to_string(out.join("manifest.json"))
+        .unwrap_or_default()
+        .contains("\"completed\"")
+    {
+        assert!(
+            waited.elapsed() < Duration::from_secs(60),
+            "no chunk finished"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
     let sent = Instant::now();
     let _ = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -240,18 +263,40 @@ fn ctrl_c_keeps_the_finished_points_of_a_sweep() {
     assert_eq!(code, Some(130));
     let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
     let rows = csv.lines().count() - 1;
-    assert!(rows > 0 && rows < 40_000, "{rows} points kept");
-    assert!(csv.ends_with('\n'));
+    assert!(rows > 0 && rows < 3600, "{rows} points kept");
     assert!(
         csv.lines().skip(1).all(|l| !l.contains(",interrupted,")),
         "only finished points are kept"
     );
     let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
     assert!(manifest.contains("\"interrupted\": true"), "{manifest}");
-    assert!(!out.join("summary.md").exists(), "no summary of a partial sweep");
+    assert!(
+        !out.join("summary.md").exists(),
+        "no summary of a partial sweep"
+    );
     for e in std::fs::read_dir(&out).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().to_string();
         assert!(!name.contains(".tmp-"), "temporary left: {name}");
     }
+    // the same command goes on from there
+    let o = rsmc(&["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("kept from before"), "{}", text(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("points.csv")).unwrap(),
+        std::fs::read_to_string(reference.join("points.csv")).unwrap()
+    );
+    assert!(out.join("summary.md").exists());
+    // another sweep is not mixed in: a changed file needs --force
+    std::fs::write(
+        &f,
+        std::fs::read_to_string(&f)
+            .unwrap()
+            .replace("steps = 60", "steps = 2"),
+    )
+    .unwrap();
+    let o = rsmc(&["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+    assert!(text(&o).contains("--force"), "{}", text(&o));
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -33,7 +33,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Error;
+use crate::error::{Error, ScenarioError};
 use crate::report::exact;
 use crate::study::{self, study_error};
 use crate::{RunResult, Scenario, Value};
@@ -493,5 +493,80 @@ impl Sweep {
             .collect();
         let h: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
         crate::report::csv_text(&h, &rows)
+    }
+
+    /// Reads back what [`Self::points_csv`] wrote for this sweep (a resumed sweep's finished
+    /// chunks), every metric to the bit; an error names the file and the line.
+    pub fn read_points_csv(&self, text: &str, file: &str) -> Result<Vec<PointResult>, Error> {
+        let bad = |line: usize, m: String| {
+            Error::Scenario(ScenarioError {
+                file: file.into(),
+                line: Some(line),
+                field: String::new(),
+                message: m,
+            })
+        };
+        let mut rd = csv::Reader::from_reader(text.as_bytes());
+        let header: Vec<String> = rd
+            .headers()
+            .map_err(|e| bad(1, e.to_string()))?
+            .iter()
+            .map(String::from)
+            .collect();
+        let mut want: Vec<String> = vec!["case".into()];
+        want.extend(self.axes.iter().map(|a| a.path.clone()));
+        want.push("status".into());
+        want.extend(self.metrics.iter().cloned());
+        want.push("failure".into());
+        if header != want {
+            return Err(bad(
+                1,
+                "the columns are not those of this sweep (another sweep's points?)".into(),
+            ));
+        }
+        let labels: Vec<Vec<String>> = self.axes.iter().map(|a| a.labels()).collect();
+        let na = self.axes.len();
+        let mut out = Vec::new();
+        for (i, rec) in rd.records().enumerate() {
+            let line = i + 2;
+            let rec = rec.map_err(|e| bad(line, e.to_string()))?;
+            let case = self
+                .cases
+                .iter()
+                .position(|(n, _)| n == &rec[0])
+                .ok_or_else(|| bad(line, format!("no case named {:?}", &rec[0])))?;
+            let at = (0..na)
+                .map(|k| {
+                    labels[k]
+                        .iter()
+                        .position(|l| l == &rec[1 + k])
+                        .ok_or_else(|| {
+                            bad(
+                                line,
+                                format!("{:?} is not a value of axis {k}", &rec[1 + k]),
+                            )
+                        })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let metrics = (0..self.metrics.len())
+                .map(|m| {
+                    let c = &rec[2 + na + m];
+                    if c.is_empty() {
+                        Ok(f64::NAN)
+                    } else {
+                        c.parse::<f64>()
+                            .map_err(|e| bad(line, format!("{}: {e}", self.metrics[m])))
+                    }
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            out.push(PointResult {
+                case,
+                at,
+                status: rec[1 + na].to_string(),
+                metrics,
+                failure: rec[2 + na + self.metrics.len()].to_string(),
+            });
+        }
+        Ok(out)
     }
 }
