@@ -1,6 +1,8 @@
 // The page in a real browser: Debian's Chromium driven by playwright-core. Loads the page from
 // `rsmc serve`, checks the metrics equal the CLI's for the same parameters, moves a slider with
 // the keyboard and checks that the plot and the metrics changed (and equal the CLI's again),
+// that a saved baseline stays beside them in the table and the plot, that the downloaded
+// scenario runs in the CLI to the page's numbers and the downloaded trace is the CLI's,
 // uploads a bad scenario and checks the message and that the page keeps working, and saves
 // screenshots under web/test-output/. Prints the slider-to-redraw time (not asserted).
 // Usage: node test/page.test.mjs RSMC_BIN
@@ -63,6 +65,11 @@ try {
     `the page's IAE ${first.iae} and settling ${first.settling_time_s} equal the CLI's ${ref.iae}, ${ref.settling_time_s}`);
   const plotBefore = await page.evaluate(() => document.querySelector("#plot-0 canvas").toDataURL());
 
+  // the paper's gains as the baseline
+  await page.click("#baseline");
+  check((await iaeText()) === (await page.textContent('#metrics td[data-metric="iae"]:nth-of-type(2)')),
+    "the saved baseline shows the current IAE beside it");
+
   // move the λ slider with the keyboard
   const before = await metrics();
   await page.focus("#slider-lambda");
@@ -79,10 +86,39 @@ try {
   check(close(after.iae, ref2.iae) && close(after.rise_time_s, ref2.rise_time_s),
     `at λ = ${lambda} the page's IAE ${after.iae} equals the CLI's ${ref2.iae}`);
   check(page.url().includes("lambda=" + lambda), "the URL holds the setting: " + page.url());
+  const cells = await page.$$eval('#metrics td[data-metric="iae"]', (tds) => tds.map((td) => td.textContent));
+  check(cells[1] !== cells[0] && Math.abs(Number(cells[1]) - first.iae) <= 5e-4 * first.iae,
+    `the baseline column keeps the paper gains' IAE (${cells[1]}) beside the new one (${cells[0]})`);
+  const legend = await page.textContent("#plot-0");
+  check(legend.includes("(baseline)"), "the q plot overlays the baseline");
   await page.screenshot({ path: join(out, "2-slider-moved.png"), fullPage: true });
+
+  // the downloads: the scenario runs in the CLI to the page's numbers; the trace is the CLI's
+  const fetchDownload = async (button) => {
+    const [dl] = await Promise.all([page.waitForEvent("download"), page.click(button)]);
+    const p = join(mkdtempSync(join(tmpdir(), "rsmc-dl-")), dl.suggestedFilename());
+    await dl.saveAs(p);
+    return p;
+  };
+  const tomlPath = await fetchDownload("#download-toml");
+  const dlDir = mkdtempSync(join(tmpdir(), "rsmc-dl-run-"));
+  execFileSync(bin, ["run", tomlPath, "--out", dlDir, "--force", "--no-plots"], { stdio: "ignore" });
+  const fromToml = JSON.parse(readFileSync(join(dlDir, "metrics.json"), "utf8"));
+  check(close(fromToml.iae, after.iae) && close(fromToml.settling_time_s, after.settling_time_s),
+    `the downloaded scenario.toml runs in the CLI to the page's IAE (${fromToml.iae} vs ${after.iae})`);
+  const csvPath = await fetchDownload("#download-csv");
+  const pageCsv = readFileSync(csvPath, "utf8").trim().split("\n");
+  const cliCsv = readFileSync(join(dlDir, "trace.csv"), "utf8").trim().split("\n");
+  check(pageCsv[0] === cliCsv[0] && pageCsv.length === cliCsv.length,
+    `the downloaded trace.csv has the CLI's columns and ${cliCsv.length - 1} rows`);
+  const col = (lines, name, row) => Number(lines[row].split(",")[lines[0].split(",").indexOf(name)]);
+  const rows = [1, 500, cliCsv.length - 1];
+  check(rows.every((r) => ["q", "u", "f_hat"].every((c) => Math.abs(col(pageCsv, c, r) - col(cliCsv, c, r)) <= 1e-8 * Math.max(1, Math.abs(col(cliCsv, c, r))))),
+    "its q, u and f̂ equal the CLI's trace (first, middle and last rows)");
 
   // the redraw time for the 10-s paper case: a few slider steps, median
   const times = [];
+  await page.focus("#slider-lambda");
   for (let i = 0; i < 7; i++) {
     const n = (await metrics()).runs;
     await page.keyboard.press("ArrowLeft");
