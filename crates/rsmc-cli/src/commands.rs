@@ -154,7 +154,10 @@ pub fn run_all(
                 write_run(&r, &at, false)?;
                 r
             }
-            Keep::Envelope => stream_run(sc, &at, true, None)?,
+            Keep::Envelope => {
+                let mut p = Progress::lines_only(&format!("{label} {}", sc.name), sc.duration);
+                stream_run(sc, &at, true, Some(&mut p))?
+            }
         };
         dir.record(&unit, r.status_word())?;
         interrupted |= matches!(

@@ -6,10 +6,11 @@
 //! ([`rsmc_sim::envelope`]) — the first, lowest, highest and last sample of every signal in
 //! each — which is all a 960-pixel-wide plot of the whole run draws.
 //!
-//! Progress: after a second of wall time, a bar on a terminal, or, when stderr is not a
-//! terminal (a log, a Slurm job), a line every `RSMC_PROGRESS_SECONDS` seconds (10 by default;
-//! the first line after a second, or sooner when the interval is shorter): the simulated time,
-//! the speed as a multiple of real time, and the time left.
+//! Progress: after a second of wall time, a bar on a terminal (not for `compare`, whose bar
+//! counts its runs), or, when stderr is not a terminal (a log, a Slurm job), a line every
+//! `RSMC_PROGRESS_SECONDS` seconds (10 by default; the first line after a second, or sooner
+//! when the interval is shorter): the simulated time, the speed as a multiple of real time,
+//! and the time left.
 
 use std::io::IsTerminal;
 use std::path::Path;
@@ -41,6 +42,7 @@ pub struct Progress {
     every: Duration,
     bar: Option<ProgressBar>,
     terminal: bool,
+    quiet_on_terminal: bool,
     lines: bool,
 }
 
@@ -62,8 +64,17 @@ impl Progress {
             every,
             bar: None,
             terminal: std::io::stderr().is_terminal(),
+            quiet_on_terminal: false,
             lines: false,
         }
+    }
+
+    /// Progress as log lines only, and only when stderr is not a terminal (where a command's
+    /// own bar already shows, e.g. `compare`'s bar over its runs).
+    pub fn lines_only(label: &str, duration: f64) -> Self {
+        let mut p = Self::new(label, duration);
+        p.quiet_on_terminal = true;
+        p
     }
 
     /// "t = 12.5 / 3600 s (0.3 %), 41.2× real time, 1 h 27 min left"
@@ -88,6 +99,9 @@ impl Progress {
         let now = Instant::now();
         let elapsed = now - self.start;
         if elapsed < QUIET_FOR.min(self.every) {
+            return;
+        }
+        if self.terminal && self.quiet_on_terminal {
             return;
         }
         if self.terminal {

@@ -106,15 +106,32 @@ fn run_writes_trace_metrics_and_plots() {
 #[test]
 fn compare_overlays_and_tabulates() {
     let out = tmp("compare");
-    let o = rsmc(&[
-        "compare",
-        &scenario("paper-step.toml"),
-        &scenario("paper-step-smc.toml"),
-        &scenario("pid-step.toml"),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = Command::new(env!("CARGO_BIN_EXE_rsmc"))
+        .args([
+            "compare",
+            &scenario("paper-step.toml"),
+            &scenario("paper-step-smc.toml"),
+            &scenario("pid-step.toml"),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("RSMC_PROGRESS_SECONDS", "0")
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", text(&o));
+    // each run's progress in the log, its trace streamed into runs/NN-NAME/
+    assert!(
+        text(&o).contains("compare paper-step-smc: t = "),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs/01-paper-step/trace.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 10_001
+    );
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
     for c in ["RSMC-NQ-ARBFNN-O", "SMC", "PID"] {
