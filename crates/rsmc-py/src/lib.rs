@@ -201,10 +201,18 @@ impl Scenario {
         self.inner.name.clone()
     }
 
-    /// Runs it (the GIL released): a Result.
-    fn run(&self, py: Python<'_>) -> PyResult<RunOut> {
+    /// Runs it (the GIL released): a Result. With `trace=False` no row is kept — metrics,
+    /// counters and notes only, in memory that does not grow with the run.
+    #[pyo3(signature = (trace = true))]
+    fn run(&self, py: Python<'_>, trace: bool) -> PyResult<RunOut> {
         let sc = self.inner.clone();
-        let r = interruptible(py, move || rsmc_sim::run_guarded(&sc))?;
+        let r = interruptible(py, move || {
+            if trace {
+                rsmc_sim::run_guarded(&sc)
+            } else {
+                rsmc_sim::run_guarded_into(&sc, &mut rsmc_sim::record::Discard)
+            }
+        })?;
         Ok(RunOut { inner: r })
     }
 

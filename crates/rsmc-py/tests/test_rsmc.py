@@ -211,3 +211,11 @@ def test_ctrl_c_stops_a_long_run_and_a_study_and_the_next_call_runs():
     )
     assert late < 1.0, f"the study went on {late:.2f} s after Ctrl-C"
     assert short().run().status == "completed"
+
+
+def test_a_run_without_its_trace_has_the_same_metrics_and_no_rows():
+    full = short().run()
+    lean = short().run(trace=False)
+    assert lean.metrics == full.metrics and lean.status == "completed"
+    assert lean.signals["t"].shape == (0,) and full.signals["t"].shape == (2001,)
+    assert rsmc.run("paper-step", trace=False, simulation__metrics_tail=0.5, duration=1.0).signals["q"].size == 0

@@ -64,9 +64,11 @@ def load(source: str | Mapping[str, Any] | Scenario, **overrides: Any) -> Scenar
     return sc
 
 
-def run(source: str | Mapping[str, Any] | Scenario, **overrides: Any) -> Result:
-    """Loads (see :func:`load`) and runs one scenario; the GIL is released during the run."""
-    return load(source, **overrides).run()
+def run(source: str | Mapping[str, Any] | Scenario, trace: bool = True, **overrides: Any) -> Result:
+    """Loads (see :func:`load`) and runs one scenario; the GIL is released during the run.
+    With ``trace=False`` no row is kept (metrics, counters and notes only, in memory that does
+    not grow with the run)."""
+    return load(source, **overrides).run(trace=trace)
 
 
 def compare(scenarios: Sequence[str | Mapping[str, Any] | Scenario]) -> list[Result]:
