@@ -187,6 +187,9 @@ def _interrupted_after(seconds, call):
     import _thread
     import signal
 
+    # Python's own handler, as in a terminal: a process started in the background (a CI
+    # script's `&`) inherits SIGINT ignored, and interrupt_main then does nothing
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(seconds, lambda: _thread.interrupt_main(signal.SIGINT))
     start = time.monotonic()
     timer.start()
@@ -195,6 +198,7 @@ def _interrupted_after(seconds, call):
             call()
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     return time.monotonic() - start - seconds
 
 
