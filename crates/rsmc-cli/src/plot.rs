@@ -269,40 +269,40 @@ fn draw_error(stem: &Path, e: String) -> Error {
     }
 }
 
-/// Writes `stem.png` and `stem.svg`; returns the SVG text.
-pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Result<String, Error> {
+/// Draws one picture twice — SVG in memory, PNG to a registered temporary — and writes
+/// `stem.svg` and `stem.png` atomically; returns the SVG text.
+fn write_svg_and_png(
+    stem: &Path,
+    size: (u32, u32),
+    svg_draw: impl FnOnce(DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
+    png_draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
+) -> Result<String, Error> {
     register_font();
-    let height = 260 * panels.len().max(1) as u32 + 50;
-    let size = (960u32, height);
     let mut svg = String::new();
-    draw(
-        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
-        title,
-        x_label,
-        panels,
-        true,
-    )
-    .map_err(|e| draw_error(stem, e))?;
-    let svg_path = stem.with_extension("svg");
-    write_atomic(&svg_path, svg.as_bytes())?;
-
-    // PNG: drawn to a registered temporary beside the target, then renamed into place.
+    svg_draw(SVGBackend::with_string(&mut svg, size).into_drawing_area())
+        .map_err(|e| draw_error(stem, e))?;
+    write_atomic(&stem.with_extension("svg"), svg.as_bytes())?;
     let png_path = stem.with_extension("png");
     let tmp = temporary_for(&png_path);
-    let drawn = draw(
-        BitMapBackend::new(&tmp, size).into_drawing_area(),
-        title,
-        x_label,
-        panels,
-        false,
-    )
-    .map_err(|e| draw_error(&png_path, e))
-    .and_then(|_| std::fs::rename(&tmp, &png_path).map_err(|e| Error::io(&png_path, e)));
+    let drawn = png_draw(BitMapBackend::new(&tmp, size).into_drawing_area())
+        .map_err(|e| draw_error(&png_path, e))
+        .and_then(|_| std::fs::rename(&tmp, &png_path).map_err(|e| Error::io(&png_path, e)));
     if drawn.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     finish_temporary(&tmp);
     drawn.map(|_| svg)
+}
+
+/// Writes `stem.png` and `stem.svg`; returns the SVG text.
+pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Result<String, Error> {
+    let height = 260 * panels.len().max(1) as u32 + 50;
+    write_svg_and_png(
+        stem,
+        (960, height),
+        |area| draw(area, title, x_label, panels, true),
+        |area| draw(area, title, x_label, panels, false),
+    )
 }
 
 /// A heat-map: `z[i][j]` at column `xs[j]`, row `ys[i]` (labels as written), coloured on a
@@ -479,25 +479,12 @@ pub fn short(v: f64) -> String {
 
 /// Writes `stem.png` and `stem.svg` of a heat-map; returns the SVG text.
 pub fn heatmap(stem: &Path, h: &Heatmap<'_>) -> Result<String, Error> {
-    register_font();
-    let size = (900u32, 620u32);
-    let mut svg = String::new();
-    draw_heatmap(
-        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
-        h,
+    write_svg_and_png(
+        stem,
+        (900, 620),
+        |area| draw_heatmap(area, h),
+        |area| draw_heatmap(area, h),
     )
-    .map_err(|e| draw_error(stem, e))?;
-    write_atomic(&stem.with_extension("svg"), svg.as_bytes())?;
-    let png_path = stem.with_extension("png");
-    let tmp = temporary_for(&png_path);
-    let drawn = draw_heatmap(BitMapBackend::new(&tmp, size).into_drawing_area(), h)
-        .map_err(|e| draw_error(&png_path, e))
-        .and_then(|_| std::fs::rename(&tmp, &png_path).map_err(|e| Error::io(&png_path, e)));
-    if drawn.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    finish_temporary(&tmp);
-    drawn.map(|_| svg)
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! best.toml, Ctrl-C keeping the best so far, bad files named.
 
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 fn bin() -> &'static str {
@@ -18,6 +18,31 @@ fn tmp(tag: &str) -> PathBuf {
 
 fn rsmc(args: &[&str]) -> Output {
     Command::new(bin()).args(args).output().unwrap()
+}
+
+/// The binary with `args`, its output discarded, running in the background.
+fn spawn_quiet(args: &[&str]) -> Child {
+    Command::new(bin())
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// SIGINT to `child`: it must exit 130 within a second.
+fn ctrl_c_stops_within_a_second(child: &mut Child) {
+    let sent = Instant::now();
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let code = child.wait().unwrap().code();
+    assert!(
+        sent.elapsed() < Duration::from_secs(1),
+        "{:?}",
+        sent.elapsed()
+    );
+    assert_eq!(code, Some(130));
 }
 
 fn text(o: &Output) -> String {
@@ -181,24 +206,9 @@ fn ctrl_c_keeps_the_best_so_far() {
     // particle swarm runs its whole budget (CMA-ES stops itself once it has converged)
     let f = tune_file(&d, "particle_swarm", 100_000);
     let out = d.join("out");
-    let mut child = Command::new(bin())
-        .args(["tune", f.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_quiet(&["tune", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     std::thread::sleep(Duration::from_millis(1500));
-    let sent = Instant::now();
-    let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    let code = child.wait().unwrap().code();
-    assert!(
-        sent.elapsed() < Duration::from_secs(1),
-        "{:?}",
-        sent.elapsed()
-    );
-    assert_eq!(code, Some(130));
+    ctrl_c_stops_within_a_second(&mut child);
     assert!(out.join("best.toml").exists() && out.join("history.csv").exists());
     let hist = std::fs::read_to_string(out.join("history.csv")).unwrap();
     assert!(hist.lines().count() > 10, "{hist}");
@@ -232,12 +242,7 @@ fn ctrl_c_keeps_a_sweep_s_points_and_the_same_command_resumes() {
     assert!(o.status.success(), "{}", text(&o));
 
     let out = d.join("out");
-    let mut child = Command::new(bin())
-        .args(["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_quiet(&["sweep", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     // the signal once the first chunk is on record
     let waited = Instant::now();
     while !std::fs::read_to_string(out.join("manifest.json"))
@@ -250,17 +255,7 @@ fn ctrl_c_keeps_a_sweep_s_points_and_the_same_command_resumes() {
         );
         std::thread::sleep(Duration::from_millis(5));
     }
-    let sent = Instant::now();
-    let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    let code = child.wait().unwrap().code();
-    assert!(
-        sent.elapsed() < Duration::from_secs(1),
-        "{:?}",
-        sent.elapsed()
-    );
-    assert_eq!(code, Some(130));
+    ctrl_c_stops_within_a_second(&mut child);
     let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
     let rows = csv.lines().count() - 1;
     assert!(rows > 0 && rows < 3600, "{rows} points kept");

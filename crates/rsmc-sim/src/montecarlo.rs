@@ -42,7 +42,7 @@ use rand_distr::{Distribution as _, StandardNormal};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, ScenarioError};
+use crate::error::Error;
 
 use crate::{RunResult, Scenario};
 
@@ -553,45 +553,21 @@ pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
 
 /// Reads `samples.csv` back (for merging shards and resuming).
 pub fn read_samples_csv(study: &Study, text: &str, file: &str) -> Result<Vec<Sample>, Error> {
-    let bad = |line: usize, m: String| {
-        Error::Scenario(ScenarioError {
-            file: file.into(),
-            line: Some(line),
-            field: String::new(),
-            message: m,
-        })
-    };
-    let mut rd = csv::Reader::from_reader(text.as_bytes());
-    let header: Vec<String> = rd
-        .headers()
-        .map_err(|e| bad(1, e.to_string()))?
-        .iter()
-        .map(String::from)
-        .collect();
-    if header != csv_header(study) {
-        return Err(bad(
-            1,
-            "the columns are not those of this study (another study's samples?)".into(),
-        ));
-    }
+    let records = crate::study::csv_records(
+        text,
+        file,
+        &csv_header(study),
+        "the columns are not those of this study (another study's samples?)",
+    )?;
     let nv = study.vary.len();
     let nm = METRICS.len();
     let mut out = Vec::new();
-    for (i, rec) in rd.records().enumerate() {
-        let line = i + 2;
-        let rec = rec.map_err(|e| bad(line, e.to_string()))?;
-        let f = |k: usize| -> Result<f64, Error> {
-            let s = &rec[k];
-            if s.is_empty() {
-                Ok(f64::NAN)
-            } else {
-                s.parse::<f64>()
-                    .map_err(|_| bad(line, format!("column {}: `{s}` is not a number", k + 1)))
-            }
-        };
+    for (line, rec) in records {
+        let f = |k: usize| crate::study::number_cell(&rec, k, file, line);
         let int = |k: usize| -> Result<u64, Error> {
             rec[k].parse::<u64>().map_err(|_| {
-                bad(
+                crate::study::line_error(
+                    file,
                     line,
                     format!("column {}: `{}` is not an index", k + 1, &rec[k]),
                 )

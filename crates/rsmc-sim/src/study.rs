@@ -77,6 +77,61 @@ pub fn csv_cell(x: f64) -> String {
     }
 }
 
+/// An error at `line` of a results file a study wrote (read back to merge or resume).
+pub fn line_error(file: &str, line: usize, message: String) -> Error {
+    Error::Scenario(ScenarioError {
+        file: file.into(),
+        line: Some(line),
+        field: String::new(),
+        message,
+    })
+}
+
+/// The records of a CSV file a study wrote, each with its line number, after checking that
+/// its columns are `header` (else `mismatch` is the message); errors name the file and line.
+pub fn csv_records(
+    text: &str,
+    file: &str,
+    header: &[String],
+    mismatch: &str,
+) -> Result<Vec<(usize, csv::StringRecord)>, Error> {
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let got = rd
+        .headers()
+        .map_err(|e| line_error(file, 1, e.to_string()))?;
+    if got.iter().ne(header.iter().map(String::as_str)) {
+        return Err(line_error(file, 1, mismatch.into()));
+    }
+    rd.records()
+        .enumerate()
+        .map(|(i, rec)| {
+            rec.map(|r| (i + 2, r))
+                .map_err(|e| line_error(file, i + 2, e.to_string()))
+        })
+        .collect()
+}
+
+/// A number cell as [`csv_cell`] writes it (empty: NaN), read back to the same bits.
+pub fn number_cell(
+    rec: &csv::StringRecord,
+    k: usize,
+    file: &str,
+    line: usize,
+) -> Result<f64, Error> {
+    let s = &rec[k];
+    if s.is_empty() {
+        Ok(f64::NAN)
+    } else {
+        s.parse::<f64>().map_err(|_| {
+            line_error(
+                file,
+                line,
+                format!("column {}: `{s}` is not a number", k + 1),
+            )
+        })
+    }
+}
+
 /// An error in study file `file` at `field`.
 pub fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error {
     Error::Scenario(ScenarioError {

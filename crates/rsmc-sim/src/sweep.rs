@@ -33,7 +33,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, ScenarioError};
+use crate::error::Error;
 use crate::report::exact;
 use crate::study::{self, study_error};
 use crate::{RunResult, Scenario, Value};
@@ -474,11 +474,7 @@ impl Sweep {
 
     /// `points.csv`: one row per point — case, the axis values, status, metrics, failure.
     pub fn points_csv(&self, points: &[PointResult]) -> String {
-        let mut header: Vec<String> = vec!["case".into()];
-        header.extend(self.axes.iter().map(|a| a.path.clone()));
-        header.push("status".into());
-        header.extend(self.metrics.iter().cloned());
-        header.push("failure".into());
+        let header = self.points_header();
         let labels: Vec<Vec<String>> = self.axes.iter().map(|a| a.labels()).collect();
         let rows: Vec<Vec<String>> = points
             .iter()
@@ -495,69 +491,46 @@ impl Sweep {
         crate::report::csv_text(&h, &rows)
     }
 
+    /// The columns of `points.csv`: the case, the axes' paths, the status, the metrics, the
+    /// failure.
+    fn points_header(&self) -> Vec<String> {
+        let mut header: Vec<String> = vec!["case".into()];
+        header.extend(self.axes.iter().map(|a| a.path.clone()));
+        header.push("status".into());
+        header.extend(self.metrics.iter().cloned());
+        header.push("failure".into());
+        header
+    }
+
     /// Reads back what [`Self::points_csv`] wrote for this sweep (a resumed sweep's finished
     /// chunks), every metric to the bit; an error names the file and the line.
     pub fn read_points_csv(&self, text: &str, file: &str) -> Result<Vec<PointResult>, Error> {
-        let bad = |line: usize, m: String| {
-            Error::Scenario(ScenarioError {
-                file: file.into(),
-                line: Some(line),
-                field: String::new(),
-                message: m,
-            })
-        };
-        let mut rd = csv::Reader::from_reader(text.as_bytes());
-        let header: Vec<String> = rd
-            .headers()
-            .map_err(|e| bad(1, e.to_string()))?
-            .iter()
-            .map(String::from)
-            .collect();
-        let mut want: Vec<String> = vec!["case".into()];
-        want.extend(self.axes.iter().map(|a| a.path.clone()));
-        want.push("status".into());
-        want.extend(self.metrics.iter().cloned());
-        want.push("failure".into());
-        if header != want {
-            return Err(bad(
-                1,
-                "the columns are not those of this sweep (another sweep's points?)".into(),
-            ));
-        }
+        let records = study::csv_records(
+            text,
+            file,
+            &self.points_header(),
+            "the columns are not those of this sweep (another sweep's points?)",
+        )?;
         let labels: Vec<Vec<String>> = self.axes.iter().map(|a| a.labels()).collect();
         let na = self.axes.len();
         let mut out = Vec::new();
-        for (i, rec) in rd.records().enumerate() {
-            let line = i + 2;
-            let rec = rec.map_err(|e| bad(line, e.to_string()))?;
+        for (line, rec) in records {
+            let bad = |m: String| study::line_error(file, line, m);
             let case = self
                 .cases
                 .iter()
                 .position(|(n, _)| n == &rec[0])
-                .ok_or_else(|| bad(line, format!("no case named {:?}", &rec[0])))?;
+                .ok_or_else(|| bad(format!("no case named {:?}", &rec[0])))?;
             let at = (0..na)
                 .map(|k| {
                     labels[k]
                         .iter()
                         .position(|l| l == &rec[1 + k])
-                        .ok_or_else(|| {
-                            bad(
-                                line,
-                                format!("{:?} is not a value of axis {k}", &rec[1 + k]),
-                            )
-                        })
+                        .ok_or_else(|| bad(format!("{:?} is not a value of axis {k}", &rec[1 + k])))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             let metrics = (0..self.metrics.len())
-                .map(|m| {
-                    let c = &rec[2 + na + m];
-                    if c.is_empty() {
-                        Ok(f64::NAN)
-                    } else {
-                        c.parse::<f64>()
-                            .map_err(|e| bad(line, format!("{}: {e}", self.metrics[m])))
-                    }
-                })
+                .map(|m| study::number_cell(&rec, 2 + na + m, file, line))
                 .collect::<Result<Vec<_>, _>>()?;
             out.push(PointResult {
                 case,
