@@ -33,6 +33,23 @@ pub const ENVELOPE_BINS: usize = 2 * PIXEL_COLUMNS;
 /// for more often than that.
 const QUIET_FOR: Duration = Duration::from_secs(1);
 
+/// Seconds between progress lines when `RSMC_PROGRESS_SECONDS` is not set.
+const DEFAULT_EVERY: Duration = Duration::from_secs(10);
+
+/// The interval `RSMC_PROGRESS_SECONDS` asks for (unset: the default); a value that is not a
+/// finite number ≥ 0 is an error naming the variable, the value and the allowed range.
+pub fn progress_interval(value: Option<&str>) -> Result<Duration, String> {
+    let Some(v) = value else {
+        return Ok(DEFAULT_EVERY);
+    };
+    match v.trim().parse::<f64>() {
+        Ok(s) if (0.0..=1e9).contains(&s) => Ok(Duration::from_secs_f64(s)),
+        _ => Err(format!(
+            "RSMC_PROGRESS_SECONDS = {v:?}: must be a number of seconds in [0, 1e9]"
+        )),
+    }
+}
+
 /// The progress of one run (see the module's documentation).
 pub struct Progress {
     label: String,
@@ -49,12 +66,11 @@ pub struct Progress {
 impl Progress {
     /// Progress of a run of `duration` simulated seconds, labelled `label`.
     pub fn new(label: &str, duration: f64) -> Self {
-        let every = std::env::var("RSMC_PROGRESS_SECONDS")
-            .ok()
-            .and_then(|s| s.trim().parse::<f64>().ok())
-            .filter(|s| s.is_finite() && *s >= 0.0)
-            .map(Duration::from_secs_f64)
-            .unwrap_or(Duration::from_secs(10));
+        let every = progress_interval(std::env::var("RSMC_PROGRESS_SECONDS").ok().as_deref())
+            .unwrap_or_else(|bad| {
+                eprintln!("rsmc: {bad}; progress lines every 10 s");
+                DEFAULT_EVERY
+            });
         let now = Instant::now();
         Self {
             label: label.to_string(),
@@ -235,5 +251,17 @@ mod tests {
         assert_eq!(duration_text(7325.0), "2 h 2 min");
         assert_eq!(duration_text(725.4), "12 min 5 s");
         assert_eq!(duration_text(f64::INFINITY), "unknown time");
+        assert_eq!(progress_interval(None), Ok(DEFAULT_EVERY));
+        assert_eq!(
+            progress_interval(Some(" 0.5")),
+            Ok(Duration::from_millis(500))
+        );
+        for bad in ["ten", "-1", "nan", "inf", ""] {
+            let e = progress_interval(Some(bad)).unwrap_err();
+            assert!(
+                e.contains("RSMC_PROGRESS_SECONDS") && e.contains("[0, 1e9]"),
+                "{e}"
+            );
+        }
     }
 }
