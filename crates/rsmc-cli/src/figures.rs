@@ -5,7 +5,7 @@ use std::path::Path;
 use rsmc_sim::trace::{Trace, TraceRow};
 use rsmc_sim::{Error, RunResult};
 
-use crate::plot::{figure, Panel, Series, Style, REF};
+use crate::plot::{figure, Axis, Panel, Series, Style, REF};
 
 /// A column of a trace with its time axis.
 pub fn col(trace: &Trace, f: impl Fn(&TraceRow) -> f64) -> (Vec<f64>, Vec<f64>) {
@@ -123,14 +123,14 @@ pub fn run_figures(r: &RunResult, dir: &Path) -> Result<Vec<String>, Error> {
     figure(
         &dir.join("response"),
         &format!("{name}: response"),
-        "t (s)",
+        Axis::Time,
         &response_panels(r, w),
     )?;
     written.push("response".to_string());
     figure(
         &dir.join("control"),
         &format!("{name}: control and sliding variable"),
-        "t (s)",
+        Axis::Time,
         &[control_panel(r, "u", 0, w), sliding_panel(r, w)],
     )?;
     written.push("control".to_string());
@@ -140,7 +140,7 @@ pub fn run_figures(r: &RunResult, dir: &Path) -> Result<Vec<String>, Error> {
         figure(
             &dir.join("estimates"),
             &format!("{name}: network estimates"),
-            "t (s)",
+            Axis::Time,
             &estimate_panels(r, w),
         )?;
         written.push("estimates".to_string());
@@ -174,7 +174,7 @@ pub fn compare_figure(runs: &[&RunResult], stem: &Path) -> Result<String, Error>
     figure(
         stem,
         "Comparison",
-        "t (s)",
+        Axis::Time,
         &[
             Panel {
                 title: "Position".into(),

@@ -19,7 +19,7 @@ use rsmc_sim::report::{sig, Table};
 use rsmc_sim::{Error, ScenarioError};
 use serde::{Deserialize, Serialize};
 
-use crate::plot::{figure, Panel, Series, Style};
+use crate::plot::{figure, Axis, Panel, Series, Style};
 use crate::render::{render, Figure};
 
 /// Samples per chunk: the unit of progress, of resumption and of what Ctrl-C keeps.
@@ -448,7 +448,7 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
         let svg = figure(
             &dir.path(&stem),
             &format!("{}: {name} over {} samples", study.file.name, values.len()),
-            name.as_str(),
+            Axis::Named(name.as_str()),
             &[Panel {
                 title: "Histogram (completed samples)".into(),
                 y_label: "samples".into(),
@@ -474,7 +474,7 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
     let svg = figure(
         &dir.path("boxplots"),
         &format!("{}: box plots", study.file.name),
-        "",
+        Axis::Named(""),
         &panels,
     )?;
     figs.push(Figure::new(
@@ -582,7 +582,7 @@ pub fn compare_studies(dirs: &[PathBuf], out: &Path, force: bool) -> Result<usiz
     figure(
         &dir.path("compare"),
         "Studies side by side",
-        "study (left to right as listed)",
+        Axis::Named("study (left to right as listed)"),
         &panels,
     )?;
     let table = Table {

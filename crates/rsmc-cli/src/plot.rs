@@ -166,12 +166,70 @@ fn interrupted() -> Result<(), String> {
     }
 }
 
+/// The abscissa of a figure: simulated time (its unit chosen from the span) or a named
+/// quantity drawn as given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Axis<'a> {
+    /// Time in seconds in the data; labelled in s, min or h by [`time_unit`].
+    Time,
+    /// Any other abscissa, with its label.
+    Named(&'a str),
+}
+
+/// The unit a time axis spanning `span` seconds is labelled in, and seconds per unit: hours
+/// from two hours up, minutes from ten minutes up, seconds below (a 10-hour soak reads
+/// 0 … 10 h, not 5000.0 … 35000.0 s).
+pub fn time_unit(span: f64) -> (&'static str, f64) {
+    if span >= 7200.0 {
+        ("h", 3600.0)
+    } else if span >= 600.0 {
+        ("min", 60.0)
+    } else {
+        ("s", 1.0)
+    }
+}
+
+/// A tick label with no needless decimals: as many as the tick spacing of an axis spanning
+/// `span` needs (about ten ticks), trailing zeros dropped (`5`, `2.5`, `0.25`, never `5.0`).
+pub fn tick_label(v: f64, span: f64) -> String {
+    let step = (span / 10.0).abs();
+    if step > 0.0 && step.is_finite() && (span.abs() < 1e-3 || v.abs() >= 1e6) {
+        // exponent form, rounded to a tenth of the tick spacing (no 2.4999999999e-7)
+        let q = step / 10.0;
+        let r = (v / q).round() * q;
+        if r == 0.0 {
+            return "0".into();
+        }
+        let digits = ((r.abs().max(q)).log10().floor() - q.log10().floor()).clamp(0.0, 15.0);
+        let t = format!("{r:.*e}", digits as usize);
+        return match t.split_once('e') {
+            Some((m, e)) if m.contains('.') => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => t,
+        };
+    }
+    let decimals = if step > 0.0 && step.is_finite() {
+        (-step.log10().floor()).clamp(0.0, 12.0) as usize + 1
+    } else {
+        3
+    };
+    let mut t = format!("{v:.decimals$}");
+    if t.contains('.') {
+        t = t.trim_end_matches('0').trim_end_matches('.').to_string();
+    }
+    if t == "-0" {
+        t = "0".into();
+    }
+    t
+}
+
 /// Draws the panels; `joins`: lines as joined paths (SVG, whose renderers bound the mitres)
 /// or, for the raster, as separate segments.
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
-    x_label: &str,
+    axis: Axis<'_>,
     panels: &[Panel],
     joins: bool,
 ) -> Result<(), String>
@@ -186,6 +244,14 @@ where
     for (area, panel) in areas.into_iter().zip(panels) {
         interrupted()?;
         let ((x0, x1), (y0, y1), hidden) = bounds(panel);
+        let (x_label, per) = match axis {
+            Axis::Time => {
+                let (unit, per) = time_unit(x1 - x0);
+                (format!("t ({unit})"), per)
+            }
+            Axis::Named(l) => (l.to_string(), 1.0),
+        };
+        let x_span = (x1 - x0) / per;
         let caption = if hidden > 0 {
             format!(
                 "{} ({hidden} values beyond ±{DRAW_LIMIT:e} not drawn)",
@@ -199,11 +265,13 @@ where
             .margin(8)
             .x_label_area_size(36)
             .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
+            .build_cartesian_2d(x0 / per..x1 / per, y0..y1)
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
             .x_desc(x_label)
+            .x_label_formatter(&|v| tick_label(*v, x_span))
+            .y_label_formatter(&|v| tick_label(*v, y1 - y0))
             .y_desc(panel.y_label.as_str())
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 14))
@@ -214,7 +282,9 @@ where
             interrupted()?;
             let color = PALETTE[s.color % PALETTE.len()];
             let kept: Vec<(f64, f64)> = s.points.iter().copied().filter(drawable).collect();
-            let pts = decimate(&kept, x0, x1, PIXEL_COLUMNS).into_iter();
+            let pts = decimate(&kept, x0, x1, PIXEL_COLUMNS)
+                .into_iter()
+                .map(move |(x, y)| (x / per, y));
             let legend_style = match s.style {
                 Style::Solid => color.stroke_width(2),
                 Style::Dashed => color.stroke_width(2),
@@ -295,13 +365,13 @@ fn write_svg_and_png(
 }
 
 /// Writes `stem.png` and `stem.svg`; returns the SVG text.
-pub fn figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Result<String, Error> {
+pub fn figure(stem: &Path, title: &str, x: Axis<'_>, panels: &[Panel]) -> Result<String, Error> {
     let height = 260 * panels.len().max(1) as u32 + 50;
     write_svg_and_png(
         stem,
         (960, height),
-        |area| draw(area, title, x_label, panels, true),
-        |area| draw(area, title, x_label, panels, false),
+        |area| draw(area, title, x, panels, true),
+        |area| draw(area, title, x, panels, false),
     )
 }
 
@@ -491,6 +561,75 @@ pub fn heatmap(stem: &Path, h: &Heatmap<'_>) -> Result<String, Error> {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_time_unit_follows_the_span() {
+        assert_eq!(time_unit(10.0), ("s", 1.0));
+        assert_eq!(time_unit(599.0), ("s", 1.0));
+        assert_eq!(time_unit(1000.0), ("min", 60.0));
+        assert_eq!(time_unit(36_000.0), ("h", 3600.0));
+        assert_eq!(time_unit(86_400.0), ("h", 3600.0));
+    }
+
+    #[test]
+    fn tick_labels_carry_no_needless_decimals() {
+        // plotters' ticks over 0..10 s, 0..10 h (as hours) and 0..0.5 s
+        let cases: &[(f64, f64, &str)] = &[
+            (5.0, 10.0, "5"),
+            (0.0, 10.0, "0"),
+            (2.5, 10.0, "2.5"),
+            (10.0, 10.0, "10"),
+            (0.30000000000000004, 0.5, "0.3"),
+            (0.05, 0.5, "0.05"),
+            (-0.0, 1.0, "0"),
+            (35000.0, 36000.0, "35000"),
+            (7.5, 24.0, "7.5"),
+            (2.5e-7, 1e-6, "2.5e-7"),
+            (2.4999999999e-7, 1e-6, "2.5e-7"),
+            (0.0, 1e-6, "0"),
+            (3e7, 1e8, "3e7"),
+        ];
+        for &(v, span, want) in cases {
+            assert_eq!(tick_label(v, span), want, "v = {v}, span = {span}");
+        }
+    }
+
+    #[test]
+    fn a_long_run_is_labelled_in_hours() {
+        let x: Vec<f64> = (0..=100).map(|i| i as f64 * 360.0).collect();
+        let y: Vec<f64> = x.iter().map(|t| t.sin()).collect();
+        let panels = [Panel {
+            title: "u".into(),
+            y_label: "N·m".into(),
+            series: vec![Series::new("u", &x, &y, 0, Style::Solid)],
+        }];
+        register_font();
+        let mut svg = String::new();
+        draw(
+            SVGBackend::with_string(&mut svg, (960, 310)).into_drawing_area(),
+            "soak",
+            Axis::Time,
+            &panels,
+            true,
+        )
+        .unwrap();
+        assert!(svg.contains("t (h)"), "the axis is in hours");
+        assert!(!svg.contains("t (s)"));
+        let texts: Vec<&str> = svg
+            .split("<text")
+            .skip(1)
+            .filter_map(|t| Some(t.split_once('>')?.1.split("</text>").next()?.trim()))
+            .collect();
+        for tick in ["0", "5", "10", "-1", "1", "0.4", "-0.6"] {
+            assert!(texts.contains(&tick), "a tick {tick} in {texts:?}");
+        }
+        assert!(
+            !texts
+                .iter()
+                .any(|t| t.ends_with(".0") || *t == "-0" || t.contains("000")),
+            "no needless decimals, no seconds: {texts:?}"
+        );
+    }
+
     /// u chattering between ±1 every sample, with one spike: the decimated line keeps the
     /// envelope and the spike, and the figure's size does not grow with the samples.
     fn chattering(n: usize) -> Vec<(f64, f64)> {
@@ -552,7 +691,7 @@ mod tests {
             let svg = figure(
                 &dir.join(format!("u{n}")),
                 "u",
-                "t (s)",
+                Axis::Time,
                 &[Panel {
                     title: "u".into(),
                     y_label: "N·m".into(),
@@ -593,7 +732,7 @@ mod tests {
         draw(
             SVGBackend::with_string(&mut svg, (w as u32, h as u32)).into_drawing_area(),
             "chatter",
-            "t (s)",
+            Axis::Time,
             &panels,
             true,
         )
@@ -622,7 +761,7 @@ mod tests {
         draw(
             BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area(),
             "chatter",
-            "t (s)",
+            Axis::Time,
             &panels,
             false,
         )

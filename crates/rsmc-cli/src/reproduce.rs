@@ -10,7 +10,7 @@ use rsmc_sim::{Error, RunResult};
 
 use crate::commands::{run_all, Keep};
 use crate::figures::{control_panel, response_panels, series, sliding_panel};
-use crate::plot::{figure, Panel, Style, REF};
+use crate::plot::{figure, Axis, Panel, Style, REF};
 use crate::render::{render, Figure};
 
 /// The finished reproduction.
@@ -76,7 +76,7 @@ fn paper_figures(study: &Study, out: &Path) -> Result<Vec<Figure>, Error> {
     let mut figs = Vec::new();
     let mut add =
         |stem: &str, caption: String, title: &str, panels: Vec<Panel>| -> Result<(), Error> {
-            let svg = figure(&out.join(stem), title, "t (s)", &panels)?;
+            let svg = figure(&out.join(stem), title, Axis::Time, &panels)?;
             figs.push(Figure::new(stem, caption, &svg));
             Ok(())
         };

@@ -18,7 +18,7 @@ use rsmc_sim::sweep::{PointResult, Sweep};
 use rsmc_sim::tune::{self, Eval, Tuning};
 use rsmc_sim::Error;
 
-use crate::plot::{figure, heatmap, Heatmap, Panel, Series, Style};
+use crate::plot::{figure, heatmap, Axis, Heatmap, Panel, Series, Style};
 use crate::render::markdown_table;
 
 /// Points per unit of progress and of what Ctrl-C keeps.
@@ -191,7 +191,7 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
         figure(
             &dir.path("sweep"),
             &format!("{}: the metrics over {}", sw.file.name, a0.path),
-            &x_label,
+            Axis::Named(&x_label),
             &panels,
         )?;
         md += "![the metrics over the axis](sweep.svg)\n";
@@ -319,7 +319,7 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
     figure(
         &dir.path("convergence"),
         &format!("{}: {} convergence", t.file.name, t.file.method.name()),
-        "evaluation",
+        Axis::Named("evaluation"),
         &[Panel {
             title: "cost (log10): best so far, and every candidate".into(),
             y_label: "log10 cost".into(),

@@ -315,6 +315,16 @@ fn sigterm_and_sigint_stop_every_phase_within_a_second() {
         vec!["run".into(), heavy.clone()],
         vec!["compare".into(), heavy.clone(), heavy.clone()],
         vec!["montecarlo".into(), study.display().to_string()],
+        // the adaptive (DOP853) reference solver: 200 s of the paper's step, ~3 s of solving
+        vec![
+            "run".into(),
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../scenarios/paper-step-adaptive.toml")
+                .display()
+                .to_string(),
+            "--set".into(),
+            "duration=200".into(),
+        ],
     ];
     let mut worst = Duration::ZERO;
     let mut interrupted = 0;
@@ -366,5 +376,51 @@ fn sigterm_and_sigint_stop_every_phase_within_a_second() {
     }
     eprintln!("{interrupted} commands interrupted; slowest stop {worst:?}");
     assert!(interrupted >= 10, "the signals reached running commands");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The adaptive (DOP853) reference solver ends a run it cannot resolve with a numerical
+/// failure — exit 3, `metrics.json` failed with the time and the reason — in well under a
+/// second, for each of its three guards (issue 19: `plant.m = 1e308` used to run for ever).
+#[test]
+fn the_adaptive_solver_ends_what_it_cannot_resolve() {
+    let d = tmp("adaptive-guards");
+    let file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-step-adaptive.toml");
+    let cases = [
+        ("plant.m=1e308", "q̈ is not finite at the initial state"),
+        ("plant.l=1e308", "q̈ is not finite at the initial state"),
+        ("simulation.smooth_eps=1e-12", "step budget exhausted"),
+        ("controller.observer.k1=1e12", "fell below its floor"),
+    ];
+    for (i, (set, reason)) in cases.iter().enumerate() {
+        let out = d.join(format!("out{i}"));
+        let started = Instant::now();
+        let status = Command::new(bin())
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--set",
+                set,
+                "--no-plots",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .unwrap();
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "{set}: too slow"
+        );
+        assert_eq!(status.code(), Some(3), "{set}");
+        let m = json(&out.join("metrics.json"));
+        assert_eq!(m["status"], "failed", "{set}");
+        let failure = m["failure"].as_str().unwrap();
+        assert!(failure.starts_with("at t = "), "{set}: {failure}");
+        assert!(!failure.contains("NaN"), "{set}: {failure}");
+        assert!(failure.contains(reason), "{set}: {failure}");
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

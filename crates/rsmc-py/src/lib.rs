@@ -331,6 +331,20 @@ fn run_many(py: Python<'_>, scenarios: Vec<PyRef<'_, Scenario>>) -> PyResult<Vec
     Ok(rs.into_iter().map(|r| RunOut { inner: r }).collect())
 }
 
+/// Refuses a non-finite sample, naming the argument and the first bad index: a metric over
+/// NaN would be NaN (or a rise "never reached") without saying why.
+fn finite(name: &str, v: &[f64]) -> PyResult<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(ScenarioError::new_err(format!(
+            "{name}[{i}] = {}: every sample must be finite ({} of {} are not)",
+            v[i],
+            v.iter().filter(|x| !x.is_finite()).count(),
+            v.len()
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Step metrics, IAE/ISE/ITAE, RMSE and a chattering index on any (t, y) data.
 #[pyfunction]
 #[pyo3(signature = (t, y, reference, u = None, step_time = 0.0, tail = None))]
@@ -353,13 +367,28 @@ fn metrics<'py>(
             y.len()
         )));
     }
-    if t.iter().any(|x| !x.is_finite()) || t.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(ScenarioError::new_err(
-            "t: must be finite and strictly increasing",
-        ));
+    finite("t", t)?;
+    if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(ScenarioError::new_err(format!(
+            "t[{}] = {} after t[{i}] = {}: t must be strictly increasing",
+            i + 1,
+            t[i + 1],
+            t[i]
+        )));
+    }
+    finite("y", y)?;
+    if !step_time.is_finite() {
+        return Err(ScenarioError::new_err(format!(
+            "step_time = {step_time}: must be finite (s)"
+        )));
     }
     // the reference: a number (a step to that value at step_time) or an array
     let (r_arr, step): (Vec<f64>, Option<StepSpec>) = if let Ok(x) = reference.extract::<f64>() {
+        if !x.is_finite() {
+            return Err(ScenarioError::new_err(format!(
+                "reference = {x}: a step's final value must be finite (rad)"
+            )));
+        }
         let r = t
             .iter()
             .map(|&ti| if ti >= step_time { x } else { 0.0 })
@@ -382,6 +411,7 @@ fn metrics<'py>(
                 v.len()
             )));
         }
+        finite("reference", &v)?;
         (v, None)
     };
     let u_vec = match u {
@@ -393,6 +423,7 @@ fn metrics<'py>(
                     v.len()
                 )));
             }
+            finite("u", &v)?;
             v
         }
         None => vec![0.0; n],

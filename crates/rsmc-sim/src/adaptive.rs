@@ -5,8 +5,17 @@
 //! An adaptive solver cannot step across the switching of sign(ỹ) at tight tolerances, so
 //! here σ(ỹ) = tanh(ỹ/ε) (`smooth_eps`) and u is evaluated continuously (no hold). Both
 //! substitutions are stated in the run's notes.
+//!
+//! The solver runs under a [`Guard`]: after every accepted step it polls the stop request
+//! (as the RK4 engine does), checks the state against `state_bound` and for finiteness, and
+//! ends the run as failed when a step falls below [`STEP_FLOOR`] × dt or the run has taken
+//! more than [`STEPS_PER_SAMPLE`] steps per output interval dt — so a plant the solver cannot
+//! resolve (a mass of 1e308, say) ends in a clear numerical failure, not an endless run.
+
+use std::cell::RefCell;
 
 use differential_equations::prelude::*;
+use differential_equations::solout::{EvenSolout, Solout};
 use rsmc_core::controller::{Controller, Measurement};
 use rsmc_core::observer::ObserverState;
 use rsmc_core::{Plant, RsmcNq, SingleLink, Switching};
@@ -20,6 +29,23 @@ struct Loop<'a, const N: usize, const M: usize> {
     plant: &'a SingleLink<f64>,
     ctl: RsmcNq<f64, N, M>,
     env: &'a Environment,
+    /// The first evaluation whose derivative was not finite: (t, the component's name).
+    nonfinite: std::cell::Cell<Option<(f64, &'static str)>>,
+    /// When an evaluation first saw the stop request.
+    stopping: std::cell::Cell<Option<f64>>,
+}
+
+/// The name of component `i` of the packed state.
+fn component<const N: usize>(i: usize) -> &'static str {
+    match i {
+        0 => "q̇",
+        1 => "q̈",
+        2 => "dx̂1/dt",
+        3 => "dx̂2/dt",
+        i if i < 4 + N => "dŴ1/dt",
+        i if i < 4 + 2 * N => "dŴ2/dt",
+        _ => "dh̄/dt",
+    }
 }
 
 fn unpack<const N: usize, const M: usize>(y: &[f64]) -> ([f64; 2], ObserverState<f64, N, M>) {
@@ -64,6 +90,14 @@ impl<const N: usize, const M: usize> Loop<'_, N, M> {
 
 impl<const N: usize, const M: usize> ODE<f64, Vec<f64>> for Loop<'_, N, M> {
     fn diff(&self, t: f64, y: &Vec<f64>, dydt: &mut Vec<f64>) {
+        // a stop request seen here (the solver may be rejecting steps, which the guard does
+        // not see) makes every derivative NaN: the solver then rejects or stops within a
+        // few steps, and the run ends as interrupted
+        if crate::output::stop_requested() {
+            self.stopping.set(Some(self.stopping.get().unwrap_or(t)));
+            dydt.fill(f64::NAN);
+            return;
+        }
         let (xp, xc) = unpack::<N, M>(y);
         let (u, out) = self.u_of(t, &xp, &xc);
         let m = Measurement {
@@ -75,6 +109,92 @@ impl<const N: usize, const M: usize> ODE<f64, Vec<f64>> for Loop<'_, N, M> {
             .ctl
             .derivative(&xc, &m, &self.env.reference.sample(t), &out);
         pack(&dp, &dc, dydt);
+        if self.nonfinite.get().is_none() {
+            if let Some(i) = dydt.iter().position(|v| !v.is_finite()) {
+                self.nonfinite.set(Some((t, component::<N>(i))));
+            }
+        }
+    }
+}
+
+/// An accepted step shorter than `STEP_FLOOR × dt` ends the run as failed: the solver is then
+/// resolving something a million times faster than the sampling, which no scenario of the
+/// model needs (the paper's step at rtol = 1e-10 takes steps of ≥ 1e-4 × dt; see the run's
+/// note for the smallest step taken).
+pub const STEP_FLOOR: f64 = 1e-6;
+
+/// The step budget: at most this many solver steps (accepted or rejected) per sample interval
+/// dt. The paper's step at rtol = 1e-10 takes 0.025 per dt (2 047 accepted and 415 rejected
+/// steps over 10 s at dt = 1e-4); the budget, 40 times that, bounds a run the solver cannot
+/// resolve at well under a second's work for the 10-s case.
+pub const STEPS_PER_SAMPLE: f64 = 1.0;
+
+/// What the guard saw: why it stopped the solver (if it did), the smallest accepted step.
+struct Watch {
+    stopped: Option<Status>,
+    h_smallest: f64,
+}
+
+/// The output handler: the solver's even sampling, plus the checks of the module's doc.
+struct Guard<'a, const N: usize, const M: usize> {
+    even: EvenSolout<f64>,
+    plant: &'a SingleLink<f64>,
+    bound: f64,
+    h_floor: f64,
+    end: f64,
+    /// false until the solver's first call, which hands over the initial point
+    started: bool,
+    watch: &'a RefCell<Watch>,
+}
+
+impl<const N: usize, const M: usize> Guard<'_, N, M> {
+    fn stop(&mut self, status: Status) -> ControlFlag<f64, Vec<f64>> {
+        self.watch.borrow_mut().stopped = Some(status);
+        ControlFlag::Terminate
+    }
+}
+
+impl<const N: usize, const M: usize> Solout<f64, Vec<f64>> for Guard<'_, N, M> {
+    fn solout<I>(
+        &mut self,
+        t_curr: f64,
+        t_prev: f64,
+        y_curr: &Vec<f64>,
+        y_prev: &Vec<f64>,
+        interpolator: &mut I,
+        solution: &mut Solution<f64, Vec<f64>>,
+    ) -> ControlFlag<f64, Vec<f64>>
+    where
+        I: differential_equations::interpolate::Interpolation<f64, Vec<f64>> + ?Sized,
+    {
+        if crate::output::stop_requested() {
+            return self.stop(Status::Interrupted { t: t_prev });
+        }
+        let (xp, xc) = unpack::<N, M>(y_curr);
+        if let Some(reason) = crate::engine::check(self.plant, &xp, &xc, self.bound) {
+            return self.stop(Status::Failed { t: t_curr, reason });
+        }
+        // a step of zero (or NaN) counts as one below the floor; the last step is cut short
+        // to land on the end time, and only that one may be short
+        let h = t_curr - t_prev;
+        let first = !self.started;
+        self.started = true;
+        let last = t_curr >= self.end;
+        if !first && !last {
+            let mut w = self.watch.borrow_mut();
+            w.h_smallest = w.h_smallest.min(h);
+            drop(w);
+            if !(h >= self.h_floor) {
+                let reason = format!(
+                    "adaptive solver: step size {h:.3e} s fell below its floor {:.3e} s \
+                     ({STEP_FLOOR:e} × dt)",
+                    self.h_floor
+                );
+                return self.stop(Status::Failed { t: t_curr, reason });
+            }
+        }
+        self.even
+            .solout(t_curr, t_prev, y_curr, y_prev, interpolator, solution)
     }
 }
 
@@ -109,17 +229,63 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
         plant,
         ctl: smooth,
         env,
+        nonfinite: std::cell::Cell::new(None),
+        stopping: std::cell::Cell::new(None),
     };
     let mut y0 = vec![0.0; 4 + 2 * N + M];
     pack(&x0, &ctl.initial_state(), &mut y0);
+    // a loop whose derivative is not finite at the start cannot be solved at all (a mass of
+    // 1e308 makes q̈ infinite): say so at once rather than spend the step budget
+    let mut dydt0 = vec![0.0; y0.len()];
+    ode.diff(0.0, &y0, &mut dydt0);
+    if let Some((t, name)) = ode.nonfinite.get() {
+        let acc =
+            MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, StepSpec::of(&env.reference));
+        return (
+            RunOutput {
+                trace: Trace::default(),
+                metrics: acc.finish(),
+                status: Status::Failed {
+                    t,
+                    reason: format!(
+                        "{name} is not finite at the initial state (t = {t} s): the loop \
+                         cannot be integrated"
+                    ),
+                },
+                counters: Counters::default(),
+            },
+            format!(
+                "adaptive DOP853 (differential-equations crate), rtol = {rtol:e}, atol = \
+                 {atol:e}: not started"
+            ),
+        );
+    }
+    let budget = (STEPS_PER_SAMPLE * (cfg.duration / cfg.dt).ceil()).clamp(1e4, 1e9) as usize;
     let method = ExplicitRungeKutta::dop853()
         .rtol(rtol)
         .atol(atol)
-        .max_steps(50_000_000);
+        .max_steps(budget);
+    let watch = RefCell::new(Watch {
+        stopped: None,
+        h_smallest: f64::INFINITY,
+    });
+    let guard = Guard::<N, M> {
+        even: EvenSolout::new(cfg.dt, 0.0, cfg.duration),
+        plant,
+        bound: cfg.state_bound,
+        h_floor: STEP_FLOOR * cfg.dt,
+        end: cfg.duration,
+        started: false,
+        watch: &watch,
+    };
     let result = IVP::ode(&ode, 0.0, cfg.duration, y0)
-        .even(cfg.dt)
+        .solout(guard)
         .method(method)
         .solve();
+    let Watch {
+        stopped,
+        h_smallest,
+    } = watch.into_inner();
 
     let step_spec = StepSpec::of(&env.reference);
     let mut acc = MetricsAccumulator::new(cfg.duration, cfg.metrics_tail, step_spec);
@@ -137,8 +303,15 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
                 }
             }
             let n = samples.len();
-            let mut status = Status::Completed;
+            let mut status = stopped.clone().unwrap_or(Status::Completed);
             for (i, &(t, y)) in samples.iter().enumerate() {
+                if i % 4096 == 4095 {
+                    if crate::output::stop_requested() {
+                        status = Status::Interrupted { t };
+                        break;
+                    }
+                    rec.progress(t);
+                }
                 let t = &t;
                 let (xp, xc) = unpack::<N, M>(y);
                 let (u, out) = ode.u_of(*t, &xp, &xc);
@@ -173,22 +346,52 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
                     };
                     break;
                 }
+                if let Some(Status::Interrupted { t: ts } | Status::Failed { t: ts, .. }) = &stopped
+                {
+                    if *t >= *ts {
+                        break;
+                    }
+                }
             }
             let note = format!(
                 "adaptive DOP853 (differential-equations crate), rtol = {rtol:e}, atol = {atol:e}: \
-                 {} accepted / {} rejected steps, {} evaluations; sign(ỹ) replaced by \
-                 tanh(ỹ/{eps:e}), u evaluated continuously (no hold)",
+                 {} accepted / {} rejected steps (smallest {h_smallest:.3e} s), {} evaluations; \
+                 sign(ỹ) replaced by tanh(ỹ/{eps:e}), u evaluated continuously (no hold)",
                 sol.steps.accepted, sol.steps.rejected, sol.evals.function
             );
             (status, note)
         }
-        Err(e) => (
-            Status::Failed {
-                t: f64::NAN,
-                reason: format!("adaptive solver: {e:?}"),
+        Err(_) if ode.stopping.get().is_some() => (
+            Status::Interrupted {
+                t: ode.stopping.get().unwrap_or(0.0),
             },
-            String::new(),
+            format!(
+                "adaptive DOP853 (differential-equations crate), rtol = {rtol:e}, atol = \
+                 {atol:e}: interrupted"
+            ),
         ),
+        Err(e) => {
+            let reason = match ode.nonfinite.get() {
+                Some((t, name)) => format!(
+                    "{name} became non-finite at t = {t:.6} s, and the adaptive solver could \
+                     not step past it ({})",
+                    error_reason(&e, budget)
+                ),
+                None => error_reason(&e, budget),
+            };
+            let note = format!(
+                "adaptive DOP853 (differential-equations crate), rtol = {rtol:e}, atol = \
+                 {atol:e}: stopped ({}); sign(ỹ) replaced by tanh(ỹ/{eps:e})",
+                error_reason(&e, budget)
+            );
+            (
+                Status::Failed {
+                    t: error_time(&e),
+                    reason,
+                },
+                note,
+            )
+        }
     };
     (
         RunOutput {
@@ -199,4 +402,40 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
         },
         note,
     )
+}
+
+/// When the solver's error struck (s); the start for input errors (it never stepped).
+fn error_time(e: &Error<f64, Vec<f64>>) -> f64 {
+    match e {
+        Error::MaxSteps { t, .. }
+        | Error::StepSize { t, .. }
+        | Error::Stiffness { t, .. }
+        | Error::LinearAlgebra { t, .. } => *t,
+        Error::OutOfBounds { t_curr, .. } => *t_curr,
+        _ => 0.0,
+    }
+}
+
+/// The solver's error in words (without its state vector).
+fn error_reason(e: &Error<f64, Vec<f64>>, budget: usize) -> String {
+    match e {
+        Error::MaxSteps { .. } => format!(
+            "adaptive solver: step budget exhausted ({budget} steps, {STEPS_PER_SAMPLE} per \
+             sample interval dt)"
+        ),
+        Error::StepSize { .. } => {
+            "adaptive solver: step size collapsed (below 1e-14 of the previous step)".into()
+        }
+        Error::Stiffness { .. } => "adaptive solver: too many rejected steps in a row \
+                                     (the loop is stiff for DOP853 at these tolerances)"
+            .into(),
+        Error::BadInput { msg } => format!("adaptive solver: {msg}"),
+        other => {
+            let text = format!("{other:?}");
+            format!(
+                "adaptive solver: {}",
+                text.split(" {").next().unwrap_or(&text)
+            )
+        }
+    }
 }

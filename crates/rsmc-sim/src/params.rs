@@ -645,6 +645,17 @@ fn steps_rule(s: &Scenario) -> Result<(), String> {
     Ok(())
 }
 
+/// A number in a message: as written for ordinary magnitudes, in exponent form for the very
+/// large and the very small (`1e308`, not 309 digits).
+pub(crate) fn show(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-3..1e6).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn adaptive_rule(s: &Scenario) -> Result<(), String> {
     if s.simulation.solver != SolverKind::Adaptive {
         return Ok(());
@@ -653,15 +664,25 @@ fn adaptive_rule(s: &Scenario) -> Result<(), String> {
         return Err("= \"adaptive\": needs mode = \"continuous\"".into());
     }
     let sn = &s.sensor;
-    if sn.noise_std > 0.0
-        || sn.velocity_noise_std > 0.0
-        || sn.quantization > 0.0
-        || sn.delay_samples > 0
-        || matches!(s.disturbance, Shape::WhiteNoise { .. })
-    {
+    let offending = [
+        ("sensor.noise_std", sn.noise_std),
+        ("sensor.velocity_noise_std", sn.velocity_noise_std),
+        ("sensor.quantization", sn.quantization),
+        ("sensor.delay_samples", sn.delay_samples as f64),
+    ]
+    .into_iter()
+    .find(|(_, v)| *v > 0.0);
+    if let Some((path, v)) = offending {
+        return Err(format!(
+            "= \"adaptive\": needs a noise-free, unquantised, undelayed sensor, but {path} = \
+             {} (set it to 0, or use solver = \"rk4\")",
+            show(v)
+        ));
+    }
+    if matches!(s.disturbance, Shape::WhiteNoise { .. }) {
         return Err(
-            "= \"adaptive\": needs a noise-free, unquantised, undelayed sensor and no \
-             white-noise disturbance (use solver = \"rk4\" for those)"
+            "= \"adaptive\": needs no white-noise disturbance, but disturbance.kind = \
+                    \"white_noise\" (use solver = \"rk4\")"
                 .into(),
         );
     }
@@ -710,7 +731,7 @@ pub static PARAMS: &[Param] = &[
         "duration",
         "s",
         "simulated time",
-        "required in a file",
+        "ours: 10 s when left out, the span of the paper's figures",
         Access::F64(|s| Ok(&mut s.duration)),
         |_| Range::between((0.0, true), (1e7, false), "in (0, 1e7] s")
     ),
@@ -1128,7 +1149,10 @@ pub static PARAMS: &[Param] = &[
                 ControllerSpec::RsmcNq(c) => c.observer.g_min,
                 _ => 0.0,
             };
-            Range::at_least(g_min, format!(">= g_min = {g_min}"))
+            Range::at_least(
+                g_min,
+                format!(">= controller.observer.g_min = {}", show(g_min)),
+            )
         }
     ),
     param!(
@@ -1170,7 +1194,7 @@ pub static PARAMS: &[Param] = &[
                 ControllerSpec::RsmcNq(c) => c.rbf.centre_min,
                 _ => 0.0,
             };
-            Range::above(lo, format!("> centre_min = {lo}"))
+            Range::above(lo, format!("> controller.rbf.centre_min = {}", show(lo)))
         }
     ),
     param!(

@@ -17,19 +17,23 @@ use crate::kinds::*;
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
-    /// Short identifier used in tables and file names.
+    /// Short identifier used in tables and file names ([`DEFAULT_NAME`] when left out).
+    #[serde(default = "default_name")]
     pub name: String,
     /// One line on what the scenario shows.
     #[serde(default)]
     pub description: String,
-    /// Simulated time (s).
+    /// Simulated time (s); [`DEFAULT_DURATION`] when left out.
+    #[serde(default = "default_duration")]
     pub duration: f64,
     /// The robot.
     #[serde(default)]
     pub plant: PlantCfg,
-    /// The desired trajectory x1d(t).
+    /// The desired trajectory x1d(t) (the paper's step when left out).
+    #[serde(default)]
     pub reference: ReferenceCfg,
-    /// The control law and its parameters.
+    /// The control law and its parameters (the paper's RSMC-NQ when left out).
+    #[serde(default)]
     pub controller: ControllerCfg,
     /// Position (and rate) measurement.
     #[serde(default)]
@@ -43,6 +47,39 @@ pub struct ScenarioFile {
     /// Solver and output settings.
     #[serde(default)]
     pub simulation: SimulationCfg,
+}
+
+/// The name of a scenario that gives none.
+pub const DEFAULT_NAME: &str = "scenario";
+
+/// The duration of a scenario that gives none (s): the span of the paper's figures.
+pub const DEFAULT_DURATION: f64 = 10.0;
+
+fn default_name() -> String {
+    DEFAULT_NAME.into()
+}
+
+fn step_kind() -> ReferenceKind {
+    ReferenceKind::Step
+}
+
+fn default_duration() -> f64 {
+    DEFAULT_DURATION
+}
+
+impl Default for ReferenceCfg {
+    /// The paper's step (`kind = "step"`, every other field at its default).
+    fn default() -> Self {
+        ReferenceCfg {
+            kind: ReferenceKind::Step,
+            amplitude: None,
+            t0: None,
+            omega: None,
+            phase: None,
+            offset: None,
+            transition: None,
+        }
+    }
 }
 
 /// The single-link robot (eqs. 1–3).
@@ -73,7 +110,8 @@ pub struct PlantCfg {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceCfg {
-    /// step | sine | quintic_step.
+    /// step | sine | quintic_step (step when left out).
+    #[serde(default = "step_kind")]
     pub kind: ReferenceKind,
     /// Height or amplitude (rad).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -456,8 +494,8 @@ pub fn parse(src: &str, file: &str) -> Result<(ScenarioFile, Locations), Scenari
     if src.trim().is_empty() {
         return Err(ScenarioError::whole_file(
             file,
-            "the file is empty; a scenario needs at least `name`, `duration`, [reference] and \
-             [controller]",
+            "the file is empty; write at least one field (every field has a default: \
+             `name = \"x\"` alone is the paper's step case)",
         ));
     }
     let locations = Locations::of(src);

@@ -52,34 +52,14 @@ const CASES: &[(&str, &str, &str)] = &[
         "bad.toml:3: reference: invalid type: integer `3`, expected struct ReferenceCfg",
     ),
     (
-        "missing reference",
-        "name = \"t\"\nduration = 1.0\n[controller]\n",
-        "bad.toml: missing field `reference`",
-    ),
-    (
-        "missing name",
-        "duration = 1.0\n[reference]\nkind = \"step\"\n[controller]\n",
-        "bad.toml: missing field `name`",
-    ),
-    (
-        "missing duration",
-        "name = \"t\"\n[reference]\nkind = \"step\"\n[controller]\n",
-        "bad.toml: missing field `duration`",
-    ),
-    (
-        "missing reference kind",
-        "name = \"t\"\nduration = 1.0\n[reference]\namplitude = 0.1\n[controller]\n",
-        "bad.toml:3: reference: missing field `kind`",
-    ),
-    (
         "empty file",
         "",
-        "bad.toml: the file is empty; a scenario needs at least `name`, `duration`, [reference] and [controller]",
+        "bad.toml: the file is empty; write at least one field (every field has a default: `name = \"x\"` alone is the paper's step case)",
     ),
     (
         "only whitespace",
         "\n   \n\t\n",
-        "bad.toml: the file is empty; a scenario needs at least `name`, `duration`, [reference] and [controller]",
+        "bad.toml: the file is empty; write at least one field (every field has a default: `name = \"x\"` alone is the paper's step case)",
     ),
     (
         "empty name",
@@ -194,7 +174,7 @@ const CASES: &[(&str, &str, &str)] = &[
     (
         "initial g-hat below the floor",
         "{B}[controller.observer]\ng_hat0 = 0.01\n",
-        "bad.toml:8: controller.observer.g_hat0: = 0.01: must be >= g_min = 0.05",
+        "bad.toml:8: controller.observer.g_hat0: = 0.01: must be >= controller.observer.g_min = 0.05",
     ),
     (
         "saturation as robust switch",
@@ -214,7 +194,7 @@ const CASES: &[(&str, &str, &str)] = &[
     (
         "inverted centre range",
         "{B}[controller.rbf]\ncentre_min = 1.0\ncentre_max = -1.0\n",
-        "bad.toml:9: controller.rbf.centre_max: = -1: must be > centre_min = 1",
+        "bad.toml:9: controller.rbf.centre_max: = -1: must be > controller.rbf.centre_min = 1",
     ),
     (
         "zero RBF width",
@@ -269,7 +249,7 @@ const CASES: &[(&str, &str, &str)] = &[
     (
         "adaptive solver with sensor noise",
         "{B}[sensor]\nnoise_std = 1e-4\n[simulation]\nsolver = \"adaptive\"\n",
-        "bad.toml:10: simulation.solver: = \"adaptive\": needs a noise-free, unquantised, undelayed sensor and no white-noise disturbance (use solver = \"rk4\" for those)",
+        "bad.toml:10: simulation.solver: = \"adaptive\": needs a noise-free, unquantised, undelayed sensor, but sensor.noise_std = 1e-4 (set it to 0, or use solver = \"rk4\")",
     ),
     (
         "unknown reference kind",
@@ -396,4 +376,32 @@ fn files_that_are_not_scenarios() {
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// What a file leaves out takes its default, the top-level fields too: a scenario without
+/// `name`, `duration`, `[reference]` or `[controller]` is the paper's step case under the name
+/// "scenario" (issue 19: `rsmc.load({"plant": {"m": 2}})` used to fail on `name`).
+#[test]
+fn top_level_fields_default() {
+    let paper = Scenario::from_toml(
+        "name = \"scenario\"\nduration = 10.0\n[reference]\nkind = \"step\"\n[controller]\nkind = \"rsmc_nq\"\n",
+        "full.toml",
+    )
+    .unwrap();
+    for (what, src) in [
+        ("only a plant field", "[plant]\nm = 1.0\n"),
+        ("no name", "duration = 10.0\n[reference]\nkind = \"step\"\n"),
+        ("no duration", "name = \"scenario\"\n[controller]\n"),
+        ("no reference kind", "[reference]\namplitude = 0.1\n"),
+    ] {
+        let sc = Scenario::from_toml(src, "part.toml").unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(sc.name, "scenario", "{what}");
+        assert_eq!(
+            sc, paper,
+            "{what}: every left-out field at the paper's default"
+        );
+    }
+    let m2 = Scenario::from_toml("[plant]\nm = 2.0\n", "m2.toml").unwrap();
+    assert_eq!(m2.plant.model.m, 2.0);
+    assert_eq!(m2.duration, 10.0);
 }

@@ -86,16 +86,35 @@ def metrics(t, y, reference, u=None, step_time: float = 0.0, tail: float | None 
     (docs/model.md, "Metrics"): the 10-90 % rise time and the 2 % settling time are interpolated
     between samples, the integrals are trapezoidal, ``rmse_tail`` covers the last ``tail`` seconds
     (default: a fifth of the record).
+
+    Every sample of ``t``, ``y``, ``reference`` and ``u`` must be finite: a NaN or an infinity
+    raises :class:`ScenarioError` (a ``ValueError``) naming the argument and the first bad index,
+    as does an array that is not 1-D (``y: expected a 1-D array, got shape (2, 5001)``).
     """
     import numpy as _np
 
-    t = _np.ascontiguousarray(t, dtype=_np.float64)
-    y = _np.ascontiguousarray(y, dtype=_np.float64)
-    if not _np.isscalar(reference):
-        reference = _np.ascontiguousarray(reference, dtype=_np.float64)
+    t = _one_d("t", t)
+    y = _one_d("y", y)
+    if _np.ndim(reference) == 0:
+        reference = float(reference)
+    else:
+        reference = _one_d("reference", reference)
     if u is not None:
-        u = _np.ascontiguousarray(u, dtype=_np.float64)
+        u = _one_d("u", u)
     return _rsmc.metrics(t, y, reference, u=u, step_time=step_time, tail=tail)
+
+
+def _one_d(name: str, a):
+    """``a`` as a contiguous float64 vector, or a :class:`ScenarioError` naming ``name``."""
+    import numpy as _np
+
+    try:
+        arr = _np.ascontiguousarray(a, dtype=_np.float64)
+    except (TypeError, ValueError) as e:
+        raise ScenarioError(f"{name}: expected a 1-D array of numbers ({e})") from None
+    if arr.ndim != 1:
+        raise ScenarioError(f"{name}: expected a 1-D array, got shape {arr.shape}")
+    return arr
 
 
 def reproduce() -> dict:
