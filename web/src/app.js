@@ -181,21 +181,32 @@ const CHARTS = [
   { title: "ĝ against g (1/(kg·m²))", series: ["g", "g_hat"], colors: ["#555", "#9467bd"], dash: [true, false] },
 ];
 
+// the unit of a time axis spanning `span` seconds, as the CLI's figures choose it
+function timeUnit(span) {
+  if (span >= 7200) return ["h", 3600];
+  if (span >= 600) return ["min", 60];
+  return ["s", 1];
+}
+
 function drawPlots() {
   const width = Math.max(360, $("plots").clientWidth || 700);
+  const t = last.columns[last.json.columns.indexOf("t")];
+  const [unit, per] = timeUnit(t.length ? t[t.length - 1] - t[0] : 0);
+  const inUnit = (data) => (per === 1 ? data : [Float64Array.from(data[0], (x) => x / per), ...data.slice(1)]);
   CHARTS.forEach((ch, i) => {
     const names = [...ch.series];
-    const data = plotData(last, names);
+    const data = inUnit(plotData(last, names));
     const series = [{}, ...names.map((n, k) => ({ label: n, stroke: ch.colors[k], dash: ch.dash && ch.dash[k] ? [6, 4] : undefined, width: 1.5 }))];
     if (baseline) {
       data.push(plotData(baseline, [names[names.length - 1]])[1]);
       series.push({ label: names[names.length - 1] + " (baseline)", stroke: "#aaa", width: 1.5 });
     }
-    if (!plots[i] || plots[i].series.length !== series.length) {
+    if (!plots[i] || plots[i].series.length !== series.length || plots[i].rsmcUnit !== unit) {
       if (plots[i]) plots[i].destroy();
       const div = document.getElementById("plot-" + i) || Object.assign(document.createElement("div"), { id: "plot-" + i });
       $("plots").append(div);
-      plots[i] = new uPlot({ title: ch.title, width, height: 170, series, scales: { x: { time: false } }, axes: [{ label: "t (s)" }, {}] }, data, div);
+      plots[i] = new uPlot({ title: ch.title, width, height: 170, series, scales: { x: { time: false } }, axes: [{ label: `t (${unit})` }, {}] }, data, div);
+      plots[i].rsmcUnit = unit;
     } else {
       plots[i].setData(data);
     }
@@ -243,6 +254,10 @@ function simulate() {
   window.__lastRedrawMs = ms;
   window.__lastMetrics = last.json.metrics;
   window.__runs = (window.__runs || 0) + 1;
+  // for any automation (a test, a crawler, `chromium --dump-dom`): the page marks on <body>
+  // when its first run is drawn and counts the runs drawn since
+  document.body.dataset.runs = String(window.__runs);
+  document.body.dataset.ready = "true";
   $("timing").textContent = `simulated and redrawn in ${ms.toFixed(1)} ms`;
 }
 

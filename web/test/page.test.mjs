@@ -54,7 +54,13 @@ try {
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(url);
-  await page.waitForFunction(() => (window.__runs || 0) >= 1, null, { timeout: 30000 });
+  // the page marks its first drawn run on <body> (issue 19: a DOM dump before the wasm module
+  // had run showed no metrics): wait for that mark, as any automation can
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 30000 });
+  check(Number(await page.getAttribute("body", "data-runs")) === (await page.evaluate(() => window.__runs)),
+    "data-runs on <body> counts the runs drawn");
+  check((await page.textContent('#metrics td[data-metric="iae"]')).trim() !== "",
+    "once data-ready is set the metrics are in the DOM");
   const metrics = () => page.evaluate(() => ({ runs: window.__runs, ms: window.__lastRedrawMs }));
   const iaeText = () => page.textContent('#metrics td[data-metric="iae"]');
   const lastIae = () => page.evaluate(() => Number(document.querySelector("#timing") && window.__lastIae));
@@ -74,7 +80,7 @@ try {
   const before = await metrics();
   await page.focus("#slider-lambda");
   for (let i = 0; i < 40; i++) await page.keyboard.press("ArrowRight");
-  await page.waitForFunction((n) => window.__runs > n, before.runs);
+  await page.waitForFunction((n) => Number(document.body.dataset.runs) > n, before.runs);
   await page.waitForTimeout(300);
   const after = await page.evaluate(() => window.__lastMetrics);
   const lambda = Number(await page.inputValue("#num-lambda"));
@@ -122,7 +128,7 @@ try {
   for (let i = 0; i < 7; i++) {
     const n = (await metrics()).runs;
     await page.keyboard.press("ArrowLeft");
-    await page.waitForFunction((k) => window.__runs > k, n);
+    await page.waitForFunction((k) => Number(document.body.dataset.runs) > k, n);
     times.push((await metrics()).ms);
   }
   times.sort((a, b) => a - b);
@@ -139,10 +145,22 @@ try {
   const n = (await metrics()).runs;
   await page.focus("#slider-m");
   await page.keyboard.press("ArrowRight");
-  await page.waitForFunction((k) => window.__runs > k, n);
+  await page.waitForFunction((k) => Number(document.body.dataset.runs) > k, n);
   check(await page.isHidden("#error"), "after it the page still runs and the message is gone");
   check(errors.length === 0, "no script errors: " + errors.join("; "));
-} finally {
+
+
+  // plain headless Chromium, no driver, a profile of its own: a DOM dump once the page's
+  // virtual time has run out carries the mark and the metrics
   await browser.close();
+  const profile = mkdtempSync(join(tmpdir(), "rsmc-dump-"));
+  const dom = execFileSync("/usr/bin/chromium", ["--headless", "--no-sandbox", "--disable-gpu",
+    `--user-data-dir=${profile}`, "--virtual-time-budget=30000", "--dump-dom", url],
+  { encoding: "utf8", timeout: 120000, stdio: ["ignore", "pipe", "ignore"] });
+  const body = (dom.match(/<body[^>]*>/) || ["(no body)"])[0];
+  check(/data-ready="true"/.test(body), "chromium --dump-dom shows " + body);
+  check(/data-metric="iae">[0-9]/.test(dom), "and the metrics in the dump");
+} finally {
+  await browser.close().catch(() => {});
   server.kill("SIGINT");
 }

@@ -23,7 +23,7 @@ pub fn install() {
         if rsmc_sim::output::stop_requested() {
             exit_now();
         }
-        eprintln!(
+        crate::warn!(
             "\nrsmc: interrupted; stopping at the next clean point (Ctrl-C again to quit now)"
         );
         rsmc_sim::output::request_stop();

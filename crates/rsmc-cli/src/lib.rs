@@ -1,6 +1,36 @@
 //! The `rsmc` command-line tool: commands, figures and report rendering over `rsmc-sim`.
 #![warn(missing_docs)]
 
+/// `println!` that survives a closed stdout (`rsmc params | head -1`, a test harness that
+/// stopped reading): the line is dropped instead of a panic on the broken pipe.
+#[macro_export]
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that survives a closed stdout (see [`say!`]).
+#[macro_export]
+macro_rules! say_raw {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout();
+        let _ = write!(out, $($t)*);
+        let _ = out.flush();
+    }};
+}
+
+/// `eprintln!` that survives a closed stderr (see [`say!`]).
+#[macro_export]
+macro_rules! warn {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 pub mod commands;
 pub mod figures;
 pub mod interrupt;

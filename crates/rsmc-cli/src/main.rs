@@ -163,27 +163,27 @@ enum Command {
 }
 
 fn fail(e: &rsmc_sim::Error) -> ExitCode {
-    eprintln!("rsmc: {e}");
+    rsmc_cli::warn!("rsmc: {e}");
     ExitCode::from(e.exit_code() as u8)
 }
 
 fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
     let refs: Vec<_> = o.runs.iter().collect();
     if !refs.is_empty() {
-        print!("{}", plain_table(&rsmc_sim::report::metrics_table(&refs)));
+        rsmc_cli::say_raw!("{}", plain_table(&rsmc_sim::report::metrics_table(&refs)));
     }
     for r in &o.runs {
         for n in &r.notes {
-            println!("note ({}): {n}", r.scenario.name);
+            rsmc_cli::say!("note ({}): {n}", r.scenario.name);
         }
     }
     if o.interrupted {
-        eprintln!(
+        rsmc_cli::warn!(
             "rsmc: interrupted; what finished is in {} (see manifest.json)",
             out.display()
         );
     } else {
-        println!(
+        rsmc_cli::say!(
             "{} run(s), {} failed; wrote {}",
             o.runs.len(),
             o.failed(),
@@ -199,7 +199,7 @@ fn report_study(
 ) -> ExitCode {
     match r {
         Ok(o) if o.interrupted => {
-            eprintln!(
+            rsmc_cli::warn!(
                 "rsmc: interrupted; the finished chunks are in {} — run the same command again \
                  to resume",
                 out.display()
@@ -208,7 +208,7 @@ fn report_study(
         }
         Ok(o) => {
             match &o.summary {
-                Some(s) => println!(
+                Some(s) => rsmc_cli::say!(
                     "{}: {} samples, {} passed ({:.2} %, 95 % interval [{:.2} %, {:.2} %]), \
                      {} failed numerically, {} invalid; wrote {}",
                     s.study,
@@ -221,7 +221,7 @@ fn report_study(
                     s.invalid,
                     out.display()
                 ),
-                None => println!("shard: {} samples; wrote {}", o.samples, out.display()),
+                None => rsmc_cli::say!("shard: {} samples; wrote {}", o.samples, out.display()),
             }
             ExitCode::SUCCESS
         }
@@ -235,7 +235,7 @@ fn report_study_outcome(
 ) -> ExitCode {
     match r {
         Ok(o) if o.interrupted => {
-            eprintln!(
+            rsmc_cli::warn!(
                 "rsmc: interrupted; {} — kept in {}",
                 o.summary,
                 out.display()
@@ -243,7 +243,7 @@ fn report_study_outcome(
             ExitCode::from(130)
         }
         Ok(o) => {
-            println!("{}", o.summary);
+            rsmc_cli::say!("{}", o.summary);
             ExitCode::SUCCESS
         }
         Err(e) => fail(&e),
@@ -290,7 +290,7 @@ fn main() -> ExitCode {
         Command::CompareStudies { dirs, out, force } => {
             match rsmc_cli::montecarlo::compare_studies(&dirs, &out, force) {
                 Ok(n) => {
-                    println!("{n} studies; wrote {}", out.display());
+                    rsmc_cli::say!("{n} studies; wrote {}", out.display());
                     ExitCode::SUCCESS
                 }
                 Err(e) => fail(&e),
@@ -304,10 +304,10 @@ fn main() -> ExitCode {
         }
         Command::Serve { scenario, port } => {
             match rsmc_cli::serve::serve(scenario.as_deref(), port, |addr| {
-                println!("rsmc: the page is on {addr} (Ctrl-C stops)");
+                rsmc_cli::say!("rsmc: the page is on {addr} (Ctrl-C stops)");
             }) {
                 Err(rsmc_sim::Error::Interrupted) => {
-                    println!("rsmc: stopped");
+                    rsmc_cli::say!("rsmc: stopped");
                     ExitCode::SUCCESS
                 }
                 Err(e) => fail(&e),
@@ -316,23 +316,23 @@ fn main() -> ExitCode {
         }
         Command::Params { scenario, json } => match commands::params(scenario.as_deref(), json) {
             Ok(text) => {
-                print!("{text}");
+                rsmc_cli::say_raw!("{text}");
                 ExitCode::SUCCESS
             }
             Err(e) => fail(&e),
         },
         Command::Reproduce { out, force } => match reproduce::reproduce(&out, force) {
             Ok(Some(rep)) => {
-                println!("Table 1 (paper beside rsmc; RMSE over the whole run):\n");
-                print!("{}", plain_table(&rep.report.table1));
-                println!("\nAcceptance checks:");
+                rsmc_cli::say!("Table 1 (paper beside rsmc; RMSE over the whole run):\n");
+                rsmc_cli::say_raw!("{}", plain_table(&rep.report.table1));
+                rsmc_cli::say!("\nAcceptance checks:");
                 for c in &rep.report.checks {
-                    println!("  [{}] {}", if c.passed { "pass" } else { "FAIL" }, c.text);
+                    rsmc_cli::say!("  [{}] {}", if c.passed { "pass" } else { "FAIL" }, c.text);
                 }
                 for f in &rep.report.failures {
-                    println!("failed: {f}");
+                    rsmc_cli::say!("failed: {f}");
                 }
-                println!(
+                rsmc_cli::say!(
                     "\n{} runs, {} failed. Report: {}",
                     rep.study.runs.len(),
                     rep.report.failures.len(),
@@ -345,7 +345,7 @@ fn main() -> ExitCode {
                 }
             }
             Ok(None) => {
-                eprintln!(
+                rsmc_cli::warn!(
                     "rsmc: interrupted; the finished runs are in {} (see manifest.json)",
                     out.display()
                 );

@@ -620,7 +620,7 @@ pub fn compare_studies(dirs: &[PathBuf], out: &Path, force: bool) -> Result<usiz
         crate::render::markdown_table(&table)
     );
     dir.write("compare.md", md.as_bytes())?;
-    print!("{}", crate::render::plain_table(&table));
+    crate::say_raw!("{}", crate::render::plain_table(&table));
     dir.finish(stop_requested())?;
     Ok(studies.len())
 }

@@ -68,7 +68,7 @@ impl Progress {
     pub fn new(label: &str, duration: f64) -> Self {
         let every = progress_interval(std::env::var("RSMC_PROGRESS_SECONDS").ok().as_deref())
             .unwrap_or_else(|bad| {
-                eprintln!("rsmc: {bad}; progress lines every 10 s");
+                crate::warn!("rsmc: {bad}; progress lines every 10 s");
                 DEFAULT_EVERY
             });
         let now = Instant::now();
@@ -140,7 +140,7 @@ impl Progress {
             bar.set_message(msg);
             self.last = now;
         } else if now - self.last >= self.every || !self.lines {
-            eprintln!("{}: {}", self.label, self.describe(t, elapsed));
+            crate::warn!("{}: {}", self.label, self.describe(t, elapsed));
             self.last = now;
             self.lines = true;
         }

@@ -424,3 +424,23 @@ fn the_adaptive_solver_ends_what_it_cannot_resolve() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A reader that stops reading (`rsmc params | head -1`, a harness that closed its pipe) gets
+/// no panic: the output is dropped and the command ends normally. The pipe's reading end is
+/// closed before the command starts, so every write meets a broken pipe.
+#[test]
+fn a_closed_stdout_is_no_panic() {
+    for args in [&["params"][..], &["params", "--json"], &["run", "--help"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(bin())
+            .args(args)
+            .stdout(writer)
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_ne!(out.status.code(), Some(101), "{args:?}: {stderr}");
+    }
+}

@@ -157,7 +157,13 @@ impl Scenario {
     fn from_json(text: &str) -> PyResult<Self> {
         let v: toml::Value = serde_json::from_str(text)
             .map_err(|e| ScenarioError::new_err(format!("<dict>: {e}")))?;
-        let t = toml::to_string(&v).map_err(|e| ScenarioError::new_err(format!("<dict>: {e}")))?;
+        let mut t =
+            toml::to_string(&v).map_err(|e| ScenarioError::new_err(format!("<dict>: {e}")))?;
+        if t.trim().is_empty() {
+            // an empty dict: every field at its default (an empty *file* is refused as a
+            // likely mistake; a dict is built on purpose)
+            t = format!("name = \"{}\"\n", rsmc_sim::schema::DEFAULT_NAME);
+        }
         Self::from_toml(&t, "<dict>")
     }
 

@@ -106,8 +106,46 @@ def test_bad_input_raises_a_value_error_with_the_cli_message(tmp_path):
         rsmc.Scenario.from_file(str(bad))
     assert cli.returncode == 2
     assert str(e.value) in cli.stderr  # the CLI's message, word for word
-    with pytest.raises(ValueError, match="t: must be finite and strictly increasing"):
+    with pytest.raises(ValueError, match=r"t\[1\] = 0 after t\[0\] = 0: t must be strictly increasing"):
         rsmc.metrics([0.0, 0.0, 1.0], [0.0, 1.0, 1.0], reference=1.0)
+
+
+def test_metrics_refuse_what_they_cannot_measure():
+    # issue 19: NaN in, None/NaN out without a word; a 2-D array met numpy's bare message
+    t = np.linspace(0.0, 5.0, 5001)
+    y = 0.1 * (1.0 - np.exp(-3.0 * t))
+    good = rsmc.metrics(t, y, reference=0.1)
+    assert good["iae"] > 0.0
+    cases = [
+        (dict(t=t, y=np.full_like(t, np.nan), reference=0.1), r"y\[0\] = NaN: every sample must be finite \(5001 of 5001 are not\)"),
+        (dict(t=t, y=np.where(t > 2.0, np.inf, y), reference=0.1), r"y\[2001\] = inf: every sample must be finite"),
+        (dict(t=t, y=y, reference=float("nan")), r"reference = NaN: a step's final value must be finite"),
+        (dict(t=t, y=y, reference=np.where(t > 1.0, np.nan, 0.1)), r"reference\[1001\] = NaN"),
+        (dict(t=t, y=y, reference=0.1, u=np.where(t > 3.0, -np.inf, 0.0)), r"u\[3001\] = -inf"),
+        (dict(t=np.where(t > 4.0, np.nan, t), y=y, reference=0.1), r"t\[4001\] = NaN"),
+        (dict(t=t, y=np.vstack([y, y]), reference=0.1), r"^y: expected a 1-D array, got shape \(2, 5001\)$"),
+        (dict(t=np.vstack([t, t]), y=y, reference=0.1), r"^t: expected a 1-D array, got shape \(2, 5001\)$"),
+        (dict(t=t, y=y, reference=np.vstack([y, y])), r"^reference: expected a 1-D array, got shape \(2, 5001\)$"),
+        (dict(t=t, y=y, reference=0.1, u=np.zeros((5001, 1))), r"^u: expected a 1-D array, got shape \(5001, 1\)$"),
+        (dict(t=t, y=["a"] * 5001, reference=0.1), r"^y: expected a 1-D array of numbers"),
+        (dict(t=t, y=y, reference=0.1, step_time=float("nan")), r"step_time = NaN: must be finite"),
+    ]
+    for kwargs, message in cases:
+        with pytest.raises(rsmc.ScenarioError, match=message):
+            rsmc.metrics(**kwargs)
+
+
+def test_a_scenario_needs_no_name_nor_any_other_field():
+    # issue 19: rsmc.load({"plant": {"m": 2}}) failed with "missing field `name`"
+    sc = rsmc.load({"plant": {"m": 2}})
+    assert sc.name == "scenario"
+    assert sc["plant.m"] == 2.0
+    assert sc["duration"] == 10.0
+    paper = rsmc.load("paper-step")
+    for key in ("controller.lambda", "controller.observer.k1", "reference.amplitude", "duration"):
+        assert sc[key] == paper[key], key
+    assert rsmc.load("[plant]\nm = 2.0\n").to_toml() == sc.to_toml()
+    assert rsmc.load({}).name == "scenario"
 
 
 def test_the_gil_is_released_while_a_simulation_runs():

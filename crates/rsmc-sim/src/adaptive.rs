@@ -184,7 +184,7 @@ impl<const N: usize, const M: usize> Solout<f64, Vec<f64>> for Guard<'_, N, M> {
             let mut w = self.watch.borrow_mut();
             w.h_smallest = w.h_smallest.min(h);
             drop(w);
-            if !(h >= self.h_floor) {
+            if h.is_nan() || h < self.h_floor {
                 let reason = format!(
                     "adaptive solver: step size {h:.3e} s fell below its floor {:.3e} s \
                      ({STEP_FLOOR:e} × dt)",
