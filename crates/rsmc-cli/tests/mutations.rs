@@ -1,4 +1,4 @@
-//! Every numeric field of every shipped scenario, mutated to each of −1, 0, NaN, ∞, 1e308, a
+//! Every numeric field of every shipped scenario, mutated to each of −1, 0, NaN, ∞, ±1e308, a
 //! string and an array, through the real binary: each run ends within 10 s with exit 0
 //! (completed), 2 (refused: the message names the field's dotted path) or 3 (a numerical
 //! failure: `metrics.json` says `"status": "failed"`), and never with a panic (issue 19).
@@ -73,6 +73,7 @@ fn mutations(original: &Value) -> Vec<(&'static str, Value)> {
         ("nan", Value::Float(f64::NAN)),
         ("inf", Value::Float(f64::INFINITY)),
         ("1e308", Value::Float(1e308)),
+        ("-1e308", Value::Float(-1e308)),
         ("a string", Value::String("x".into())),
         (
             "an array",
