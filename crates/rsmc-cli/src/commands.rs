@@ -2,13 +2,13 @@
 
 use std::path::{Path, PathBuf};
 
-use rsmc_sim::output::{stop_requested, write_atomic, ResultDir};
-use rsmc_sim::report::{metrics_csv, metrics_table};
+use rsmc_sim::io::output::{stop_requested, write_atomic, ResultDir};
+use rsmc_sim::io::report::{metrics_csv, metrics_table};
 use rsmc_sim::{Error, RunResult, Scenario};
 
 use crate::figures::{compare_figure, run_figures};
 use crate::streamed::{stream_run, write_summary, Progress};
-use rsmc_sim::kinds::TraceFormatKind;
+use rsmc_sim::scenario::kinds::TraceFormatKind;
 
 /// Writes an in-memory run's trace (the files its `simulation.trace_format` names),
 /// `metrics.json`, `scenario.toml` (resolved) and figures into `dir`; returns the figure stems.
@@ -162,7 +162,7 @@ pub fn run_all(
         dir.record(&unit, r.status_word())?;
         interrupted |= matches!(
             r.output.status,
-            rsmc_sim::engine::Status::Interrupted { .. }
+            rsmc_sim::sim::engine::Status::Interrupted { .. }
         );
         results.push(r);
         bar.inc(1);
@@ -217,7 +217,7 @@ pub fn params(scenario: Option<&Path>, json: bool) -> Result<String, Error> {
         Some(p) => Scenario::from_file(p)?,
         None => rsmc_sim::paper::Experiment::Step.scenario()?,
     };
-    let list = rsmc_sim::params::list(&sc);
+    let list = rsmc_sim::scenario::params::list(&sc);
     if json {
         return serde_json::to_string_pretty(&list)
             .map(|s| s + "\n")
@@ -227,7 +227,7 @@ pub fn params(scenario: Option<&Path>, json: bool) -> Result<String, Error> {
         Some(v) => v.to_string(),
         None => "(required)".into(),
     };
-    let table = rsmc_sim::report::Table {
+    let table = rsmc_sim::io::report::Table {
         header: [
             "path", "type", "value", "default", "range", "unit", "source",
         ]

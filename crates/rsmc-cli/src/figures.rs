@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use rsmc_sim::trace::{Trace, TraceRow};
+use rsmc_sim::sim::trace::{Trace, TraceRow};
 use rsmc_sim::{Error, RunResult};
 
 use crate::plot::{figure, Axis, Panel, Series, Style, REF};
@@ -135,7 +135,7 @@ pub fn run_figures(r: &RunResult, dir: &Path) -> Result<Vec<String>, Error> {
     )?;
     written.push("control".to_string());
     if r.output.trace.rows.iter().any(|r| r.f_hat.is_finite())
-        && !rsmc_sim::output::stop_requested()
+        && !rsmc_sim::io::output::stop_requested()
     {
         figure(
             &dir.join("estimates"),

@@ -13,20 +13,20 @@ use std::time::Duration;
 pub const GRACE: Duration = Duration::from_millis(600);
 
 fn exit_now() -> ! {
-    rsmc_sim::output::remove_temporaries();
+    rsmc_sim::io::output::remove_temporaries();
     std::process::exit(130)
 }
 
 /// Installs the handler for SIGINT and SIGTERM.
 pub fn install() {
     let _ = ctrlc::set_handler(|| {
-        if rsmc_sim::output::stop_requested() {
+        if rsmc_sim::io::output::stop_requested() {
             exit_now();
         }
         crate::warn!(
             "\nrsmc: interrupted; stopping at the next clean point (Ctrl-C again to quit now)"
         );
-        rsmc_sim::output::request_stop();
+        rsmc_sim::io::output::request_stop();
         std::thread::spawn(|| {
             std::thread::sleep(GRACE);
             exit_now();

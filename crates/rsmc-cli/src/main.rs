@@ -9,7 +9,7 @@ use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 use rsmc_cli::render::plain_table;
 use rsmc_cli::{commands, interrupt, reproduce};
-use rsmc_sim::kinds::TraceFormatKind;
+use rsmc_sim::scenario::kinds::TraceFormatKind;
 
 #[derive(Parser)]
 #[command(
@@ -170,7 +170,10 @@ fn fail(e: &rsmc_sim::Error) -> ExitCode {
 fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
     let refs: Vec<_> = o.runs.iter().collect();
     if !refs.is_empty() {
-        rsmc_cli::say_raw!("{}", plain_table(&rsmc_sim::report::metrics_table(&refs)));
+        rsmc_cli::say_raw!(
+            "{}",
+            plain_table(&rsmc_sim::io::report::metrics_table(&refs))
+        );
     }
     for r in &o.runs {
         for n in &r.notes {

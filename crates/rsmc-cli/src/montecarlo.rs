@@ -11,11 +11,11 @@
 
 use std::path::{Path, PathBuf};
 
-use rsmc_sim::montecarlo::{
+use rsmc_sim::io::output::{stop_requested, ResultDir};
+use rsmc_sim::io::report::{sig, Table};
+use rsmc_sim::studies::montecarlo::{
     read_samples_csv, run_range, samples_csv, summarize, Sample, Study, StudyFile, Summary, METRICS,
 };
-use rsmc_sim::output::{stop_requested, ResultDir};
-use rsmc_sim::report::{sig, Table};
 use rsmc_sim::{Error, ScenarioError};
 use serde::{Deserialize, Serialize};
 
@@ -391,7 +391,7 @@ fn histogram(values: &[f64], bins: usize, label: &str, color: usize) -> Series {
 /// A box (p25–p75, median) with whiskers (p5–p95) centred on `x`, as line segments; the
 /// axis is set by the whiskers (the extremes are in the summary table, not on the axis).
 fn box_series(
-    m: &rsmc_sim::montecarlo::MetricSummary,
+    m: &rsmc_sim::studies::montecarlo::MetricSummary,
     x: f64,
     label: &str,
     color: usize,
@@ -505,8 +505,8 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
     Ok(summary)
 }
 
-fn describe(d: &rsmc_sim::montecarlo::Distribution) -> String {
-    use rsmc_sim::montecarlo::Distribution::*;
+fn describe(d: &rsmc_sim::studies::montecarlo::Distribution) -> String {
+    use rsmc_sim::studies::montecarlo::Distribution::*;
     let trunc = |lo: Option<f64>, hi: Option<f64>| match (lo, hi) {
         (None, None) => String::new(),
         (lo, hi) => format!(

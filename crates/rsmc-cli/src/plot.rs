@@ -6,8 +6,8 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::prelude::*;
-use rsmc_sim::envelope::Envelope;
-use rsmc_sim::output::{finish_temporary, temporary_for, write_atomic};
+use rsmc_sim::io::envelope::Envelope;
+use rsmc_sim::io::output::{finish_temporary, temporary_for, write_atomic};
 use rsmc_sim::Error;
 
 /// Line styles.
@@ -91,13 +91,13 @@ fn register_font() {
     });
 }
 
-pub use rsmc_sim::envelope::DRAW_LIMIT;
+pub use rsmc_sim::io::envelope::DRAW_LIMIT;
 
 /// Pixel columns a series is decimated to (the plot area of a 960-px figure is narrower).
 pub const PIXEL_COLUMNS: usize = 960;
 
 /// The points of a line to draw at `columns` pixel columns over [x0, x1]: in each column the
-/// first, the lowest, the highest and the last point, in x order ([`rsmc_sim::envelope`]) —
+/// first, the lowest, the highest and the last point, in x order ([`rsmc_sim::io::envelope`]) —
 /// so a chattering signal keeps its true envelope (an average would hide it) and a figure's
 /// size does not grow with the number of samples. Series at most 4 points per column are
 /// returned as they are.
@@ -114,7 +114,7 @@ pub fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, columns: usize) -> Vec<
 
 /// A point that can be drawn: finite and within [`DRAW_LIMIT`].
 pub fn drawable(p: &(f64, f64)) -> bool {
-    rsmc_sim::envelope::drawable(p.0, p.1)
+    rsmc_sim::io::envelope::drawable(p.0, p.1)
 }
 
 /// An axis range that covers `[lo, hi]` with a margin and is never empty, inverted or too
@@ -159,7 +159,7 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64), usize) {
 }
 
 fn interrupted() -> Result<(), String> {
-    if rsmc_sim::output::stop_requested() {
+    if rsmc_sim::io::output::stop_requested() {
         Err("interrupted".into())
     } else {
         Ok(())

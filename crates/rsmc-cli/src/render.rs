@@ -4,7 +4,7 @@
 //! Markdown keeps the backticks, HTML turns them into `<code>` after escaping.
 
 use minijinja::{Environment, Value};
-use rsmc_sim::report::Table;
+use rsmc_sim::io::report::Table;
 use serde::Serialize;
 
 /// A written figure: file stem, caption and the SVG text (for inlining).

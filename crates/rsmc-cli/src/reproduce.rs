@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use rsmc_sim::output::ResultDir;
+use rsmc_sim::io::output::ResultDir;
+use rsmc_sim::io::report::exact;
 use rsmc_sim::paper::{Experiment, Report, Study};
-use rsmc_sim::report::exact;
 use rsmc_sim::{Error, RunResult};
 
 use crate::commands::{run_all, Keep};
@@ -59,7 +59,7 @@ pub fn reproduce(out: &Path, force: bool) -> Result<Option<Reproduction>, Error>
     dir.write("report.html", render("reproduce.html", &ctx)?.as_bytes())?;
     bar.inc(1);
     bar.finish_and_clear();
-    let stopped = rsmc_sim::output::stop_requested();
+    let stopped = rsmc_sim::io::output::stop_requested();
     dir.finish(stopped)?;
     if stopped {
         return Ok(None);
@@ -241,7 +241,7 @@ fn paper_figures(study: &Study, out: &Path) -> Result<Vec<Figure>, Error> {
         )?;
     }
     if let (Ok(rsmc), Ok(smc)) = (study.run(Step), study.run(StepSmc)) {
-        let both = |f: fn(&rsmc_sim::trace::TraceRow) -> f64| {
+        let both = |f: fn(&rsmc_sim::sim::trace::TraceRow) -> f64| {
             vec![
                 series(
                     &rsmc.output.trace,
@@ -288,7 +288,7 @@ fn paper_figures(study: &Study, out: &Path) -> Result<Vec<Figure>, Error> {
 /// ε of the smoothed robust switch tanh(ỹ/ε) of a run, as text.
 fn robust_eps(r: &RunResult) -> String {
     match &r.scenario.controller {
-        rsmc_sim::spec::ControllerSpec::RsmcNq(c) => exact(c.observer.robust_eps),
+        rsmc_sim::scenario::spec::ControllerSpec::RsmcNq(c) => exact(c.observer.robust_eps),
         _ => "—".into(),
     }
 }

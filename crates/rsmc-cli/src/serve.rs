@@ -10,7 +10,7 @@ use std::net::{TcpListener, TcpStream};
 use std::path::Path;
 use std::time::Duration;
 
-use rsmc_sim::output::stop_requested;
+use rsmc_sim::io::output::stop_requested;
 use rsmc_sim::Error;
 
 include!(concat!(env!("OUT_DIR"), "/site.rs"));

@@ -1,9 +1,9 @@
 //! Runs of any length from the command line: the trace streamed to disk as the run goes, the
 //! figures drawn from the rows' envelope, and progress on long runs.
 //!
-//! Memory does not depend on the duration: the rows go to [`rsmc_sim::stream::Streamed`]
+//! Memory does not depend on the duration: the rows go to [`rsmc_sim::io::stream::Streamed`]
 //! (chunks to a writer thread) and the figures get an envelope of at most 1 920 bins
-//! ([`rsmc_sim::envelope`]) — the first, lowest, highest and last sample of every signal in
+//! ([`rsmc_sim::io::envelope`]) — the first, lowest, highest and last sample of every signal in
 //! each — which is all a 960-pixel-wide plot of the whole run draws.
 //!
 //! Progress: after a second of wall time, a bar on a terminal (not for `compare`, whose bar
@@ -17,10 +17,10 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rsmc_sim::output::write_atomic;
-use rsmc_sim::record::Recorder;
-use rsmc_sim::stream::{RowEnvelope, Streamed, TraceFiles};
-use rsmc_sim::trace::TraceRow;
+use rsmc_sim::io::output::write_atomic;
+use rsmc_sim::io::stream::{RowEnvelope, Streamed, TraceFiles};
+use rsmc_sim::sim::record::Recorder;
+use rsmc_sim::sim::trace::TraceRow;
 use rsmc_sim::{Error, RunResult, Scenario};
 
 use crate::plot::PIXEL_COLUMNS;

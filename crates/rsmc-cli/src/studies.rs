@@ -12,10 +12,10 @@
 
 use std::path::Path;
 
-use rsmc_sim::output::{stop_requested, ResultDir};
-use rsmc_sim::report::{exact, sig, Table};
-use rsmc_sim::sweep::{PointResult, Sweep};
-use rsmc_sim::tune::{self, Eval, Tuning};
+use rsmc_sim::io::output::{stop_requested, ResultDir};
+use rsmc_sim::io::report::{exact, sig, Table};
+use rsmc_sim::studies::sweep::{PointResult, Sweep};
+use rsmc_sim::studies::tune::{self, Eval, Tuning};
 use rsmc_sim::Error;
 
 use crate::plot::{figure, heatmap, Axis, Heatmap, Panel, Series, Style};
@@ -37,7 +37,7 @@ fn toml_text<T: serde::Serialize>(v: &T, name: &str) -> Result<String, Error> {
 }
 
 /// An axis's values as tables and figures show them (4 significant digits; CSV keeps every one).
-fn shown(a: &rsmc_sim::sweep::Axis) -> Vec<String> {
+fn shown(a: &rsmc_sim::studies::sweep::Axis) -> Vec<String> {
     a.values
         .iter()
         .zip(a.labels())
@@ -269,13 +269,13 @@ fn history_csv(t: &Tuning, h: &[Eval]) -> String {
             let mut r = vec![i.to_string(), e.generation.to_string()];
             r.extend(e.x.iter().map(|&x| exact(x)));
             r.push(exact(e.cost));
-            r.extend(e.metrics.iter().map(|&x| rsmc_sim::study::csv_cell(x)));
+            r.extend(e.metrics.iter().map(|&x| rsmc_sim::studies::csv_cell(x)));
             r.push(e.failed.to_string());
             r
         })
         .collect();
     let hd: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-    rsmc_sim::report::csv_text(&hd, &rows)
+    rsmc_sim::io::report::csv_text(&hd, &rows)
 }
 
 /// `rsmc tune FILE --out DIR`.

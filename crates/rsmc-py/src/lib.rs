@@ -10,7 +10,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyIOError, PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rsmc_sim::metrics::{MetricsAccumulator, StepSpec};
+use rsmc_sim::sim::metrics::{MetricsAccumulator, StepSpec};
 use rsmc_sim::{Error, RunResult, Value};
 
 create_exception!(
@@ -58,9 +58,9 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> Py
                 }
                 Err(RecvTimeoutError::Timeout) => {
                     if let Err(e) = py.check_signals() {
-                        rsmc_sim::output::request_stop();
+                        rsmc_sim::io::output::request_stop();
                         let _ = py.detach(move || rx.recv());
-                        rsmc_sim::output::clear_stop();
+                        rsmc_sim::io::output::clear_stop();
                         return Err(e);
                     }
                 }
@@ -79,8 +79,8 @@ fn value_of(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
     }
     if let Ok(i) = v.extract::<u64>() {
         // a whole number given to a float path is that float
-        return Ok(match rsmc_sim::params::find(path).map(|d| d.ty()) {
-            Some(rsmc_sim::params::ParamType::Float) => Value::Float(i as f64),
+        return Ok(match rsmc_sim::scenario::params::find(path).map(|d| d.ty()) {
+            Some(rsmc_sim::scenario::params::ParamType::Float) => Value::Float(i as f64),
             _ => Value::Int(i),
         });
     }
@@ -162,7 +162,7 @@ impl Scenario {
         if t.trim().is_empty() {
             // an empty dict: every field at its default (an empty *file* is refused as a
             // likely mistake; a dict is built on purpose)
-            t = format!("name = \"{}\"\n", rsmc_sim::schema::DEFAULT_NAME);
+            t = format!("name = \"{}\"\n", rsmc_sim::scenario::schema::DEFAULT_NAME);
         }
         Self::from_toml(&t, "<dict>")
     }
@@ -188,7 +188,7 @@ impl Scenario {
 
     /// Every parameter: a list of dicts with path, type, value, default, range, unit, source.
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        let json = serde_json::to_string(&rsmc_sim::params::list(&self.inner))
+        let json = serde_json::to_string(&rsmc_sim::scenario::params::list(&self.inner))
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         let json_mod = py.import("json")?;
         Ok(json_mod
@@ -216,7 +216,7 @@ impl Scenario {
             if trace {
                 rsmc_sim::run_guarded(&sc)
             } else {
-                rsmc_sim::run_guarded_into(&sc, &mut rsmc_sim::record::Discard)
+                rsmc_sim::run_guarded_into(&sc, &mut rsmc_sim::sim::record::Discard)
             }
         })?;
         Ok(RunOut { inner: r })
@@ -241,7 +241,7 @@ pub struct RunOut {
 
 fn metrics_dict<'py>(py: Python<'py>, m: &rsmc_sim::Metrics) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (name, f) in rsmc_sim::montecarlo::METRICS.iter() {
+    for (name, f) in rsmc_sim::studies::montecarlo::METRICS.iter() {
         d.set_item(*name, f(m))?;
     }
     d.set_item("tail_window_s", m.tail_window_s)?;
@@ -286,14 +286,14 @@ impl RunOut {
     fn signals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let rows = &self.inner.output.trace.rows;
         let d = PyDict::new(py);
-        let n = rsmc_sim::trace::COLUMNS.len();
+        let n = rsmc_sim::sim::trace::COLUMNS.len();
         let mut cols: Vec<Vec<f64>> = (0..n).map(|_| Vec::with_capacity(rows.len())).collect();
         for r in rows {
             for (c, v) in cols.iter_mut().zip(r.values()) {
                 c.push(v);
             }
         }
-        for (name, col) in rsmc_sim::trace::COLUMNS.iter().zip(cols) {
+        for (name, col) in rsmc_sim::sim::trace::COLUMNS.iter().zip(cols) {
             d.set_item(*name, PyArray1::from_vec(py, col))?;
         }
         Ok(d)
@@ -303,7 +303,7 @@ impl RunOut {
     #[getter]
     fn units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (n, u) in rsmc_sim::trace::COLUMNS.iter().zip(rsmc_sim::trace::UNITS) {
+        for (n, u) in rsmc_sim::sim::trace::COLUMNS.iter().zip(rsmc_sim::sim::trace::UNITS) {
             d.set_item(*n, u)?;
         }
         Ok(d)
@@ -458,7 +458,7 @@ fn montecarlo<'py>(
     samples: Option<u64>,
     seed: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut study = rsmc_sim::montecarlo::Study::from_file(Path::new(path)).map_err(to_py)?;
+    let mut study = rsmc_sim::studies::montecarlo::Study::from_file(Path::new(path)).map_err(to_py)?;
     if let Some(n) = samples {
         if n == 0 || n > 100_000_000 {
             return Err(ScenarioError::new_err(format!(
@@ -472,12 +472,12 @@ fn montecarlo<'py>(
     }
     let st = study.clone();
     let all = interruptible(py, move || {
-        rsmc_sim::montecarlo::run_range(&st, 0..st.file.samples)
+        rsmc_sim::studies::montecarlo::run_range(&st, 0..st.file.samples)
     })?;
     if all.iter().any(|s| s.status == "interrupted") {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
-    let summary = rsmc_sim::montecarlo::summarize(&study, &all);
+    let summary = rsmc_sim::studies::montecarlo::summarize(&study, &all);
     let d = PyDict::new(py);
     d.set_item(
         "index",
@@ -504,7 +504,7 @@ fn montecarlo<'py>(
     }
     d.set_item("values", vals)?;
     let ms = PyDict::new(py);
-    for (k, (name, _)) in rsmc_sim::montecarlo::METRICS.iter().enumerate() {
+    for (k, (name, _)) in rsmc_sim::studies::montecarlo::METRICS.iter().enumerate() {
         ms.set_item(
             *name,
             PyArray1::from_vec(py, all.iter().map(|s| s.metrics[k]).collect()),
@@ -524,7 +524,7 @@ fn montecarlo<'py>(
 /// metric shaped (cases, len(axis 0)[, len(axis 1)]) flattened in that order.
 #[pyfunction]
 fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
-    let sw = rsmc_sim::sweep::Sweep::from_file(Path::new(path)).map_err(to_py)?;
+    let sw = rsmc_sim::studies::sweep::Sweep::from_file(Path::new(path)).map_err(to_py)?;
     let s2 = sw.clone();
     let points = interruptible(py, move || s2.run_range(0..s2.len()))?;
     if points.iter().any(|p| p.status == "interrupted") {
@@ -564,9 +564,9 @@ fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
 /// A tuning file run: the best parameters, the costs, and the history as arrays.
 #[pyfunction]
 fn tune<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
-    let t = rsmc_sim::tune::Tuning::from_file(Path::new(path)).map_err(to_py)?;
+    let t = rsmc_sim::studies::tune::Tuning::from_file(Path::new(path)).map_err(to_py)?;
     let t2 = t.clone();
-    let o = interruptible(py, move || rsmc_sim::tune::run(&t2, &|_, _, _| {}))?;
+    let o = interruptible(py, move || rsmc_sim::studies::tune::run(&t2, &|_, _, _| {}))?;
     if o.interrupted {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
@@ -641,7 +641,7 @@ fn reproduce<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
 /// The node counts the network supports.
 #[pyfunction]
 fn supported_nodes() -> Vec<usize> {
-    rsmc_sim::nodes::SUPPORTED_NODES.to_vec()
+    rsmc_sim::scenario::nodes::SUPPORTED_NODES.to_vec()
 }
 
 #[pymodule]

@@ -32,38 +32,16 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod adaptive;
 pub mod batch;
-pub mod disturbance;
-pub mod engine;
-pub mod envelope;
 pub mod error;
-pub mod kinds;
-pub mod metrics;
-pub mod montecarlo;
-pub mod nodes;
-pub mod output;
+pub mod io;
 pub mod paper;
-pub mod params;
-pub mod record;
-pub mod report;
-pub mod run;
 pub mod scenario;
-pub mod schema;
-pub mod sensor;
-pub mod setup;
-pub mod spec;
-pub mod stream;
-pub mod study;
-pub mod sweep;
-pub mod trace;
-#[cfg(feature = "tune")]
-pub mod tune;
-pub mod validate;
-pub mod vmath;
+pub mod sim;
+pub mod studies;
 
 pub use error::{Error, ScenarioError};
-pub use metrics::Metrics;
-pub use params::Value;
-pub use run::{run, run_all, run_guarded, run_guarded_into, run_into, RunResult};
-pub use spec::Scenario;
+pub use scenario::params::Value;
+pub use scenario::spec::Scenario;
+pub use sim::metrics::Metrics;
+pub use sim::run::{run, run_all, run_guarded, run_guarded_into, run_into, RunResult};

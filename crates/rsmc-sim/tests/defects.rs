@@ -64,7 +64,7 @@ fn last_trace_row_is_the_law_at_the_final_instant() {
             .find(|x| (x.t - last.t).abs() < 1e-12)
             .unwrap();
         // bit for bit, NaN (a signal the controller lacks) included
-        let bits = |r: &rsmc_sim::trace::TraceRow| r.values().map(f64::to_bits);
+        let bits = |r: &rsmc_sim::sim::trace::TraceRow| r.values().map(f64::to_bits);
         assert_eq!(
             bits(last),
             bits(at_t),
@@ -137,7 +137,7 @@ fn output_every_zero_is_rejected_with_its_message() {
             .to_string(),
         "simulation.output_every: = 0: must be >= 1 (keep every n-th step)"
     );
-    let cfg = rsmc_sim::setup::loop_config(&sc);
+    let cfg = rsmc_sim::scenario::setup::loop_config(&sc);
     let _: std::num::NonZeroUsize = cfg.output_every;
 }
 
@@ -202,7 +202,7 @@ fn findings_quote_the_scenarios_not_typed_in_numbers() {
     };
     let a = make(400.0, 1e-4);
     let b = make(350.0, 2e-4);
-    let text = |f: &[rsmc_sim::report::Finding], title: &str| {
+    let text = |f: &[rsmc_sim::io::report::Finding], title: &str| {
         f.iter()
             .find(|x| x.title.starts_with(title))
             .unwrap()

@@ -7,8 +7,8 @@ use std::cell::Cell;
 use std::path::Path;
 
 use rsmc_core::{Measurement, RefSample, RsmcNq, Sampled};
-use rsmc_sim::engine::simulate;
-use rsmc_sim::{setup, Scenario};
+use rsmc_sim::sim::engine::simulate;
+use rsmc_sim::{scenario::setup, Scenario};
 
 struct Counting;
 
@@ -38,9 +38,9 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-fn rsmc_spec(sc: &Scenario) -> &rsmc_sim::spec::RsmcSpec {
+fn rsmc_spec(sc: &Scenario) -> &rsmc_sim::scenario::spec::RsmcSpec {
     match &sc.controller {
-        rsmc_sim::spec::ControllerSpec::RsmcNq(c) => c,
+        rsmc_sim::scenario::spec::ControllerSpec::RsmcNq(c) => c,
         _ => panic!("an RSMC scenario"),
     }
 }
@@ -72,7 +72,7 @@ fn loop_allocations(file: &str, duration: f64) -> usize {
     let x0 = setup::plant_x0(&sc);
     allocations(|| {
         let out = simulate(&plant, x0, &ctl, &mut env, &cfg);
-        assert_eq!(out.status, rsmc_sim::engine::Status::Completed);
+        assert_eq!(out.status, rsmc_sim::sim::engine::Status::Completed);
         std::hint::black_box(out);
     })
 }

@@ -7,8 +7,8 @@
 use rsmc_core::controller::{Controller, Discretization};
 use rsmc_core::ode::rk4_step;
 use rsmc_core::{Plant, Reference, RsmcNq, Sampled, SingleLink};
-use rsmc_sim::sensor::Sensor;
-use rsmc_sim::sensor::SensorParams;
+use rsmc_sim::sim::sensor::Sensor;
+use rsmc_sim::sim::sensor::SensorParams;
 
 struct Window {
     max_w: f64,

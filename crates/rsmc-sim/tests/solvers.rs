@@ -122,7 +122,7 @@ fn step_disturbance_is_rejected() {
     sc.set("disturbance.t0", 1.5).unwrap();
     let r = run(&sc);
     assert!(r.completed());
-    let diff = |pred: fn(f64) -> bool, f: fn(&rsmc_sim::trace::TraceRow) -> f64| {
+    let diff = |pred: fn(f64) -> bool, f: fn(&rsmc_sim::sim::trace::TraceRow) -> f64| {
         r.output
             .trace
             .rows

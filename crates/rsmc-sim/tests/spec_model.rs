@@ -7,9 +7,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use rsmc_core::{ClassicSmc, Pid, RsmcNq, SingleLink};
-use rsmc_sim::params::{list, ParamType, PARAMS};
-use rsmc_sim::spec::ControllerSpec;
-use rsmc_sim::{setup, Scenario, Value};
+use rsmc_sim::scenario::params::{list, ParamType, PARAMS};
+use rsmc_sim::scenario::spec::ControllerSpec;
+use rsmc_sim::{scenario::setup, Scenario, Value};
 
 fn minimal(kind: &str, extra: &str) -> Scenario {
     let src = format!(

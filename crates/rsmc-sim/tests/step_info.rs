@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use rsmc_sim::metrics::step_metrics;
+use rsmc_sim::sim::metrics::step_metrics;
 
 fn load(path: &Path) -> (Vec<f64>, Vec<f64>) {
     let text = std::fs::read_to_string(path).unwrap();

@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
-use rsmc_sim::sweep::{Sweep, SweepFile};
-use rsmc_sim::tune::{self, Method, TuneFile, Tuning};
+use rsmc_sim::studies::sweep::{Sweep, SweepFile};
+use rsmc_sim::studies::tune::{self, Method, TuneFile, Tuning};
 
 fn sweep(text: &str) -> Result<Sweep, rsmc_sim::Error> {
-    let f: SweepFile = rsmc_sim::study::parse_toml(text, "s.toml")?;
+    let f: SweepFile = rsmc_sim::studies::parse_toml(text, "s.toml")?;
     Sweep::resolve(f, Path::new("."), "s.toml")
 }
 
@@ -160,7 +160,7 @@ overshoot_pct = {{ max = 2.0 }}
 {SHORT}"#,
         method.name()
     );
-    let f: TuneFile = rsmc_sim::study::parse_toml(&text, "t.toml").unwrap();
+    let f: TuneFile = rsmc_sim::studies::parse_toml(&text, "t.toml").unwrap();
     Tuning::resolve(f, Path::new("."), "t.toml").unwrap()
 }
 
@@ -240,7 +240,7 @@ fn bad_tunings_name_the_field() {
         let text = format!(
             "name = \"t\"\nscenario = \"builtin:paper-step\"\n{params}\n[objective]\niae = 1.0\n{extra}"
         );
-        let f: TuneFile = rsmc_sim::study::parse_toml(&text, "t.toml").unwrap();
+        let f: TuneFile = rsmc_sim::studies::parse_toml(&text, "t.toml").unwrap();
         Tuning::resolve(f, Path::new("."), "t.toml")
             .map(|_| ())
             .unwrap_err()

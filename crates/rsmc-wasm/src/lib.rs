@@ -8,7 +8,7 @@
 //!
 //! ```text
 //! u32 status (0 ok, 2 bad input) | u32 json_len | u32 rows | u32 cols | json bytes | pad to 8 |
-//! f64 × rows·cols, column-major (trace columns in rsmc_sim::trace::COLUMNS order)
+//! f64 × rows·cols, column-major (trace columns in rsmc_sim::sim::trace::COLUMNS order)
 //! ```
 //!
 //! whose total length `rsmc_block_len` gives; `rsmc_block_free` releases it. On bad input the
@@ -39,8 +39,8 @@ pub fn request(text: &str) -> Result<Request, String> {
                 serde_json::Value::String(s) => Value::Choice(s.clone()),
                 serde_json::Value::Number(n) => {
                     let float = matches!(
-                        rsmc_sim::params::find(path).map(|d| d.ty()),
-                        Some(rsmc_sim::params::ParamType::Float)
+                        rsmc_sim::scenario::params::find(path).map(|d| d.ty()),
+                        Some(rsmc_sim::scenario::params::ParamType::Float)
                     );
                     match (n.as_u64(), float) {
                         (Some(i), false) => Value::Int(i),
@@ -65,7 +65,7 @@ pub fn run(text: &str) -> Result<(String, Vec<Vec<f64>>), String> {
     let res = rsmc_sim::run(&r.scenario);
     let m = &res.output.metrics;
     let mut metrics = serde_json::Map::new();
-    for (name, f) in rsmc_sim::montecarlo::METRICS.iter() {
+    for (name, f) in rsmc_sim::studies::montecarlo::METRICS.iter() {
         metrics.insert(
             name.to_string(),
             f(m).filter(|x| x.is_finite())
@@ -76,14 +76,14 @@ pub fn run(text: &str) -> Result<(String, Vec<Vec<f64>>), String> {
         "status": res.status_word(),
         "notes": res.notes,
         "metrics": metrics,
-        "columns": rsmc_sim::trace::COLUMNS,
-        "units": rsmc_sim::trace::UNITS,
+        "columns": rsmc_sim::sim::trace::COLUMNS,
+        "units": rsmc_sim::sim::trace::UNITS,
         "scenario": r.scenario.to_toml(),
-        "trace_csv_header": rsmc_sim::trace::COLUMNS.join(","),
+        "trace_csv_header": rsmc_sim::sim::trace::COLUMNS.join(","),
         "paper_table1": paper_table1(),
     });
     let rows = &res.output.trace.rows;
-    let mut cols = vec![Vec::with_capacity(rows.len()); rsmc_sim::trace::COLUMNS.len()];
+    let mut cols = vec![Vec::with_capacity(rows.len()); rsmc_sim::sim::trace::COLUMNS.len()];
     for row in rows {
         for (c, v) in cols.iter_mut().zip(row.values()) {
             c.push(v);
@@ -109,7 +109,7 @@ pub fn paper_table1() -> serde_json::Value {
 /// The parameter listing of a request's scenario (path, type, value, range, unit, …) as JSON.
 pub fn params(text: &str) -> Result<String, String> {
     let r = request(text)?;
-    serde_json::to_string(&rsmc_sim::params::list(&r.scenario)).map_err(|e| e.to_string())
+    serde_json::to_string(&rsmc_sim::scenario::params::list(&r.scenario)).map_err(|e| e.to_string())
 }
 
 /// The answer block (see the module's documentation).
@@ -270,7 +270,7 @@ mod tests {
         sc.set("controller.lambda", 30.0).unwrap();
         let r = rsmc_sim::run(&sc);
         assert_eq!(v["metrics"]["iae"].as_f64().unwrap(), r.output.metrics.iae);
-        assert_eq!(cols.len(), rsmc_sim::trace::COLUMNS.len());
+        assert_eq!(cols.len(), rsmc_sim::sim::trace::COLUMNS.len());
         let q: Vec<f64> = r.output.trace.rows.iter().map(|row| row.q).collect();
         assert_eq!(cols[1], q);
         assert_eq!(v["status"], "completed");

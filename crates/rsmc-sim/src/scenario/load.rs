@@ -1,14 +1,14 @@
-//! Scenarios from text and files, and back: the file schema ([`crate::schema`]) resolved
-//! into the typed spec ([`crate::spec::Scenario`]) and checked ([`crate::validate`]), with
+//! Scenarios from text and files, and back: the file schema ([`crate::scenario::schema`]) resolved
+//! into the typed spec ([`crate::scenario::spec::Scenario`]) and checked ([`crate::scenario::validate`]), with
 //! every message naming the file, the line, the field, the value and the allowed range.
 
 use std::path::Path;
 
 use crate::error::{Error, ScenarioError};
-use crate::params::{find, unknown_path, Value};
-use crate::schema::{self, Locations};
-use crate::spec::PathError;
-pub use crate::spec::Scenario;
+use crate::scenario::params::{find, unknown_path, Value};
+use crate::scenario::schema::{self, Locations};
+use crate::scenario::spec::PathError;
+pub use crate::scenario::spec::Scenario;
 
 fn located(e: PathError, file: &str, loc: &Locations) -> ScenarioError {
     ScenarioError {
@@ -24,7 +24,7 @@ impl Scenario {
     pub fn from_toml(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let (f, loc) = schema::parse(src, file)?;
         let sc = Scenario::resolve(&f).map_err(|e| located(e, file, &loc))?;
-        crate::validate::validate(&sc).map_err(|e| located(e, file, &loc))?;
+        crate::scenario::validate::validate(&sc).map_err(|e| located(e, file, &loc))?;
         Ok(sc)
     }
 
@@ -55,7 +55,7 @@ impl Scenario {
     }
 }
 
-/// Parameters by dotted path ([`crate::params`]).
+/// Parameters by dotted path ([`crate::scenario::params`]).
 impl Scenario {
     /// The value at `path`.
     pub fn get(&self, path: &str) -> Result<Value, ScenarioError> {
@@ -71,7 +71,8 @@ impl Scenario {
         let mut next = self.clone();
         p.write(&mut next, &value)
             .map_err(|why| ScenarioError::at_path(path, why))?;
-        crate::validate::validate(&next).map_err(|e| ScenarioError::at_path(&e.path, e.message))?;
+        crate::scenario::validate::validate(&next)
+            .map_err(|e| ScenarioError::at_path(&e.path, e.message))?;
         *self = next;
         Ok(())
     }

@@ -20,10 +20,10 @@ use rsmc_core::controller::{Controller, Measurement};
 use rsmc_core::observer::ObserverState;
 use rsmc_core::{Plant, RsmcNq, SingleLink, Switching};
 
-use crate::engine::{Counters, Environment, LoopConfig, RunOutput, Status};
-use crate::metrics::{MetricsAccumulator, StepSpec};
-use crate::record::{Recorder, REFUSED};
-use crate::trace::{Trace, TraceRow};
+use crate::sim::engine::{Counters, Environment, LoopConfig, RunOutput, Status};
+use crate::sim::metrics::{MetricsAccumulator, StepSpec};
+use crate::sim::record::{Recorder, REFUSED};
+use crate::sim::trace::{Trace, TraceRow};
 
 struct Loop<'a, const N: usize, const M: usize> {
     plant: &'a SingleLink<f64>,
@@ -93,7 +93,7 @@ impl<const N: usize, const M: usize> ODE<f64, Vec<f64>> for Loop<'_, N, M> {
         // a stop request seen here (the solver may be rejecting steps, which the guard does
         // not see) makes every derivative NaN: the solver then rejects or stops within a
         // few steps, and the run ends as interrupted
-        if crate::output::stop_requested() {
+        if crate::io::output::stop_requested() {
             self.stopping.set(Some(self.stopping.get().unwrap_or(t)));
             dydt.fill(f64::NAN);
             return;
@@ -167,11 +167,11 @@ impl<const N: usize, const M: usize> Solout<f64, Vec<f64>> for Guard<'_, N, M> {
     where
         I: differential_equations::interpolate::Interpolation<f64, Vec<f64>> + ?Sized,
     {
-        if crate::output::stop_requested() {
+        if crate::io::output::stop_requested() {
             return self.stop(Status::Interrupted { t: t_prev });
         }
         let (xp, xc) = unpack::<N, M>(y_curr);
-        if let Some(reason) = crate::engine::check(self.plant, &xp, &xc, self.bound) {
+        if let Some(reason) = crate::sim::engine::check(self.plant, &xp, &xc, self.bound) {
             return self.stop(Status::Failed { t: t_curr, reason });
         }
         // a step of zero (or NaN) counts as one below the floor; the last step is cut short
@@ -306,7 +306,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
             let mut status = stopped.clone().unwrap_or(Status::Completed);
             for (i, &(t, y)) in samples.iter().enumerate() {
                 if i % 4096 == 4095 {
-                    if crate::output::stop_requested() {
+                    if crate::io::output::stop_requested() {
                         status = Status::Interrupted { t };
                         break;
                     }

@@ -3,11 +3,16 @@
 //! the run's indices ([`METRICS`]) and three of the estimator's own, which
 //! say whether the network learns.
 
+pub mod montecarlo;
+pub mod sweep;
+#[cfg(feature = "tune")]
+pub mod tune;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::error::{Error, ScenarioError};
-use crate::params::{self, ParamType};
+use crate::scenario::params::{self, ParamType};
 use crate::{Metrics, RunResult, Scenario};
 
 /// Reads one metric of a run (`None` where it does not exist).
@@ -73,7 +78,7 @@ pub fn csv_cell(x: f64) -> String {
     if x.is_nan() {
         String::new()
     } else {
-        crate::report::exact(x)
+        crate::io::report::exact(x)
     }
 }
 
@@ -254,7 +259,7 @@ pub fn unknown_metric(m: &str) -> String {
     format!("unknown metric `{m}`; one of {}", metric_names().join(", "))
 }
 
-fn rms_second_half(r: &RunResult, f: impl Fn(&crate::trace::TraceRow) -> f64) -> Option<f64> {
+fn rms_second_half(r: &RunResult, f: impl Fn(&crate::sim::trace::TraceRow) -> f64) -> Option<f64> {
     let rows = &r.output.trace.rows;
     let half = 0.5 * r.output.metrics.duration_s;
     let (mut s, mut n) = (0.0, 0usize);
@@ -281,7 +286,7 @@ pub fn metric(r: &RunResult, name: &str) -> Option<f64> {
             let c = &r.output.counters;
             let network = matches!(
                 r.scenario.controller,
-                crate::spec::ControllerSpec::RsmcNq(_)
+                crate::scenario::spec::ControllerSpec::RsmcNq(_)
             );
             (network && c.steps > 0).then(|| c.g_floor_steps as f64 / c.steps as f64)
         }

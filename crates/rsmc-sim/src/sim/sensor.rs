@@ -7,7 +7,7 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
 use rsmc_core::Measurement;
 
-/// The sensor's settings (plain runtime values; [`crate::spec`] resolves them from a file).
+/// The sensor's settings (plain runtime values; [`crate::scenario::spec`] resolves them from a file).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SensorParams {
     /// Standard deviation of white noise on y (rad), ≥ 0.

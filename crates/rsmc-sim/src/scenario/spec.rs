@@ -1,6 +1,6 @@
 //! The resolved scenario: one experiment with every parameter decided, typed, and nothing left
-//! to default. A file ([`crate::schema::ScenarioFile`]) resolves into a [`Scenario`] here;
-//! [`crate::params`] addresses each field by its dotted path; [`crate::setup`] alone turns it
+//! to default. A file ([`crate::scenario::schema::ScenarioFile`]) resolves into a [`Scenario`] here;
+//! [`crate::scenario::params`] addresses each field by its dotted path; [`crate::scenario::setup`] alone turns it
 //! into runtime objects.
 //!
 //! **One source of defaults.** What the core defines, the core's named constructors give:
@@ -12,11 +12,11 @@
 use rsmc_core::controller::Discretization;
 use rsmc_core::{ClassicSmc, Pid, Rbf, ReachingLaw, Reference, RsmcNq, SingleLink, Switching};
 
-use crate::disturbance::Shape;
-use crate::engine::Mode;
-use crate::kinds::*;
-use crate::schema::*;
-use crate::sensor::SensorParams;
+use crate::scenario::kinds::*;
+use crate::scenario::schema::*;
+use crate::sim::disturbance::Shape;
+use crate::sim::engine::Mode;
+use crate::sim::sensor::SensorParams;
 
 /// Defaults of the fields that exist only with some variant, and of the simulation settings.
 pub mod defaults {
@@ -164,7 +164,7 @@ pub struct ObserverSpec {
 /// coordinates, width `b`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RbfSpec {
-    /// Node count (one of [`crate::nodes::SUPPORTED_NODES`]).
+    /// Node count (one of [`crate::scenario::nodes::SUPPORTED_NODES`]).
     pub nodes: usize,
     /// First centre.
     pub centre_min: f64,
@@ -565,7 +565,7 @@ fn kind_is(name: &str) -> String {
 impl Scenario {
     /// Resolves a parsed file: every absent field takes its default; a field that does not
     /// apply to the chosen kind is an error. Ranges are checked afterwards
-    /// ([`crate::validate::validate`]).
+    /// ([`crate::scenario::validate::validate`]).
     pub fn resolve(f: &ScenarioFile) -> Result<Scenario, PathError> {
         let mut sc = Scenario::minimal(&f.name, f.duration, f.reference.kind);
         sc.description = f.description.clone();

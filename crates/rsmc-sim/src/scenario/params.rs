@@ -2,7 +2,7 @@
 //! dotted path (`controller.observer.k1`, `plant.m`, `reference.amplitude`,
 //! `simulation.dt`), with its type, unit, allowed range and source.
 //!
-//! This table is the one description of the parameters: [`crate::validate`] checks a
+//! This table is the one description of the parameters: [`crate::scenario::validate`] checks a
 //! scenario against its ranges (so a file and a path set give the same messages), the
 //! `rsmc params` listing prints it, and studies, Python and the page change scenarios through
 //! [`Scenario::set`] without knowing the schema's shape.
@@ -12,10 +12,10 @@ use std::fmt;
 use rsmc_core::{ReachingLaw, Reference, Switching};
 use serde::Serialize;
 
-use crate::disturbance::Shape;
-use crate::kinds::*;
-use crate::nodes::SUPPORTED_NODES;
-use crate::spec::*;
+use crate::scenario::kinds::*;
+use crate::scenario::nodes::SUPPORTED_NODES;
+use crate::scenario::spec::*;
+use crate::sim::disturbance::Shape;
 
 /// A parameter's value.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -660,7 +660,7 @@ fn adaptive_rule(s: &Scenario) -> Result<(), String> {
     if s.simulation.solver != SolverKind::Adaptive {
         return Ok(());
     }
-    if s.simulation.mode != crate::engine::Mode::Continuous {
+    if s.simulation.mode != crate::sim::engine::Mode::Continuous {
         return Err("= \"adaptive\": needs mode = \"continuous\"".into());
     }
     let sn = &s.sensor;

@@ -2,14 +2,14 @@
 
 use serde::Serialize;
 
-use crate::adaptive::{simulate_adaptive, AdaptiveOptions};
-use crate::engine::{rows_of, simulate_into, RunOutput, Status};
-use crate::kinds::{SolverKind, SwitchKind};
-use crate::nodes::{self, WithNodes};
-use crate::record::Recorder;
-use crate::setup;
-use crate::spec::{ControllerSpec, RsmcSpec, Scenario};
-use crate::trace::Trace;
+use crate::scenario::kinds::{SolverKind, SwitchKind};
+use crate::scenario::nodes::{self, WithNodes};
+use crate::scenario::setup;
+use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
+use crate::sim::dop853::{simulate_adaptive, AdaptiveOptions};
+use crate::sim::engine::{rows_of, simulate_into, RunOutput, Status};
+use crate::sim::record::Recorder;
+use crate::sim::trace::Trace;
 
 /// A finished (or failed) run of one scenario.
 #[derive(Clone, Debug)]
@@ -38,7 +38,7 @@ pub struct Summary<'a> {
     pub failure: Option<String>,
     /// Indices.
     #[serde(flatten)]
-    pub metrics: crate::metrics::Metrics,
+    pub metrics: crate::sim::metrics::Metrics,
     /// Controller updates.
     pub steps: u64,
     /// Updates with ĝ floored.
@@ -184,8 +184,8 @@ pub fn run(sc: &Scenario) -> RunResult {
 }
 
 /// Runs a validated scenario, handing its rows to `rec` as the run goes (the result's trace
-/// is empty): [`Trace`] keeps them, [`crate::record::Discard`] drops them,
-/// [[`crate::stream::Streamed`]] writes them to disk.
+/// is empty): [`Trace`] keeps them, [`crate::sim::record::Discard`] drops them,
+/// [[`crate::io::stream::Streamed`]] writes them to disk.
 pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
     let mut notes = Vec::new();
     let output = match &sc.controller {

@@ -1,6 +1,6 @@
 //! The scenario file: the TOML schema as written by people, every field optional where a
-//! default exists. This module only parses; [`crate::spec`] resolves a parsed file into the
-//! typed spec, filling every default, and [`crate::validate`] checks its ranges.
+//! default exists. This module only parses; [`crate::scenario::spec`] resolves a parsed file into the
+//! typed spec, filling every default, and [`crate::scenario::validate`] checks its ranges.
 //!
 //! Line numbers for messages come from toml's own spans ([`Locations`], built from
 //! `toml::de::DeTable`, which keeps a span for every key and value, inline tables included).
@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use toml::de::{DeTable, DeValue};
 
 use crate::error::ScenarioError;
-use crate::kinds::*;
+use crate::scenario::kinds::*;
 
 /// A whole experiment as written in a file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]

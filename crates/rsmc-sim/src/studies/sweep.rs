@@ -34,8 +34,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-use crate::report::exact;
-use crate::study::{self, study_error};
+use crate::io::report::exact;
+use crate::studies::{self, study_error};
 use crate::{RunResult, Scenario, Value};
 
 /// Spacing of a generated axis.
@@ -213,7 +213,7 @@ fn resolve_axis(a: &AxisFile, k: usize, name: &str) -> Result<Axis, Error> {
             .iter()
             .enumerate()
             .map(|(i, v)| {
-                study::value_for(&a.path, v)
+                studies::value_for(&a.path, v)
                     .map_err(|m| study_error(name, &format!("{field}.values[{i}]"), m))
             })
             .collect::<Result<_, _>>()?,
@@ -274,14 +274,14 @@ fn resolve_axis(a: &AxisFile, k: usize, name: &str) -> Result<Axis, Error> {
 impl Sweep {
     /// Reads and checks a sweep file.
     pub fn from_file(path: &Path) -> Result<Sweep, Error> {
-        study::read_file(path, Sweep::resolve)
+        studies::read_file(path, Sweep::resolve)
     }
 
     /// Checks a parsed sweep: the base and every case load, every axis value applies to every
     /// case (so no point is invalid for a reason the file could have said), every metric exists.
     pub fn resolve(file: SweepFile, dir: &Path, name: &str) -> Result<Sweep, Error> {
-        let mut base = study::load_scenario(&file.scenario, dir, name, "scenario")?;
-        study::apply_set(&mut base, &file.set, name, "set")?;
+        let mut base = studies::load_scenario(&file.scenario, dir, name, "scenario")?;
+        studies::apply_set(&mut base, &file.set, name, "set")?;
         let mut cases = Vec::new();
         if file.case.is_empty() {
             cases.push(("base".to_string(), base.clone()));
@@ -300,13 +300,13 @@ impl Sweep {
             let mut sc = match &c.scenario {
                 Some(f) => {
                     let mut sc =
-                        study::load_scenario(f, dir, name, &format!("case[{i}].scenario"))?;
-                    study::apply_set(&mut sc, &file.set, name, "set")?;
+                        studies::load_scenario(f, dir, name, &format!("case[{i}].scenario"))?;
+                    studies::apply_set(&mut sc, &file.set, name, "set")?;
                     sc
                 }
                 None => base.clone(),
             };
-            study::apply_set(&mut sc, &c.set, name, &format!("case[{i}].set"))?;
+            studies::apply_set(&mut sc, &c.set, name, &format!("case[{i}].set"))?;
             cases.push((c.name.clone(), sc));
         }
         if file.axis.is_empty() || file.axis.len() > 2 {
@@ -348,13 +348,13 @@ impl Sweep {
         } else {
             file.metrics.clone()
         };
-        let known = study::metric_names();
+        let known = studies::metric_names();
         for (i, m) in metrics.iter().enumerate() {
             if !known.contains(&m.as_str()) {
                 return Err(study_error(
                     name,
                     &format!("metrics[{i}]"),
-                    study::unknown_metric(m),
+                    studies::unknown_metric(m),
                 ));
             }
         }
@@ -366,7 +366,7 @@ impl Sweep {
                 format!("{points} points: at most {MAX_POINTS}"),
             ));
         }
-        let trace = metrics.iter().any(|m| study::needs_trace(m));
+        let trace = metrics.iter().any(|m| studies::needs_trace(m));
         Ok(Sweep {
             file,
             cases,
@@ -424,9 +424,9 @@ impl Sweep {
                 metrics: self
                     .metrics
                     .iter()
-                    .map(|m| study::metric(&r, m).unwrap_or(f64::NAN))
+                    .map(|m| studies::metric(&r, m).unwrap_or(f64::NAN))
                     .collect(),
-                failure: study::failure_note(&r),
+                failure: studies::failure_note(&r),
             },
             Err(why) => PointResult {
                 case,
@@ -482,13 +482,13 @@ impl Sweep {
                 let mut row = vec![self.cases[p.case].0.clone()];
                 row.extend(p.at.iter().zip(&labels).map(|(&j, l)| l[j].clone()));
                 row.push(p.status.clone());
-                row.extend(p.metrics.iter().map(|&x| study::csv_cell(x)));
+                row.extend(p.metrics.iter().map(|&x| studies::csv_cell(x)));
                 row.push(p.failure.clone());
                 row
             })
             .collect();
         let h: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-        crate::report::csv_text(&h, &rows)
+        crate::io::report::csv_text(&h, &rows)
     }
 
     /// The columns of `points.csv`: the case, the axes' paths, the status, the metrics, the
@@ -505,7 +505,7 @@ impl Sweep {
     /// Reads back what [`Self::points_csv`] wrote for this sweep (a resumed sweep's finished
     /// chunks), every metric to the bit; an error names the file and the line.
     pub fn read_points_csv(&self, text: &str, file: &str) -> Result<Vec<PointResult>, Error> {
-        let records = study::csv_records(
+        let records = studies::csv_records(
             text,
             file,
             &self.points_header(),
@@ -515,7 +515,7 @@ impl Sweep {
         let na = self.axes.len();
         let mut out = Vec::new();
         for (line, rec) in records {
-            let bad = |m: String| study::line_error(file, line, m);
+            let bad = |m: String| studies::line_error(file, line, m);
             let case = self
                 .cases
                 .iter()
@@ -530,7 +530,7 @@ impl Sweep {
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             let metrics = (0..self.metrics.len())
-                .map(|m| study::number_cell(&rec, 2 + na + m, file, line))
+                .map(|m| studies::number_cell(&rec, 2 + na + m, file, line))
                 .collect::<Result<Vec<_>, _>>()?;
             out.push(PointResult {
                 case,

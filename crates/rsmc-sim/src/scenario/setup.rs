@@ -6,11 +6,11 @@ use std::num::NonZeroUsize;
 use rsmc_core::observer::{AdaptiveObserver, ObserverParams, ObserverState};
 use rsmc_core::{ClassicSmc, Rbf, RsmcNq, SingleLink, Switching};
 
-use crate::disturbance::Disturbance;
-use crate::engine::{Environment, LoopConfig};
-use crate::kinds::SwitchKind;
-use crate::sensor::Sensor;
-use crate::spec::{RsmcSpec, Scenario, SmcSpec};
+use crate::scenario::kinds::SwitchKind;
+use crate::scenario::spec::{RsmcSpec, Scenario, SmcSpec};
+use crate::sim::disturbance::Disturbance;
+use crate::sim::engine::{Environment, LoopConfig};
+use crate::sim::sensor::Sensor;
 
 /// The plant.
 pub fn plant(sc: &Scenario) -> SingleLink<f64> {

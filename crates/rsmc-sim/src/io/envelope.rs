@@ -12,7 +12,7 @@
 //!   and last). A run whose length is not known in advance — one that may fail or be
 //!   interrupted — ends with between `capacity / 2` and `capacity` bins over what it covered.
 
-use crate::trace::TraceRow;
+use crate::sim::trace::TraceRow;
 
 /// Values beyond this magnitude are not drawn (and not kept): a diverged run's 1e308 would
 /// leave no resolution for anything else.

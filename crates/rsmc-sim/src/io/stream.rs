@@ -10,8 +10,8 @@
 //!
 //! [`Streamed::finish`] renames the files into place — a partial file never replaces a good
 //! one — and returns the envelope's rows. Dropped without `finish` (an error elsewhere), the
-//! temporaries are removed; on a signal, [`crate::output::remove_temporaries`] does it. A write
-//! error stops the run at its next row ([`crate::record::REFUSED`]) and `finish` returns the
+//! temporaries are removed; on a signal, [`crate::io::output::remove_temporaries`] does it. A write
+//! error stops the run at its next row ([`crate::sim::record::REFUSED`]) and `finish` returns the
 //! error, naming the file.
 
 use std::fs::File;
@@ -20,11 +20,11 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-use crate::envelope::Envelope;
 use crate::error::Error;
-use crate::output::{finish_temporary, temporary_for};
-use crate::record::Recorder;
-use crate::trace::{csv_row, npy_header, npy_row, Trace, TraceRow, COLUMNS};
+use crate::io::envelope::Envelope;
+use crate::io::output::{finish_temporary, temporary_for};
+use crate::sim::record::Recorder;
+use crate::sim::trace::{csv_row, npy_header, npy_row, Trace, TraceRow, COLUMNS};
 
 /// Rows handed to the writer at a time (512 KiB).
 pub const CHUNK: usize = 4096;
@@ -106,7 +106,7 @@ impl Sinks {
             w.write_all(&npy_header(0)).map_err(|e| Error::io(&*p, e))?;
         }
         let mut cell = String::with_capacity(24);
-        let mut bytes = Vec::with_capacity(CHUNK * crate::trace::NPY_ROW_BYTES);
+        let mut bytes = Vec::with_capacity(CHUNK * crate::sim::trace::NPY_ROW_BYTES);
         let mut rows = 0u64;
         for chunk in rx {
             if let Some((w, p)) = &mut self.csv {

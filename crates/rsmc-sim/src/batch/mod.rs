@@ -4,8 +4,8 @@
 //! * **The same arithmetic as the scalar engine**, operation for operation — RK4 with the law
 //!   at the sample and u, σ(ỹ) held (docs/model.md §4), the grid-RBF factorisation, the
 //!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin and tanh come
-//!   from [`crate::vmath`] instead of libm. Tests hold every metric to 1e-9 relative of the
-//!   scalar engine ([`crate::engine`], the reference) on the paper's scenarios and on random
+//!   from [`crate::batch::vmath`] instead of libm. Tests hold every metric to 1e-9 relative of the
+//!   scalar engine ([`crate::sim::engine`], the reference) on the paper's scenarios and on random
 //!   samples.
 //! * **Deterministic**: a lane's result depends on its scenario alone — not on the batch it is
 //!   in, its position, the instruction set or the thread — because every lane runs the same
@@ -23,19 +23,21 @@
 // Index loops over lanes and nodes read like the equations they implement (as in the core).
 #![allow(clippy::needless_range_loop)]
 
+pub mod vmath;
+
 use rsmc_core::controller::Measurement;
 use rsmc_core::observer::ObserverState;
 use rsmc_core::{Rbf, ReachingLaw, Reference, Switching};
 
-use crate::disturbance::Disturbance;
-use crate::engine::{Counters, Mode, RunOutput, Status};
-use crate::kinds::{SolverKind, SwitchKind};
-use crate::metrics::{MetricsAccumulator, StepSpec};
-use crate::nodes::{self, WithNodes};
-use crate::run::outcome_notes;
-use crate::sensor::Sensor;
-use crate::spec::{ControllerSpec, RsmcSpec, Scenario};
-use crate::{vmath, RunResult};
+use crate::scenario::kinds::{SolverKind, SwitchKind};
+use crate::scenario::nodes::{self, WithNodes};
+use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
+use crate::sim::disturbance::Disturbance;
+use crate::sim::engine::{Counters, Mode, RunOutput, Status};
+use crate::sim::metrics::{MetricsAccumulator, StepSpec};
+use crate::sim::run::outcome_notes;
+use crate::sim::sensor::Sensor;
+use crate::RunResult;
 
 /// Trajectories per batch: four AVX-512 registers of f64 per quantity (with eight, LLVM
 /// unrolls the lane loops before it vectorises them and the SLP vectoriser leaves much
@@ -115,7 +117,7 @@ fn shape_of(c: &RsmcSpec) -> Shape {
     Shape {
         nodes: c.rbf.nodes,
         exponential: matches!(c.reaching, ReachingLaw::Exponential { .. }),
-        switching: crate::spec::switching_kind(&c.switching),
+        switching: crate::scenario::spec::switching_kind(&c.switching),
         robust: c.observer.robust_switch,
     }
 }
@@ -136,7 +138,10 @@ pub fn run_many(scenarios: &[Scenario], isa: Isa) -> Vec<RunResult> {
     while i < scenarios.len() {
         let sc = &scenarios[i];
         if supports(sc).is_err() {
-            out.push(crate::run_guarded_into(sc, &mut crate::record::Discard));
+            out.push(crate::run_guarded_into(
+                sc,
+                &mut crate::sim::record::Discard,
+            ));
             i += 1;
             continue;
         }
@@ -382,7 +387,7 @@ fn sign(x: f64) -> f64 {
 }
 
 /// F1 or F2 as the kernel uses it: 0 for a frozen network (as `setup::rsmc` builds it).
-fn gain(o: &crate::spec::ObserverSpec, f: f64) -> f64 {
+fn gain(o: &crate::scenario::spec::ObserverSpec, f: f64) -> f64 {
     if o.adapt {
         f
     } else {
@@ -1071,8 +1076,11 @@ impl<const N: usize> Kernel<N> {
             self.accs[l].push(io.t[l], io.q_t[l], io.r[l], io.u[l]);
             let steps = self.steps[l];
             let t_next = io.t[l] + self.dts[l];
-            let full = (k + 1) % crate::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
-            if full && (k + 1) % crate::engine::POLL_EVERY == 0 && crate::output::stop_requested() {
+            let full = (k + 1) % crate::sim::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
+            if full
+                && (k + 1) % crate::sim::engine::POLL_EVERY == 0
+                && crate::io::output::stop_requested()
+            {
                 self.status[l] = Status::Interrupted { t: t_next };
                 done[l] = true;
                 continue;
@@ -1127,7 +1135,7 @@ impl<const N: usize> Kernel<N> {
             w2: std::array::from_fn(|jn| self.w2[jn][l]),
             h_bar: [],
         };
-        crate::engine::check(&plant, &[self.q[l], self.qd[l]], &xc, self.bounds[l])
+        crate::sim::engine::check(&plant, &[self.q[l], self.qd[l]], &xc, self.bounds[l])
     }
 
     fn outputs(self, n: usize) -> Vec<RunOutput> {

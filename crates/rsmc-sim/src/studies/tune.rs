@@ -47,9 +47,9 @@ use std::sync::Mutex;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-use crate::montecarlo::{Bound, Distribution};
-use crate::study::{self, study_error};
-use crate::sweep::Scale;
+use crate::studies::montecarlo::{Bound, Distribution};
+use crate::studies::sweep::Scale;
+use crate::studies::{self, study_error};
 use crate::{RunResult, Scenario};
 
 /// The optimisation method.
@@ -223,7 +223,7 @@ fn draw_plants(
     let mut out = Vec::with_capacity(samples);
     for (p, d) in vary {
         let f = format!("{field}.vary.{p}");
-        let range = study::float_path(base, p, name, &f)?;
+        let range = studies::float_path(base, p, name, &f)?;
         let (lo, hi) = d.support();
         if !(range.contains(lo) && range.contains(hi)) {
             return Err(study_error(
@@ -237,14 +237,14 @@ fn draw_plants(
         }
     }
     for i in 0..samples as u64 {
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(crate::montecarlo::mix(seed, i));
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(crate::studies::montecarlo::mix(seed, i));
         let mut sc = base.clone();
         for (p, d) in vary {
             let x = d.draw(&mut rng);
             sc.set(p, x)
                 .map_err(|e| study_error(name, &format!("{field}.vary.{p}"), e.to_string()))?;
         }
-        sc.sensor.seed = crate::montecarlo::mix(seed ^ 0x5EED_5EED_5EED_5EED, i);
+        sc.sensor.seed = crate::studies::montecarlo::mix(seed ^ 0x5EED_5EED_5EED_5EED, i);
         sc.name = format!("{}-{field}-{i}", base.name);
         sc.simulation.output_every = usize::MAX / 2;
         out.push(sc);
@@ -255,14 +255,14 @@ fn draw_plants(
 impl Tuning {
     /// Reads and checks a tuning file.
     pub fn from_file(path: &Path) -> Result<Tuning, Error> {
-        study::read_file(path, Tuning::resolve)
+        studies::read_file(path, Tuning::resolve)
     }
 
     /// Checks a parsed file: every path is a float inside its range over the whole box, the
     /// metrics exist, the budgets are sane.
     pub fn resolve(file: TuneFile, dir: &Path, name: &str) -> Result<Tuning, Error> {
-        let mut base = study::load_scenario(&file.scenario, dir, name, "scenario")?;
-        study::apply_set(&mut base, &file.set, name, "set")?;
+        let mut base = studies::load_scenario(&file.scenario, dir, name, "scenario")?;
+        studies::apply_set(&mut base, &file.set, name, "set")?;
         if file.param.is_empty() || file.param.len() > 32 {
             return Err(study_error(
                 name,
@@ -300,7 +300,7 @@ impl Tuning {
                     format!("{} is tuned twice", p.path),
                 ));
             }
-            let range = study::float_path(&base, &p.path, name, &format!("{field}.path"))?;
+            let range = studies::float_path(&base, &p.path, name, &format!("{field}.path"))?;
             if !(p.low.is_finite() && p.high.is_finite() && p.low < p.high) {
                 return Err(study_error(
                     name,
@@ -333,17 +333,17 @@ impl Tuning {
                 "empty: weight at least one metric",
             ));
         }
-        let known = study::metric_names();
+        let known = studies::metric_names();
         let mut metrics: Vec<String> = Vec::new();
         for (m, w) in &file.objective {
-            if !known.contains(&m.as_str()) || study::needs_trace(m) {
+            if !known.contains(&m.as_str()) || studies::needs_trace(m) {
                 return Err(study_error(
                     name,
                     &format!("objective.{m}"),
                     if known.contains(&m.as_str()) {
                         format!("`{m}` needs a trace; tuning reads the run's metrics only")
                     } else {
-                        study::unknown_metric(m)
+                        studies::unknown_metric(m)
                     },
                 ));
             }
@@ -357,11 +357,11 @@ impl Tuning {
             metrics.push(m.clone());
         }
         for (m, b) in &file.constraints {
-            if !known.contains(&m.as_str()) || study::needs_trace(m) {
+            if !known.contains(&m.as_str()) || studies::needs_trace(m) {
                 return Err(study_error(
                     name,
                     &format!("constraints.{m}"),
-                    study::unknown_metric(m),
+                    studies::unknown_metric(m),
                 ));
             }
             if b.max.is_none() && b.min.is_none() {
@@ -426,8 +426,8 @@ impl Tuning {
         };
         let mut compare = vec![(base.name.clone(), base.clone())];
         for (i, c) in file.compare.iter().enumerate() {
-            let mut sc = study::load_scenario(c, dir, name, &format!("compare[{i}]"))?;
-            study::apply_set(&mut sc, &file.set, name, "set")?;
+            let mut sc = studies::load_scenario(c, dir, name, &format!("compare[{i}]"))?;
+            studies::apply_set(&mut sc, &file.set, name, "set")?;
             compare.push((sc.name.clone(), sc));
         }
         Ok(Tuning {
@@ -509,13 +509,13 @@ impl Tuning {
         }
         let mut c = 0.0;
         for (m, w) in &self.file.objective {
-            match study::metric(r, m) {
+            match studies::metric(r, m) {
                 Some(v) if v.is_finite() => c += w * v,
                 _ => return FAILED_COST,
             }
         }
         for (m, b) in &self.file.constraints {
-            let viol = match study::metric(r, m) {
+            let viol = match studies::metric(r, m) {
                 Some(v) if v.is_finite() => {
                     let over = b
                         .max
@@ -527,7 +527,7 @@ impl Tuning {
                 }
                 // never settled (a step that was not met) is a violation; a sine has no step
                 // metrics to constrain
-                _ if crate::metrics::StepSpec::of(&r.scenario.reference).is_some() => 1.0,
+                _ if crate::sim::metrics::StepSpec::of(&r.scenario.reference).is_some() => 1.0,
                 _ => 0.0,
             };
             c += self.file.penalty * viol;
@@ -586,7 +586,7 @@ impl Tuning {
                     cost += self.run_cost(r);
                     failed += !r.completed() as usize;
                     for (j, m) in self.metrics.iter().enumerate() {
-                        if let Some(v) = study::metric(r, m).filter(|v| v.is_finite()) {
+                        if let Some(v) = studies::metric(r, m).filter(|v| v.is_finite()) {
                             sums[j] += v;
                             counts[j] += 1;
                         }
@@ -655,7 +655,7 @@ impl Recorder<'_> {
                 e.cost + 1e3 * d2
             })
             .collect();
-        if !crate::output::stop_requested() {
+        if !crate::io::output::stop_requested() {
             self.history
                 .lock()
                 .unwrap_or_else(|p| p.into_inner())
@@ -704,7 +704,7 @@ impl argmin::core::CostFunction for ArgminProblem<'_> {
     type Output = f64;
 
     fn cost(&self, z: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        if crate::output::stop_requested() {
+        if crate::io::output::stop_requested() {
             return Err(argmin::core::Error::msg("interrupted"));
         }
         let c = self.rec.costs(std::slice::from_ref(z))[0];
@@ -718,7 +718,7 @@ impl argmin::core::CostFunction for ArgminProblem<'_> {
         f64: argmin::core::SendAlias,
         Self: argmin::core::SyncAlias,
     {
-        if crate::output::stop_requested() {
+        if crate::io::output::stop_requested() {
             return Err(argmin::core::Error::msg("interrupted"));
         }
         let zs: Vec<Vec<f64>> = params.iter().map(|p| p.borrow().clone()).collect();
@@ -759,7 +759,7 @@ pub fn run(t: &Tuning, progress: Progress<'_>) -> Outcome {
                 .build(objective);
             if let Ok(mut es) = built {
                 for _ in 0..total {
-                    if crate::output::stop_requested() {
+                    if crate::io::output::stop_requested() {
                         break;
                     }
                     let stop = es.next_parallel();
@@ -820,7 +820,7 @@ pub fn run(t: &Tuning, progress: Progress<'_>) -> Outcome {
                 .run();
         }
     }
-    let interrupted = crate::output::stop_requested();
+    let interrupted = crate::io::output::stop_requested();
     let mut history = rec.history.into_inner().unwrap_or_else(|p| p.into_inner());
     history.insert(0, initial.clone());
     let best = history

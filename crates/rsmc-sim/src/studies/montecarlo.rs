@@ -274,7 +274,7 @@ impl StudyFile {
 
     /// From TOML text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<StudyFile, Error> {
-        crate::study::parse_toml(text, file)
+        crate::studies::parse_toml(text, file)
     }
 }
 
@@ -291,15 +291,15 @@ pub struct Study {
     pub draw_seeds: bool,
 }
 
-use crate::study::study_error;
-pub use crate::study::{MetricFn, METRICS};
+use crate::studies::study_error;
+pub use crate::studies::{MetricFn, METRICS};
 
 impl Study {
     /// Reads and checks a study file: the base scenario exists and parses, every path exists
     /// and applies and is a number, every distribution's support lies inside its path's range,
     /// every bounded metric exists.
     pub fn from_file(path: &Path) -> Result<Study, Error> {
-        crate::study::read_file(path, Study::resolve)
+        crate::studies::read_file(path, Study::resolve)
     }
 
     /// Checks a parsed study; `dir` resolves a relative scenario path, `name` names the file
@@ -312,12 +312,12 @@ impl Study {
                 format!("= {}: must be in 1..=100000000", file.samples),
             ));
         }
-        let mut base = crate::study::load_scenario(&file.scenario, dir, name, "scenario")?;
-        crate::study::apply_set(&mut base, &file.set, name, "set")?;
+        let mut base = crate::studies::load_scenario(&file.scenario, dir, name, "scenario")?;
+        crate::studies::apply_set(&mut base, &file.set, name, "set")?;
         let mut vary = Vec::new();
         for (p, d) in &file.vary {
             let field = format!("vary.{p}");
-            let range = crate::study::float_path(&base, p, name, &field)?;
+            let range = crate::studies::float_path(&base, p, name, &field)?;
             d.check().map_err(|m| study_error(name, &field, m))?;
             let (lo, hi) = d.support();
             if !(range.contains(lo) && range.contains(hi)) {
@@ -379,7 +379,7 @@ impl Study {
         }
         if self.draw_seeds {
             sc.sensor.seed = noise_seed;
-            if let crate::disturbance::Shape::WhiteNoise { seed, .. } = &mut sc.disturbance {
+            if let crate::sim::disturbance::Shape::WhiteNoise { seed, .. } = &mut sc.disturbance {
                 *seed = noise_seed.rotate_left(17);
             }
         }
@@ -454,7 +454,7 @@ impl Sample {
                 .iter()
                 .map(|(_, f)| f(&r.output.metrics).unwrap_or(f64::NAN))
                 .collect(),
-            failure: crate::study::failure_note(r),
+            failure: crate::studies::failure_note(r),
         }
     }
 }
@@ -468,7 +468,7 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>) -> Vec<Sample> {
     indices
         .par_chunks(crate::batch::LANES)
         .flat_map_iter(|chunk| {
-            if crate::output::stop_requested() {
+            if crate::io::output::stop_requested() {
                 // stopping: the chunks not yet started are neither drawn nor run, and say so
                 return chunk
                     .iter()
@@ -548,12 +548,12 @@ pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
         })
         .collect();
     let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-    crate::report::csv_text(&hdr, &rows)
+    crate::io::report::csv_text(&hdr, &rows)
 }
 
 /// Reads `samples.csv` back (for merging shards and resuming).
 pub fn read_samples_csv(study: &Study, text: &str, file: &str) -> Result<Vec<Sample>, Error> {
-    let records = crate::study::csv_records(
+    let records = crate::studies::csv_records(
         text,
         file,
         &csv_header(study),
@@ -563,10 +563,10 @@ pub fn read_samples_csv(study: &Study, text: &str, file: &str) -> Result<Vec<Sam
     let nm = METRICS.len();
     let mut out = Vec::new();
     for (line, rec) in records {
-        let f = |k: usize| crate::study::number_cell(&rec, k, file, line);
+        let f = |k: usize| crate::studies::number_cell(&rec, k, file, line);
         let int = |k: usize| -> Result<u64, Error> {
             rec[k].parse::<u64>().map_err(|_| {
-                crate::study::line_error(
+                crate::studies::line_error(
                     file,
                     line,
                     format!("column {}: `{}` is not an index", k + 1, &rec[k]),

@@ -19,11 +19,11 @@ use rsmc_core::controller::{ControlOutput, Controller, Discretization, Measureme
 use rsmc_core::ode::{rk4_step, OdeState};
 use rsmc_core::{closed_loop_rk4_step, LoopInputs, Plant, RefSample, Reference};
 
-use crate::disturbance::Disturbance;
-use crate::metrics::{Metrics, MetricsAccumulator, StepSpec};
-use crate::record::{Recorder, REFUSED};
-use crate::sensor::Sensor;
-use crate::trace::{Trace, TraceRow};
+use crate::sim::disturbance::Disturbance;
+use crate::sim::metrics::{Metrics, MetricsAccumulator, StepSpec};
+use crate::sim::record::{Recorder, REFUSED};
+use crate::sim::sensor::Sensor;
+use crate::sim::trace::{Trace, TraceRow};
 
 /// How the loop is simulated.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -274,7 +274,7 @@ pub fn rows_of(cfg: &LoopConfig) -> usize {
 pub const POLL_EVERY: u64 = 4096;
 
 /// [`simulate`] with the rows handed to `rec` as they are computed (the output's trace is
-/// empty). A recorder that refuses a row stops the run as failed ([`crate::record::REFUSED`]).
+/// empty). A recorder that refuses a row stops the run as failed ([`crate::sim::record::REFUSED`]).
 pub fn simulate_into<P: Plant<f64>, C: Controller<f64>>(
     plant: &P,
     x0: P::State,
@@ -362,7 +362,7 @@ pub fn simulate_into<P: Plant<f64>, C: Controller<f64>>(
 
         let full = (k + 1) % FULL_CHECK_EVERY == 0 || k + 1 == steps;
         if full && (k + 1) % POLL_EVERY == 0 {
-            if crate::output::stop_requested() {
+            if crate::io::output::stop_requested() {
                 status = Status::Interrupted { t: t + dt };
                 break;
             }

@@ -7,8 +7,8 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::report::{csv_text, exact, metrics_table, num, sig, Check, Finding, Table};
-use crate::spec::ControllerSpec;
+use crate::io::report::{csv_text, exact, metrics_table, num, sig, Check, Finding, Table};
+use crate::scenario::spec::ControllerSpec;
 use crate::{Error, RunResult, Scenario};
 
 /// The experiments, in the order they run.
@@ -45,7 +45,7 @@ macro_rules! experiments {
             }
             /// The scenario file's text (compiled in).
             pub fn toml(self) -> &'static str {
-                match self { $(Experiment::$v => include_str!(concat!("../../../scenarios/", $f))),+ }
+                match self { $(Experiment::$v => include_str!(concat!("../../../../scenarios/", $f))),+ }
             }
         }
     };
@@ -461,7 +461,7 @@ fn sliding(sc: &Scenario) -> (f64, f64, f64) {
     (lambda, mu, eta)
 }
 
-fn observer(sc: &Scenario) -> Option<&crate::spec::ObserverSpec> {
+fn observer(sc: &Scenario) -> Option<&crate::scenario::spec::ObserverSpec> {
     match &sc.controller {
         ControllerSpec::RsmcNq(c) => Some(&c.observer),
         _ => None,
@@ -478,7 +478,7 @@ fn floor_pct(r: &RunResult) -> f64 {
 }
 
 /// RMS over the trace rows with `t ≥ from` of `f`.
-fn rms_from(r: &RunResult, from: f64, f: impl Fn(&crate::trace::TraceRow) -> f64) -> f64 {
+fn rms_from(r: &RunResult, from: f64, f: impl Fn(&crate::sim::trace::TraceRow) -> f64) -> f64 {
     let rows: Vec<f64> = r
         .output
         .trace

@@ -1,0 +1,22 @@
+//! The runtime: one closed loop simulated from plain values, knowing no file, no parameter
+//! path, no result directory and no study.
+//!
+//! * [`engine`]: the fixed-step engine (continuous mode over the core's closed-loop RK4 step,
+//!   sampled-data mode with the controller's own update), polling a [`cancel::Cancel`] token;
+//! * [`dop853`]: the reference solver — the same loop as one smooth ODE solved by the
+//!   adaptive Dormand–Prince 8(5,3) method of the `differential-equations` crate, an
+//!   integrator independent of ours;
+//! * [`sensor`], [`disturbance`]: the measurement and the torque disturbance d(t) of eq. (3);
+//! * [`metrics`]: the performance indices, accumulated step by step;
+//! * [`trace`], [`record`]: the recorded rows and where they go (kept, discarded, streamed);
+//! * [`run`]: a resolved [`crate::Scenario`] run through `scenario::setup` — the dispatch
+//!   from a scenario to the typed simulation, and its [`run::RunResult`].
+
+pub mod disturbance;
+pub mod dop853;
+pub mod engine;
+pub mod metrics;
+pub mod record;
+pub mod run;
+pub mod sensor;
+pub mod trace;
