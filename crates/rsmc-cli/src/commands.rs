@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use rsmc_sim::io::output::{stop_requested, write_atomic, ResultDir};
+use rsmc_sim::io::output::{write_atomic, ResultDir};
 use rsmc_sim::io::report::{metrics_csv, metrics_table};
 use rsmc_sim::{Error, RunResult, Scenario};
 
@@ -24,7 +24,7 @@ pub fn write_run(r: &RunResult, dir: &Path, plots: bool) -> Result<Vec<String>, 
         write_atomic(&dir.join("trace.npy"), &r.output.trace.to_npy())?;
     }
     write_summary(r, dir)?;
-    if plots && !stop_requested() {
+    if plots && !crate::interrupt::stopped() {
         run_figures(r, dir)
     } else {
         Ok(vec![])
@@ -77,7 +77,7 @@ pub fn run(
     let mut dir = ResultDir::create(out, force, "run")?;
     let mut progress = Progress::new("rsmc run", sc.duration);
     let r = stream_run(&sc, dir.root(), plots, Some(&mut progress))?;
-    let mut interrupted = stop_requested();
+    let mut interrupted = crate::interrupt::stopped();
     if plots && !interrupted {
         match run_figures(&r, dir.root()) {
             Ok(_) => {}
@@ -137,7 +137,7 @@ pub fn run_all(
     let mut results = Vec::new();
     let mut interrupted = false;
     for (i, sc) in scenarios.iter().enumerate() {
-        if stop_requested() {
+        if crate::interrupt::stopped() {
             interrupted = true;
             break;
         }
@@ -150,7 +150,7 @@ pub fn run_all(
         let at = dir.path("runs").join(&unit);
         let r = match keep {
             Keep::Rows => {
-                let r = rsmc_sim::run_guarded(sc);
+                let r = rsmc_sim::run_guarded_with(sc, crate::interrupt::token());
                 write_run(&r, &at, false)?;
                 r
             }
@@ -168,7 +168,7 @@ pub fn run_all(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok((results, interrupted || stop_requested()))
+    Ok((results, interrupted || crate::interrupt::stopped()))
 }
 
 /// `rsmc compare SCENARIO... --out DIR`: every scenario is run (a failed run is recorded and
@@ -215,7 +215,7 @@ pub fn compare(paths: &[PathBuf], out: &Path, force: bool) -> Result<Outcome, Er
 pub fn params(scenario: Option<&Path>, json: bool) -> Result<String, Error> {
     let sc = match scenario {
         Some(p) => Scenario::from_file(p)?,
-        None => rsmc_sim::paper::Experiment::Step.scenario()?,
+        None => rsmc_sim::scenario::builtin::scenario("paper-step")?,
     };
     let list = rsmc_sim::scenario::params::list(&sc);
     if json {

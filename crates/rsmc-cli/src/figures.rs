@@ -134,9 +134,7 @@ pub fn run_figures(r: &RunResult, dir: &Path) -> Result<Vec<String>, Error> {
         &[control_panel(r, "u", 0, w), sliding_panel(r, w)],
     )?;
     written.push("control".to_string());
-    if r.output.trace.rows.iter().any(|r| r.f_hat.is_finite())
-        && !rsmc_sim::io::output::stop_requested()
-    {
+    if r.output.trace.rows.iter().any(|r| r.f_hat.is_finite()) && !crate::interrupt::stopped() {
         figure(
             &dir.join("estimates"),
             &format!("{name}: network estimates"),

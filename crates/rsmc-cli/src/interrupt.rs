@@ -7,7 +7,23 @@
 //! the process exits with 130. Every file is written by rename, so what is left is complete
 //! files or none. A second signal exits at once, the same way.
 
+use std::sync::OnceLock;
 use std::time::Duration;
+
+use rsmc_sim::Cancel;
+
+static TOKEN: OnceLock<Cancel> = OnceLock::new();
+
+/// The process's cancel token: the signal handler triggers it, and every command hands it to
+/// the library calls it makes (the library itself holds no global flag).
+pub fn token() -> &'static Cancel {
+    TOKEN.get_or_init(Cancel::new)
+}
+
+/// `true` once Ctrl-C or SIGTERM arrived.
+pub fn stopped() -> bool {
+    token().is_cancelled()
+}
 
 /// How long a command may take to reach a clean point after the first signal.
 pub const GRACE: Duration = Duration::from_millis(600);
@@ -20,13 +36,13 @@ fn exit_now() -> ! {
 /// Installs the handler for SIGINT and SIGTERM.
 pub fn install() {
     let _ = ctrlc::set_handler(|| {
-        if rsmc_sim::io::output::stop_requested() {
+        if stopped() {
             exit_now();
         }
         crate::warn!(
             "\nrsmc: interrupted; stopping at the next clean point (Ctrl-C again to quit now)"
         );
-        rsmc_sim::io::output::request_stop();
+        token().cancel();
         std::thread::spawn(|| {
             std::thread::sleep(GRACE);
             exit_now();

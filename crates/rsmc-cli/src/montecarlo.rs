@@ -11,7 +11,7 @@
 
 use std::path::{Path, PathBuf};
 
-use rsmc_sim::io::output::{stop_requested, ResultDir};
+use rsmc_sim::io::output::ResultDir;
 use rsmc_sim::io::report::{sig, Table};
 use rsmc_sim::studies::montecarlo::{
     read_samples_csv, run_range, samples_csv, summarize, Sample, Study, StudyFile, Summary, METRICS,
@@ -138,12 +138,16 @@ pub fn montecarlo(
             start = end;
             continue;
         }
-        if stop_requested() {
+        if crate::interrupt::stopped() {
             interrupted = true;
             break;
         }
-        let chunk = run_range(&study, start..end);
-        if stop_requested() || chunk.iter().any(|s| s.status == "interrupted") {
+        let chunk = run_range(&study, start..end, crate::interrupt::token());
+        if crate::interrupt::stopped()
+            || chunk
+                .iter()
+                .any(|s| s.status == rsmc_sim::RunStatus::Interrupted)
+        {
             interrupted = true;
             break;
         }
@@ -190,7 +194,7 @@ pub fn montecarlo(
         None => Some(write_outputs(&mut dir, &study, &all)?),
     };
     let _ = std::fs::remove_dir_all(dir.path("parts"));
-    let stopped = stop_requested();
+    let stopped = crate::interrupt::stopped();
     dir.finish(stopped)?;
     Ok(McOutcome {
         summary,
@@ -275,11 +279,11 @@ pub fn merge(parts: &[PathBuf], out: &Path, force: bool) -> Result<McOutcome, Er
     dir.write("study.toml", study_text.as_bytes())?;
     dir.write("base.toml", base_text.as_bytes())?;
     let summary = write_outputs(&mut dir, &study, &all)?;
-    dir.finish(stop_requested())?;
+    dir.finish(crate::interrupt::stopped())?;
     Ok(McOutcome {
         summary: Some(summary),
         samples: all.len(),
-        interrupted: stop_requested(),
+        interrupted: crate::interrupt::stopped(),
     })
 }
 
@@ -440,7 +444,7 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
     for (k, name) in plotted(study) {
         let values: Vec<f64> = samples
             .iter()
-            .filter(|s| s.status == "completed")
+            .filter(|s| s.status == rsmc_sim::RunStatus::Completed)
             .map(|s| s.metrics[k])
             .filter(|x| x.is_finite())
             .collect();
@@ -621,6 +625,6 @@ pub fn compare_studies(dirs: &[PathBuf], out: &Path, force: bool) -> Result<usiz
     );
     dir.write("compare.md", md.as_bytes())?;
     crate::say_raw!("{}", crate::render::plain_table(&table));
-    dir.finish(stop_requested())?;
+    dir.finish(crate::interrupt::stopped())?;
     Ok(studies.len())
 }

@@ -158,9 +158,24 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64), usize) {
     ((xa, xb), axis_range(y0, y1, 0.06), hidden)
 }
 
-fn interrupted() -> Result<(), String> {
-    if rsmc_sim::io::output::stop_requested() {
-        Err("interrupted".into())
+/// Why a figure was not drawn.
+#[derive(Debug)]
+enum DrawError {
+    /// Ctrl-C or SIGTERM, seen between panels or curves.
+    Interrupted,
+    /// The drawing backend's own error.
+    Backend(String),
+}
+
+impl DrawError {
+    fn of(e: impl std::fmt::Display) -> Self {
+        DrawError::Backend(e.to_string())
+    }
+}
+
+fn interrupted() -> Result<(), DrawError> {
+    if crate::interrupt::stopped() {
+        Err(DrawError::Interrupted)
     } else {
         Ok(())
     }
@@ -232,14 +247,14 @@ fn draw<DB: DrawingBackend>(
     axis: Axis<'_>,
     panels: &[Panel],
     joins: bool,
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE).map_err(DrawError::of)?;
     let root = root
         .titled(title, ("sans-serif", 22))
-        .map_err(|e| e.to_string())?;
+        .map_err(DrawError::of)?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (area, panel) in areas.into_iter().zip(panels) {
         interrupted()?;
@@ -266,7 +281,7 @@ where
             .x_label_area_size(36)
             .y_label_area_size(70)
             .build_cartesian_2d(x0 / per..x1 / per, y0..y1)
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
         chart
             .configure_mesh()
             .x_desc(x_label)
@@ -277,7 +292,7 @@ where
             .axis_desc_style(("sans-serif", 14))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
         for s in panel.series.iter().filter(|s| s.style != Style::Invisible) {
             interrupted()?;
             let color = PALETTE[s.color % PALETTE.len()];
@@ -293,7 +308,7 @@ where
             let anno = match s.style {
                 Style::Dashed => chart
                     .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?,
+                    .map_err(DrawError::of)?,
                 // plotters' raster backend joins wide segments with unbounded mitres, so the
                 // sharp turns of a chattering signal shoot spikes out of the chart
                 // (plotters-rs/plotters#549, #347): draw the raster's lines as separate
@@ -305,11 +320,11 @@ where
                             pts.windows(2)
                                 .map(|w| PathElement::new(vec![w[0], w[1]], legend_style)),
                         )
-                        .map_err(|e| e.to_string())?
+                        .map_err(DrawError::of)?
                 }
                 _ => chart
                     .draw_series(LineSeries::new(pts, legend_style))
-                    .map_err(|e| e.to_string())?,
+                    .map_err(DrawError::of)?,
             };
             // a series without a label (a second whisker, say) has no legend entry
             if !s.label.is_empty() {
@@ -325,17 +340,18 @@ where
             .label_font(("sans-serif", 13))
             .position(SeriesLabelPosition::UpperRight)
             .draw()
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
     }
-    root.present().map_err(|e| e.to_string())?;
+    root.present().map_err(DrawError::of)?;
     Ok(())
 }
 
-fn draw_error(stem: &Path, e: String) -> Error {
-    if e == "interrupted" {
-        Error::Interrupted
-    } else {
-        Error::io(stem, std::io::Error::other(e))
+/// The drawing backends fail on the file they write (the PNG is rendered straight into its
+/// temporary), so their errors are the file's I/O errors.
+fn draw_error(stem: &Path, e: DrawError) -> Error {
+    match e {
+        DrawError::Interrupted => Error::Interrupted,
+        DrawError::Backend(e) => Error::io(stem, std::io::Error::other(e)),
     }
 }
 
@@ -344,8 +360,10 @@ fn draw_error(stem: &Path, e: String) -> Error {
 fn write_svg_and_png(
     stem: &Path,
     size: (u32, u32),
-    svg_draw: impl FnOnce(DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
-    png_draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
+    svg_draw: impl FnOnce(DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> Result<(), DrawError>,
+    png_draw: impl FnOnce(
+        DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    ) -> Result<(), DrawError>,
 ) -> Result<String, Error> {
     register_font();
     let mut svg = String::new();
@@ -420,14 +438,14 @@ fn ramp(t: f64) -> RGBColor {
 fn draw_heatmap<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     h: &Heatmap<'_>,
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE).map_err(DrawError::of)?;
     let root = root
         .titled(h.title, ("sans-serif", 20))
-        .map_err(|e| e.to_string())?;
+        .map_err(DrawError::of)?;
     let (nx, ny) = (h.xs.len().max(1), h.ys.len().max(1));
     let log = h.log && h.z.iter().flatten().all(|v| !v.is_finite() || *v > 0.0);
     let tf = |v: f64| if log { v.log10() } else { v };
@@ -447,7 +465,7 @@ where
         .x_label_area_size(44)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
-        .map_err(|e| e.to_string())?;
+        .map_err(DrawError::of)?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -460,7 +478,7 @@ where
         .label_style(("sans-serif", 12))
         .axis_desc_style(("sans-serif", 14))
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(DrawError::of)?;
     let small = nx * ny <= 144;
     for (i, row) in h.z.iter().enumerate() {
         interrupted()?;
@@ -477,7 +495,7 @@ where
                     [(x0, y0), (x0 + 1.0, y0 + 1.0)],
                     color.filled(),
                 )))
-                .map_err(|e| e.to_string())?;
+                .map_err(DrawError::of)?;
             if small {
                 let text = if v.is_finite() {
                     crate::plot::short(v)
@@ -495,7 +513,7 @@ where
                         (x0 + 0.12, y0 + 0.62),
                         style,
                     )))
-                    .map_err(|e| e.to_string())?;
+                    .map_err(DrawError::of)?;
             }
         }
     }
@@ -511,14 +529,14 @@ where
             .margin_right(8)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..1.0, bx..by)
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
         bar.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
             .y_desc(if log { "log10" } else { "" })
             .label_style(("sans-serif", 11))
             .draw()
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
         let steps = 64;
         for k in 0..steps {
             let a = bx + (by - bx) * k as f64 / steps as f64;
@@ -527,10 +545,10 @@ where
                 [(0.0, a), (1.0, b)],
                 ramp((k as f64 + 0.5) / steps as f64).filled(),
             )))
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
         }
     }
-    root.present().map_err(|e| e.to_string())?;
+    root.present().map_err(DrawError::of)?;
     Ok(())
 }
 

@@ -59,7 +59,7 @@ pub fn reproduce(out: &Path, force: bool) -> Result<Option<Reproduction>, Error>
     dir.write("report.html", render("reproduce.html", &ctx)?.as_bytes())?;
     bar.inc(1);
     bar.finish_and_clear();
-    let stopped = rsmc_sim::io::output::stop_requested();
+    let stopped = crate::interrupt::stopped();
     dir.finish(stopped)?;
     if stopped {
         return Ok(None);

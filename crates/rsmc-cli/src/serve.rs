@@ -10,7 +10,6 @@ use std::net::{TcpListener, TcpStream};
 use std::path::Path;
 use std::time::Duration;
 
-use rsmc_sim::io::output::stop_requested;
 use rsmc_sim::Error;
 
 include!(concat!(env!("OUT_DIR"), "/site.rs"));
@@ -43,7 +42,7 @@ fn handle(mut s: TcpStream, scenario: Option<&str>) {
     let mut buf = Vec::with_capacity(1024);
     let mut chunk = [0u8; 1024];
     while !buf.windows(4).any(|w| w == b"\r\n\r\n") {
-        if stop_requested() || std::time::Instant::now() > deadline {
+        if crate::interrupt::stopped() || std::time::Instant::now() > deadline {
             return;
         }
         if buf.len() > MAX_HEAD {
@@ -139,7 +138,7 @@ pub fn serve(scenario: Option<&Path>, port: u16, ready: impl FnOnce(&str)) -> Re
         .local_addr()
         .map_err(|e| Error::io("127.0.0.1", e))?;
     ready(&format!("http://{addr}/"));
-    while !stop_requested() {
+    while !crate::interrupt::stopped() {
         match listener.accept() {
             Ok((s, _)) => {
                 let _ = s.set_nonblocking(false);

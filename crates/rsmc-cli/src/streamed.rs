@@ -220,7 +220,7 @@ pub fn stream_run(
             stream: &mut stream,
             progress: progress.as_deref_mut(),
         };
-        rsmc_sim::run_guarded_into(sc, &mut rec)
+        rsmc_sim::run_guarded_into(sc, &mut rec, crate::interrupt::token())
     };
     if let Some(p) = progress {
         p.finish();

@@ -12,7 +12,7 @@
 
 use std::path::Path;
 
-use rsmc_sim::io::output::{stop_requested, ResultDir};
+use rsmc_sim::io::output::ResultDir;
 use rsmc_sim::io::report::{exact, sig, Table};
 use rsmc_sim::studies::sweep::{PointResult, Sweep};
 use rsmc_sim::studies::tune::{self, Eval, Tuning};
@@ -91,14 +91,21 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
             start = end;
             continue;
         }
-        if stop_requested() {
+        if crate::interrupt::stopped() {
             interrupted = true;
             break;
         }
-        let chunk = sw.run_range(start..end);
-        if chunk.iter().any(|p| p.status == "interrupted") {
+        let chunk = sw.run_range(start..end, crate::interrupt::token());
+        if chunk
+            .iter()
+            .any(|p| p.status == rsmc_sim::RunStatus::Interrupted)
+        {
             interrupted = true;
-            results.extend(chunk.into_iter().filter(|p| p.status != "interrupted"));
+            results.extend(
+                chunk
+                    .into_iter()
+                    .filter(|p| p.status != rsmc_sim::RunStatus::Interrupted),
+            );
             break;
         }
         dir.write(&part, sw.points_csv(&chunk).as_bytes())?;
@@ -131,7 +138,10 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
             .collect::<Vec<_>>()
             .join(" × ")
     );
-    let failed = results.iter().filter(|p| p.status != "completed").count();
+    let failed = results
+        .iter()
+        .filter(|p| p.status != rsmc_sim::RunStatus::Completed)
+        .count();
     if failed > 0 {
         md += &format!("{failed} point(s) did not complete (their metrics are blank).\n\n");
     }
@@ -239,7 +249,7 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
         }
     }
     dir.write("summary.md", md.as_bytes())?;
-    let stopped = stop_requested();
+    let stopped = crate::interrupt::stopped();
     dir.finish(stopped)?;
     Ok(StudyOutcome {
         summary: format!(
@@ -290,7 +300,7 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
         bar.set_position(done as u64);
         bar.set_message(format!("best cost {}", sig(best)));
     };
-    let o = tune::run(&t, &progress);
+    let o = tune::run(&t, &progress, crate::interrupt::token());
     bar.finish_and_clear();
     dir.write("history.csv", history_csv(&t, &o.history).as_bytes())?;
     let mut best_sc = t
@@ -392,7 +402,11 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
             plants: vec![sc.clone()],
             ..t.clone()
         };
-        let ev = tc.evaluate(&[o.initial.x.clone(), o.best.x.clone()], 0);
+        let ev = tc.evaluate(
+            &[o.initial.x.clone(), o.best.x.clone()],
+            0,
+            crate::interrupt::token(),
+        );
         add(name, "initial", &ev[0]);
         add(name, "tuned", &ev[1]);
     }
@@ -401,7 +415,11 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
             plants: t.holdout.clone(),
             ..t.clone()
         };
-        let ev = th.evaluate(&[o.initial.x.clone(), o.best.x.clone()], 0);
+        let ev = th.evaluate(
+            &[o.initial.x.clone(), o.best.x.clone()],
+            0,
+            crate::interrupt::token(),
+        );
         let label = format!("held out ({} plants)", t.holdout.len());
         add(&label, "initial", &ev[0]);
         add(&label, "tuned", &ev[1]);
@@ -412,7 +430,7 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
         markdown_table(&Table { header, rows })
     );
     dir.write("summary.md", md.as_bytes())?;
-    let stopped = stop_requested();
+    let stopped = crate::interrupt::stopped();
     dir.finish(stopped)?;
     Ok(StudyOutcome {
         summary: format!(

@@ -32,17 +32,23 @@ fn to_py(e: Error) -> PyErr {
 
 /// Runs `work` with the GIL released and Ctrl-C honoured: the work runs on a helper thread
 /// while this one checks Python's signals every 50 ms. When a handler raises (Ctrl-C's
-/// `KeyboardInterrupt`), every rsmc loop is asked to stop at its next clean point — the engine
-/// within 4 096 steps, studies between chunks — the call waits for that (a fraction of a
-/// second), withdraws the request so that the next call runs, and raises. A panic in the work
+/// `KeyboardInterrupt`), the call's own cancel token is triggered, so its loops stop at their
+/// next clean point — the engine within 4 096 steps, studies between chunks — the call waits
+/// for that (a fraction of a second) and raises. The token belongs to this call alone: other
+/// calls, in other threads, run on, and nothing is left to withdraw. A panic in the work
 /// becomes a `RuntimeError`.
-fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&rsmc_sim::Cancel) -> T + Send,
+) -> PyResult<T> {
     use std::sync::mpsc::{channel, RecvTimeoutError};
     use std::time::Duration;
     let (tx, rx) = channel();
+    let cancel = rsmc_sim::Cancel::new();
+    let theirs = cancel.clone();
     std::thread::scope(|s| {
         s.spawn(move || {
-            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&theirs)));
             let _ = tx.send(r);
         });
         let mut rx = rx;
@@ -58,9 +64,8 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> Py
                 }
                 Err(RecvTimeoutError::Timeout) => {
                     if let Err(e) = py.check_signals() {
-                        rsmc_sim::io::output::request_stop();
+                        cancel.cancel();
                         let _ = py.detach(move || rx.recv());
-                        rsmc_sim::io::output::clear_stop();
                         return Err(e);
                     }
                 }
@@ -114,24 +119,17 @@ pub struct Scenario {
 
 #[pymethods]
 impl Scenario {
-    /// A paper scenario by its file name: "paper-step", "paper-sine", "paper-step-m2", …
+    /// A built-in scenario by its file name: "paper-step", "paper-sine", "paper-step-m2", …
     #[staticmethod]
     fn builtin(name: &str) -> PyResult<Self> {
-        let e = rsmc_sim::paper::Experiment::ALL
-            .iter()
-            .find(|e| e.file().trim_end_matches(".toml") == name)
-            .ok_or_else(|| {
-                ScenarioError::new_err(format!(
-                    "no built-in scenario \"{name}\"; one of {}",
-                    rsmc_sim::paper::Experiment::ALL
-                        .iter()
-                        .map(|e| format!("\"{}\"", e.file().trim_end_matches(".toml")))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
-            })?;
+        if rsmc_sim::scenario::builtin::text(name).is_none() {
+            return Err(ScenarioError::new_err(format!(
+                "no built-in scenario \"{name}\"; one of {}",
+                rsmc_sim::scenario::builtin::list()
+            )));
+        }
         Ok(Self {
-            inner: e.scenario().map_err(to_py)?,
+            inner: rsmc_sim::scenario::builtin::scenario(name).map_err(to_py)?,
         })
     }
 
@@ -212,11 +210,11 @@ impl Scenario {
     #[pyo3(signature = (trace = true))]
     fn run(&self, py: Python<'_>, trace: bool) -> PyResult<RunOut> {
         let sc = self.inner.clone();
-        let r = interruptible(py, move || {
+        let r = interruptible(py, move |cancel| {
             if trace {
-                rsmc_sim::run_guarded(&sc)
+                rsmc_sim::run_guarded_with(&sc, cancel)
             } else {
-                rsmc_sim::run_guarded_into(&sc, &mut rsmc_sim::sim::record::Discard)
+                rsmc_sim::run_guarded_into(&sc, &mut rsmc_sim::sim::record::Discard, cancel)
             }
         })?;
         Ok(RunOut { inner: r })
@@ -333,7 +331,7 @@ impl RunOut {
 #[pyfunction]
 fn run_many(py: Python<'_>, scenarios: Vec<PyRef<'_, Scenario>>) -> PyResult<Vec<RunOut>> {
     let scs: Vec<rsmc_sim::Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
-    let rs = interruptible(py, move || rsmc_sim::run_all(&scs))?;
+    let rs = interruptible(py, move |cancel| rsmc_sim::run_all(&scs, cancel))?;
     Ok(rs.into_iter().map(|r| RunOut { inner: r }).collect())
 }
 
@@ -471,10 +469,10 @@ fn montecarlo<'py>(
         study.file.seed = s;
     }
     let st = study.clone();
-    let all = interruptible(py, move || {
-        rsmc_sim::studies::montecarlo::run_range(&st, 0..st.file.samples)
+    let all = interruptible(py, move |cancel| {
+        rsmc_sim::studies::montecarlo::run_range(&st, 0..st.file.samples, cancel)
     })?;
-    if all.iter().any(|s| s.status == "interrupted") {
+    if all.iter().any(|s| s.status == rsmc_sim::RunStatus::Interrupted) {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
     let summary = rsmc_sim::studies::montecarlo::summarize(&study, &all);
@@ -493,7 +491,7 @@ fn montecarlo<'py>(
     )?;
     d.set_item(
         "status",
-        all.iter().map(|s| s.status.clone()).collect::<Vec<_>>(),
+        all.iter().map(|s| s.status.name()).collect::<Vec<_>>(),
     )?;
     let vals = PyDict::new(py);
     for (k, (p, _)) in study.vary.iter().enumerate() {
@@ -526,8 +524,8 @@ fn montecarlo<'py>(
 fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     let sw = rsmc_sim::studies::sweep::Sweep::from_file(Path::new(path)).map_err(to_py)?;
     let s2 = sw.clone();
-    let points = interruptible(py, move || s2.run_range(0..s2.len()))?;
-    if points.iter().any(|p| p.status == "interrupted") {
+    let points = interruptible(py, move |cancel| s2.run_range(0..s2.len(), cancel))?;
+    if points.iter().any(|p| p.status == rsmc_sim::RunStatus::Interrupted) {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
     let d = PyDict::new(py);
@@ -548,7 +546,7 @@ fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("shape", shape)?;
     d.set_item(
         "status",
-        points.iter().map(|p| p.status.clone()).collect::<Vec<_>>(),
+        points.iter().map(|p| p.status.name()).collect::<Vec<_>>(),
     )?;
     let ms = PyDict::new(py);
     for (k, m) in sw.metrics.iter().enumerate() {
@@ -566,7 +564,9 @@ fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
 fn tune<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     let t = rsmc_sim::studies::tune::Tuning::from_file(Path::new(path)).map_err(to_py)?;
     let t2 = t.clone();
-    let o = interruptible(py, move || rsmc_sim::studies::tune::run(&t2, &|_, _, _| {}))?;
+    let o = interruptible(py, move |cancel| {
+        rsmc_sim::studies::tune::run(&t2, &|_, _, _| {}, cancel)
+    })?;
     if o.interrupted {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
@@ -609,9 +609,9 @@ fn tune<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
 #[pyfunction]
 fn reproduce<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     let exps = rsmc_sim::paper::scenarios().map_err(to_py)?;
-    let study = interruptible(py, move || {
+    let study = interruptible(py, move |cancel| {
         let scs: Vec<rsmc_sim::Scenario> = exps.iter().map(|(_, s)| s.clone()).collect();
-        let rs = rsmc_sim::run_all(&scs);
+        let rs = rsmc_sim::run_all(&scs, cancel);
         rsmc_sim::paper::Study {
             runs: exps.iter().map(|(e, _)| *e).zip(rs).collect(),
         }

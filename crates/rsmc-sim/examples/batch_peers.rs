@@ -36,7 +36,7 @@ fn main() {
         let t = Instant::now();
         let r: Vec<_> = scs
             .par_chunks(LANES)
-            .flat_map_iter(|c| batch::run_many(c, isa))
+            .flat_map_iter(|c| batch::run_many(c, isa, &rsmc_sim::Cancel::never()))
             .collect();
         best = best.min(t.elapsed().as_secs_f64());
         iae = r.iter().map(|r| r.output.metrics.iae).collect();

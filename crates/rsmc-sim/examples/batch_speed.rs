@@ -28,7 +28,7 @@ fn main() {
             continue;
         }
         let t = Instant::now();
-        let r = batch::run_many(&scs, isa);
+        let r = batch::run_many(&scs, isa, &rsmc_sim::Cancel::never());
         let e = t.elapsed().as_secs_f64();
         assert!(r.iter().all(|r| r.completed()));
         println!(

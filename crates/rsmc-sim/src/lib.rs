@@ -1,22 +1,29 @@
 //! # rsmc-sim
 //!
-//! Closed-loop simulation of the controllers of `rsmc-core`, and the scenario model every
-//! face of rsmc drives:
+//! Closed-loop simulation of the controllers of `rsmc-core`, the scenario model every face of
+//! rsmc drives, and the studies built on both. The folders are layers; each imports only the
+//! ones listed before it (ARCHITECTURE.md has the map and the invariants, and
+//! `tests/architecture.rs` checks them):
+//!
+//! * [`error`]: the crate's error kinds, each with its exit code;
+//! * [`sim`]: the runtime — the engine, the reference solver (DOP853), sensor, disturbance,
+//!   metrics, trace rows and recorders, the cancel token; plain values only, no file;
+//! * [`scenario`]: the scenario model — the file schema, the resolved [`Scenario`], parameter
+//!   paths and ranges, validation, the built-in scenarios, and `setup`, the one bridge from a
+//!   scenario to the runtime;
+//! * [`run`](mod@run): one scenario run through `setup` and the engine ([`run()`], [`RunResult`]);
+//! * [`batch`]: the batched SIMD kernel, many scenarios in lanes, falling back to [`run()`] where a scenario is
+//!   not supported;
+//! * [`io`]: result directories and atomic writes, streamed trace files, the figures'
+//!   envelope, tables and number formats;
+//! * [`studies`]: Monte Carlo, sweeps and tuning over parameter paths;
+//! * [`paper`]: the paper's experiments, checks, findings and Table 1 as data.
 //!
 //! ```text
-//! file (TOML) ──schema──▶ ScenarioFile ──spec::resolve──▶ Scenario ──setup──▶ runtime
-//!                                            ▲   │ validate (params' ranges)
-//!                       params: get / set by dotted path (studies, Python, the page)
+//! file (TOML) ──scenario::schema──▶ ScenarioFile ──spec::resolve──▶ Scenario ──setup──▶ sim
+//!                                          ▲   │ validate (params' ranges)
+//!                  params: get / set by dotted path (studies, Python, the page, C)
 //! ```
-//!
-//! * the scenario model: [`schema`] (the file), [`spec`] (the resolved scenario, one source
-//!   of defaults), [`params`] (dotted paths), [`validate`], [`scenario`] (text and files);
-//! * the runtime, which knows nothing of files: [`engine`] (continuous and sampled-data
-//!   modes over the core's closed-loop integrator), [`adaptive`] (an independent oracle),
-//!   [`sensor`], [`disturbance`], [`trace`], [`metrics`]; [`setup`] builds it from a spec and
-//!   [`run`] runs a spec;
-//! * studies and their reports: [`paper`] (the reproduction as data), [`report`] (tables and
-//!   CSV); [`output`] writes results safely.
 //!
 //! ```
 //! use rsmc_sim::{paper::Experiment, run, Value};
@@ -36,12 +43,16 @@ pub mod batch;
 pub mod error;
 pub mod io;
 pub mod paper;
+pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod studies;
 
 pub use error::{Error, ScenarioError};
+pub use run::{
+    run, run_all, run_guarded, run_guarded_into, run_guarded_with, run_into, RunResult, RunStatus,
+};
 pub use scenario::params::Value;
 pub use scenario::spec::Scenario;
+pub use sim::cancel::Cancel;
 pub use sim::metrics::Metrics;
-pub use sim::run::{run, run_all, run_guarded, run_guarded_into, run_into, RunResult};

@@ -76,7 +76,7 @@ fn batched_agrees_with_scalar_on_the_paper_scenarios() {
     for sc in &scs {
         batch::supports(sc).unwrap();
     }
-    let batched = batch::run_many(&scs, Isa::detect());
+    let batched = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
     let mut worst: f64 = 0.0;
     for (sc, b) in scs.iter().zip(&batched) {
         worst = worst.max(agree(&sc.name, &run(sc), b));
@@ -115,7 +115,7 @@ fn random_scenario(i: u64) -> Scenario {
 #[test]
 fn batched_agrees_with_scalar_on_random_samples() {
     let scs: Vec<Scenario> = (0..24).map(random_scenario).collect();
-    let batched = batch::run_many(&scs, Isa::detect());
+    let batched = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
     let mut worst: f64 = 0.0;
     for (i, (sc, b)) in scs.iter().zip(&batched).enumerate() {
         worst = worst.max(agree(&format!("sample {i}"), &run(sc), b));
@@ -133,14 +133,18 @@ fn bits(r: &RunResult) -> Vec<u64> {
 #[test]
 fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
     let scs: Vec<Scenario> = (0..(LANES as u64 + 3)).map(random_scenario).collect();
-    let whole = batch::run_many(&scs, Isa::detect());
+    let whole = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
     // one at a time, in reverse order (other lanes, other padding)
     for (i, sc) in scs.iter().enumerate().rev() {
-        let alone = batch::run_many(std::slice::from_ref(sc), Isa::detect());
+        let alone = batch::run_many(
+            std::slice::from_ref(sc),
+            Isa::detect(),
+            &rsmc_sim::Cancel::never(),
+        );
         assert_eq!(bits(&alone[0]), bits(&whole[i]), "sample {i} alone");
     }
     // shifted by one: every sample in another lane and batch
-    let shifted = batch::run_many(&scs[1..], Isa::detect());
+    let shifted = batch::run_many(&scs[1..], Isa::detect(), &rsmc_sim::Cancel::never());
     for i in 1..scs.len() {
         assert_eq!(bits(&shifted[i - 1]), bits(&whole[i]), "sample {i} shifted");
     }
@@ -159,7 +163,7 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
         }
     }
     for isa in isas {
-        let r = batch::run_many(&scs, isa);
+        let r = batch::run_many(&scs, isa, &rsmc_sim::Cancel::never());
         for i in 0..scs.len() {
             assert_eq!(bits(&r[i]), bits(&whole[i]), "sample {i} on {isa:?}");
         }
@@ -173,7 +177,11 @@ fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
     let mut sampled = short(Experiment::Step, 1.0);
     sampled.set("simulation.mode", "sampled").unwrap();
     assert!(batch::supports(&sampled).is_err());
-    let r = batch::run_many(&[smc.clone(), sampled.clone()], Isa::detect());
+    let r = batch::run_many(
+        &[smc.clone(), sampled.clone()],
+        Isa::detect(),
+        &rsmc_sim::Cancel::never(),
+    );
     assert_eq!(bits(&r[0]), bits(&run(&smc)));
     assert_eq!(bits(&r[1]), bits(&run(&sampled)));
 }
@@ -183,7 +191,11 @@ fn a_diverging_lane_fails_alone() {
     let mut bad = short(Experiment::Step, 1.0);
     bad.set("simulation.state_bound", 0.05).unwrap(); // the step goes to 0.1 rad
     let good = short(Experiment::Step, 1.0);
-    let r = batch::run_many(&[good.clone(), bad.clone(), good.clone()], Isa::detect());
+    let r = batch::run_many(
+        &[good.clone(), bad.clone(), good.clone()],
+        Isa::detect(),
+        &rsmc_sim::Cancel::never(),
+    );
     assert!(r[0].completed() && r[2].completed());
     assert_eq!(r[1].status_word(), "failed");
     agree("failing lane", &run(&bad), &r[1]);

@@ -3,8 +3,7 @@
 //! round trip through `scenario.toml`, and the module graph has no cycles and a runtime that
 //! knows nothing of files.
 
-use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+use std::collections::BTreeSet;
 
 use rsmc_core::{ClassicSmc, Pid, RsmcNq, SingleLink};
 use rsmc_sim::scenario::params::{list, ParamType, PARAMS};
@@ -219,98 +218,4 @@ fn inline_tables_keep_their_line_numbers() {
         e.to_string(),
         "inline.toml:3: reference.omega: does not apply with kind = \"step\"; remove it"
     );
-}
-
-/// `use crate::m` and `crate::m::` references of every module of rsmc-sim.
-fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let modules: BTreeSet<String> = std::fs::read_dir(&src)
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.unwrap().path();
-            let stem = p.file_stem()?.to_str()?.to_string();
-            (p.extension()? == "rs" && stem != "lib").then_some(stem)
-        })
-        .collect();
-    let mut graph = BTreeMap::new();
-    for m in &modules {
-        // code only: doc comments may name other modules freely
-        let text: String = std::fs::read_to_string(src.join(format!("{m}.rs")))
-            .unwrap()
-            .lines()
-            .filter(|l| !l.trim_start().starts_with("//"))
-            .collect::<Vec<_>>()
-            .join("\n");
-        let mut deps = BTreeSet::new();
-        for (i, _) in text.match_indices("crate::") {
-            let rest = &text[i + 7..];
-            let name: String = rest
-                .chars()
-                .take_while(|c| c.is_ascii_lowercase() || *c == '_' || c.is_ascii_digit())
-                .collect();
-            if modules.contains(&name) && name != *m {
-                deps.insert(name);
-            }
-        }
-        // `use crate::{a, b}` groups
-        for (i, _) in text.match_indices("use crate::{") {
-            let group = &text[i + 12..];
-            let group = &group[..group.find('}').unwrap_or(0)];
-            for part in group.split(',') {
-                let name = part.trim().split("::").next().unwrap_or("").to_string();
-                if modules.contains(&name) && name != *m {
-                    deps.insert(name);
-                }
-            }
-        }
-        graph.insert(m.clone(), deps);
-    }
-    graph
-}
-
-#[test]
-fn the_runtime_knows_no_file_and_no_modules_import_each_other() {
-    let g = module_graph();
-    let scenario_model = ["schema", "scenario", "spec", "params", "validate", "kinds"];
-    for runtime in [
-        "engine",
-        "adaptive",
-        "sensor",
-        "disturbance",
-        "trace",
-        "metrics",
-        "record",
-        "envelope",
-    ] {
-        let deps = &g[runtime];
-        for m in scenario_model {
-            assert!(!deps.contains(m), "{runtime} imports {m}");
-        }
-    }
-    // no cycles at all: depth-first search
-    fn visit(
-        g: &BTreeMap<String, BTreeSet<String>>,
-        m: &str,
-        stack: &mut Vec<String>,
-        done: &mut BTreeSet<String>,
-    ) {
-        if done.contains(m) {
-            return;
-        }
-        assert!(
-            !stack.iter().any(|s| s == m),
-            "import cycle: {} -> {m}",
-            stack.join(" -> ")
-        );
-        stack.push(m.to_string());
-        for d in &g[m] {
-            visit(g, d, stack, done);
-        }
-        stack.pop();
-        done.insert(m.to_string());
-    }
-    let mut done = BTreeSet::new();
-    for m in g.keys() {
-        visit(&g, m, &mut vec![], &mut done);
-    }
 }

@@ -42,13 +42,16 @@ values = [0.1, 1]
     ))
     .unwrap();
     assert_eq!(s.len(), 12);
-    let r = s.run_range(0..s.len());
+    let r = s.run_range(0..s.len(), &rsmc_sim::Cancel::never());
     assert_eq!(r.len(), 12);
     // case-major, the last axis fastest
     assert_eq!((r[0].case, r[0].at.clone()), (0, vec![0, 0]));
     assert_eq!((r[1].case, r[1].at.clone()), (0, vec![0, 1]));
     assert_eq!((r[6].case, r[6].at.clone()), (1, vec![0, 0]));
-    assert!(r.iter().all(|p| p.status == "completed"), "{r:?}");
+    assert!(
+        r.iter().all(|p| p.status == rsmc_sim::RunStatus::Completed),
+        "{r:?}"
+    );
     // each point is the scenario with its values set: λ = 25 (the middle) on the m2 case
     let sc = s.scenario(6 + 2 + 1).unwrap();
     assert_eq!(
@@ -68,7 +71,7 @@ values = [0.1, 1]
         "{iae}"
     );
     // a second run gives the same bits
-    assert_eq!(s.run_range(0..s.len()), r);
+    assert_eq!(s.run_range(0..s.len(), &rsmc_sim::Cancel::never()), r);
 }
 
 #[test]
@@ -95,7 +98,7 @@ values = [true, false]
         .iter()
         .any(|r| r.f_hat.abs() > 1e-3));
     // and ĝ = Ŵ2(0)ᵀh(x̂) stays the fixed function of x̂ the initial weights give
-    let r = s.run_range(0..2);
+    let r = s.run_range(0..2, &rsmc_sim::Cancel::never());
     assert!(
         r.iter().all(|p| p.metrics.iter().all(|m| m.is_finite())),
         "{r:?}"
@@ -168,7 +171,7 @@ overshoot_pct = {{ max = 2.0 }}
 fn every_method_improves_on_the_start_within_its_bounds_and_repeats_itself() {
     for m in [Method::Cmaes, Method::NelderMead, Method::ParticleSwarm] {
         let t = tuning(m, "");
-        let a = tune::run(&t, &|_, _, _| {});
+        let a = tune::run(&t, &|_, _, _| {}, &rsmc_sim::Cancel::never());
         assert!(!a.interrupted);
         assert!(
             a.history.len() > 6,
@@ -189,7 +192,7 @@ fn every_method_improves_on_the_start_within_its_bounds_and_repeats_itself() {
         }
         // the cost is the objective: IAE (no violation at the best)
         assert!((a.best.cost - a.best.metrics[0]).abs() < 1e-12 || a.best.metrics[1] > 2.0);
-        let b = tune::run(&t, &|_, _, _| {});
+        let b = tune::run(&t, &|_, _, _| {}, &rsmc_sim::Cancel::never());
         assert_eq!(a.history, b.history, "{m:?} is deterministic for a seed");
     }
 }
@@ -220,7 +223,9 @@ seed = 5
         .all(|h| t.plants.iter().all(|p| m(p) != m(h))));
     // a candidate's cost is the mean over the plants (batched: 16 plants is half a batch)
     let x = t.initial_x();
-    let e = t.evaluate(std::slice::from_ref(&x), 0).remove(0);
+    let e = t
+        .evaluate(std::slice::from_ref(&x), 0, &rsmc_sim::Cancel::never())
+        .remove(0);
     let mean: f64 = t
         .plants
         .iter()

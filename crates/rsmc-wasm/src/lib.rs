@@ -28,9 +28,7 @@ pub fn request(text: &str) -> Result<Request, String> {
         serde_json::from_str(text).map_err(|e| format!("request: not JSON: {e}"))?;
     let mut sc = match v.get("toml").and_then(|t| t.as_str()) {
         Some(t) => Scenario::from_toml(t, "scenario").map_err(|e| e.to_string())?,
-        None => rsmc_sim::paper::Experiment::Step
-            .scenario()
-            .map_err(|e| e.to_string())?,
+        None => rsmc_sim::scenario::builtin::scenario("paper-step").map_err(|e| e.to_string())?,
     };
     if let Some(set) = v.get("set").and_then(|s| s.as_object()) {
         for (path, val) in set {

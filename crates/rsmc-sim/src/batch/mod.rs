@@ -18,7 +18,8 @@
 //!   own types, so it is the same code. Scenarios the kernel does not support ([`supports`]) run
 //!   on the scalar engine.
 //!
-//! The kernel records metrics, counters and the status, not traces.
+//! The kernel records metrics, counters and the status, not traces. [`vmath`] holds the
+//! lane-wise maths (exp, sin, tanh) the kernel is written in.
 
 // Index loops over lanes and nodes read like the equations they implement (as in the core).
 #![allow(clippy::needless_range_loop)]
@@ -29,13 +30,14 @@ use rsmc_core::controller::Measurement;
 use rsmc_core::observer::ObserverState;
 use rsmc_core::{Rbf, ReachingLaw, Reference, Switching};
 
+use crate::run::outcome_notes;
 use crate::scenario::kinds::{SolverKind, SwitchKind};
 use crate::scenario::nodes::{self, WithNodes};
 use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
+use crate::sim::cancel::Cancel;
 use crate::sim::disturbance::Disturbance;
 use crate::sim::engine::{Counters, Mode, RunOutput, Status};
 use crate::sim::metrics::{MetricsAccumulator, StepSpec};
-use crate::sim::run::outcome_notes;
 use crate::sim::sensor::Sensor;
 use crate::RunResult;
 
@@ -132,7 +134,10 @@ fn rsmc_of(sc: &Scenario) -> &RsmcSpec {
 /// Runs `scenarios` on the batched kernel, [`LANES`] at a time on the given instruction set,
 /// in order; a scenario it does not support runs on the scalar engine. Results carry metrics,
 /// counters, status and notes, and an empty trace.
-pub fn run_many(scenarios: &[Scenario], isa: Isa) -> Vec<RunResult> {
+///
+/// `cancel` is polled as the lanes go; a triggered token ends the remaining runs as
+/// interrupted.
+pub fn run_many(scenarios: &[Scenario], isa: Isa, cancel: &Cancel) -> Vec<RunResult> {
     let mut out = Vec::with_capacity(scenarios.len());
     let mut i = 0;
     while i < scenarios.len() {
@@ -141,6 +146,7 @@ pub fn run_many(scenarios: &[Scenario], isa: Isa) -> Vec<RunResult> {
             out.push(crate::run_guarded_into(
                 sc,
                 &mut crate::sim::record::Discard,
+                cancel,
             ));
             i += 1;
             continue;
@@ -155,16 +161,46 @@ pub fn run_many(scenarios: &[Scenario], isa: Isa) -> Vec<RunResult> {
         {
             end += 1;
         }
-        out.extend(run_batch(&scenarios[i..end], isa));
+        out.extend(run_batch(&scenarios[i..end], isa, cancel));
         i = end;
     }
     out
 }
 
+/// Runs the valid entries of `items` by [`run_many`] and puts each result back in its place;
+/// an invalid entry keeps its error. The one "run these scenarios, fall back where
+/// unsupported, keep order" of the studies (Monte Carlo samples, sweep points, tuning plants).
+pub fn run_each<E>(
+    items: Vec<Result<Scenario, E>>,
+    isa: Isa,
+    cancel: &Cancel,
+) -> Vec<Result<RunResult, E>> {
+    let ok: Vec<Scenario> = items
+        .iter()
+        .filter_map(|s| s.as_ref().ok().cloned())
+        .collect();
+    let mut results = run_many(&ok, isa, cancel).into_iter();
+    items
+        .into_iter()
+        .map(|s| {
+            s.map(|_| {
+                results
+                    .next()
+                    .expect("run_many returns one result per scenario")
+            })
+        })
+        .collect()
+}
+
 /// Runs up to [`LANES`] supported scenarios of one shape together.
-fn run_batch(batch: &[Scenario], isa: Isa) -> Vec<RunResult> {
+fn run_batch(batch: &[Scenario], isa: Isa, cancel: &Cancel) -> Vec<RunResult> {
     let shape = shape_of(rsmc_of(&batch[0]));
-    let job = Job { batch, isa, shape };
+    let job = Job {
+        batch,
+        isa,
+        shape,
+        cancel,
+    };
     let outputs = nodes::dispatch(shape.nodes, false, job).unwrap_or_default();
     batch
         .iter()
@@ -192,12 +228,13 @@ struct Job<'a> {
     batch: &'a [Scenario],
     isa: Isa,
     shape: Shape,
+    cancel: &'a Cancel,
 }
 
 impl WithNodes for Job<'_> {
     type Output = Vec<RunOutput>;
     fn call<const N: usize, const M: usize>(self) -> Vec<RunOutput> {
-        let mut k = Kernel::<N>::new(self.batch, self.shape);
+        let mut k = Kernel::<N>::new(self.batch, self.shape, self.cancel.clone());
         k.run(self.isa);
         k.outputs(self.batch.len())
     }
@@ -248,6 +285,7 @@ struct Kernel<const N: usize> {
     accs: Vec<MetricsAccumulator>,
     counters: Vec<Counters>,
     status: Vec<Status>,
+    cancel: Cancel,
     // shared run settings (equal across a batch: checked in new)
     dts: V,
     steps: Vec<u64>,
@@ -412,7 +450,7 @@ fn finite_or_zero(x: f64) -> f64 {
 }
 
 impl<const N: usize> Kernel<N> {
-    fn new(batch: &[Scenario], shape: Shape) -> Self {
+    fn new(batch: &[Scenario], shape: Shape, cancel: Cancel) -> Self {
         // pad to LANES with copies of the last scenario
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
         let v = |f: &dyn Fn(&Scenario) -> f64| -> V { std::array::from_fn(|l| f(lane(l))) };
@@ -505,6 +543,7 @@ impl<const N: usize> Kernel<N> {
                 })
                 .collect(),
             counters: vec![Counters::default(); LANES],
+            cancel,
             status: vec![Status::Completed; LANES],
             dts: v(&|s| s.simulation.dt),
             steps: (0..LANES)
@@ -1077,10 +1116,7 @@ impl<const N: usize> Kernel<N> {
             let steps = self.steps[l];
             let t_next = io.t[l] + self.dts[l];
             let full = (k + 1) % crate::sim::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
-            if full
-                && (k + 1) % crate::sim::engine::POLL_EVERY == 0
-                && crate::io::output::stop_requested()
-            {
+            if full && (k + 1) % crate::sim::engine::POLL_EVERY == 0 && self.cancel.is_cancelled() {
                 self.status[l] = Status::Interrupted { t: t_next };
                 done[l] = true;
                 continue;

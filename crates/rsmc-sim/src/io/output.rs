@@ -6,38 +6,17 @@
 //! * Multi-run commands record each finished unit in `manifest.json` (rewritten atomically
 //!   after every unit), so an interrupted command leaves a list of what is complete — the
 //!   basis for resuming later.
-//! * Interruption (Ctrl-C, SIGTERM) only sets a flag ([`request_stop`]); long loops poll
-//!   [`stop_requested`] between units, the engine every few thousand steps and the plots
-//!   between curves, and stop at a clean point. A binary that must stop within a deadline
-//!   whatever it is doing calls [`remove_temporaries`] before it exits: the temporary files
-//!   of writes still in flight are removed, so nothing half-written is left behind.
+//! * Interruption is a [`crate::Cancel`] token handed to the work, not a flag here. A binary
+//!   that must stop within a deadline whatever it is doing calls [`remove_temporaries`]
+//!   before it exits: the temporary files of writes still in flight are removed, so nothing
+//!   half-written is left behind.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-
-static STOP: AtomicBool = AtomicBool::new(false);
-
-/// Asks every running loop to stop at its next clean point (called from a signal handler).
-pub fn request_stop() {
-    STOP.store(true, Ordering::SeqCst);
-}
-
-/// Withdraws a stop request (for a library host — Python — whose interrupted call has wound
-/// down and whose next call must run; a command-line process exits instead).
-pub fn clear_stop() {
-    STOP.store(false, Ordering::SeqCst);
-}
-
-/// `true` once [`request_stop`] was called (and not withdrawn by [`clear_stop`]).
-#[inline]
-pub fn stop_requested() -> bool {
-    STOP.load(Ordering::Relaxed)
-}
 
 /// Temporary files being written now.
 static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());

@@ -43,9 +43,10 @@ macro_rules! experiments {
             pub fn file(self) -> &'static str {
                 match self { $(Experiment::$v => $f),+ }
             }
-            /// The scenario file's text (compiled in).
+            /// The scenario file's text (a built-in, [`crate::scenario::builtin`]).
             pub fn toml(self) -> &'static str {
-                match self { $(Experiment::$v => include_str!(concat!("../../../../scenarios/", $f))),+ }
+                crate::scenario::builtin::text(self.file().trim_end_matches(".toml"))
+                    .expect("every experiment is a built-in scenario")
             }
         }
     };

@@ -14,12 +14,14 @@
 //! * [`kinds`]: the names a scenario chooses between (reference shapes, controllers, …);
 //! * [`nodes`]: the supported RBF node counts and the dispatch to the const-generic network;
 //! * [`load`]: scenarios from text and files and back, with located messages;
+//! * [`builtin`]: the scenarios compiled into every build (`builtin:paper-step`, …);
 //! * [`setup`]: the only bridge to the runtime — builds the plant, controller, sensor,
 //!   disturbance and loop configuration of `sim/` from a [`Scenario`].
 //!
 //! Only this folder knows TOML (and the studies' own file schemas, which embed parameter
 //! paths); the runtime in `sim/` receives plain values.
 
+pub mod builtin;
 pub mod kinds;
 pub mod load;
 pub mod nodes;

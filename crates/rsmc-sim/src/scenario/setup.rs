@@ -45,6 +45,7 @@ pub fn loop_config(sc: &Scenario) -> LoopConfig {
         output_every: NonZeroUsize::new(m.output_every).unwrap_or(NonZeroUsize::MIN),
         metrics_tail: m.metrics_tail,
         state_bound: m.state_bound,
+        cancel: crate::sim::cancel::Cancel::never(),
     }
 }
 

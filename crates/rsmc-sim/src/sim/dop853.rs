@@ -6,7 +6,7 @@
 //! here σ(ỹ) = tanh(ỹ/ε) (`smooth_eps`) and u is evaluated continuously (no hold). Both
 //! substitutions are stated in the run's notes.
 //!
-//! The solver runs under a [`Guard`]: after every accepted step it polls the stop request
+//! The solver runs under a guard (its output handler): after every accepted step it polls the stop request
 //! (as the RK4 engine does), checks the state against `state_bound` and for finiteness, and
 //! ends the run as failed when a step falls below [`STEP_FLOOR`] × dt or the run has taken
 //! more than [`STEPS_PER_SAMPLE`] steps per output interval dt — so a plant the solver cannot
@@ -33,6 +33,7 @@ struct Loop<'a, const N: usize, const M: usize> {
     nonfinite: std::cell::Cell<Option<(f64, &'static str)>>,
     /// When an evaluation first saw the stop request.
     stopping: std::cell::Cell<Option<f64>>,
+    cancel: &'a crate::sim::cancel::Cancel,
 }
 
 /// The name of component `i` of the packed state.
@@ -93,7 +94,7 @@ impl<const N: usize, const M: usize> ODE<f64, Vec<f64>> for Loop<'_, N, M> {
         // a stop request seen here (the solver may be rejecting steps, which the guard does
         // not see) makes every derivative NaN: the solver then rejects or stops within a
         // few steps, and the run ends as interrupted
-        if crate::io::output::stop_requested() {
+        if self.cancel.is_cancelled() {
             self.stopping.set(Some(self.stopping.get().unwrap_or(t)));
             dydt.fill(f64::NAN);
             return;
@@ -145,6 +146,7 @@ struct Guard<'a, const N: usize, const M: usize> {
     /// false until the solver's first call, which hands over the initial point
     started: bool,
     watch: &'a RefCell<Watch>,
+    cancel: &'a crate::sim::cancel::Cancel,
 }
 
 impl<const N: usize, const M: usize> Guard<'_, N, M> {
@@ -167,7 +169,7 @@ impl<const N: usize, const M: usize> Solout<f64, Vec<f64>> for Guard<'_, N, M> {
     where
         I: differential_equations::interpolate::Interpolation<f64, Vec<f64>> + ?Sized,
     {
-        if crate::io::output::stop_requested() {
+        if self.cancel.is_cancelled() {
             return self.stop(Status::Interrupted { t: t_prev });
         }
         let (xp, xc) = unpack::<N, M>(y_curr);
@@ -231,6 +233,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
         env,
         nonfinite: std::cell::Cell::new(None),
         stopping: std::cell::Cell::new(None),
+        cancel: &cfg.cancel,
     };
     let mut y0 = vec![0.0; 4 + 2 * N + M];
     pack(&x0, &ctl.initial_state(), &mut y0);
@@ -277,6 +280,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
         end: cfg.duration,
         started: false,
         watch: &watch,
+        cancel: &cfg.cancel,
     };
     let result = IVP::ode(&ode, 0.0, cfg.duration, y0)
         .solout(guard)
@@ -306,7 +310,7 @@ pub fn simulate_adaptive<const N: usize, const M: usize>(
             let mut status = stopped.clone().unwrap_or(Status::Completed);
             for (i, &(t, y)) in samples.iter().enumerate() {
                 if i % 4096 == 4095 {
-                    if crate::io::output::stop_requested() {
+                    if cfg.cancel.is_cancelled() {
                         status = Status::Interrupted { t };
                         break;
                     }

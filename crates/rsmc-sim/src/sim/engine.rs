@@ -67,7 +67,7 @@ pub fn limit(u: f64, u_max: Option<f64>) -> f64 {
 }
 
 /// Loop settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LoopConfig {
     /// Simulated time (s).
     pub duration: f64,
@@ -85,6 +85,8 @@ pub struct LoopConfig {
     pub metrics_tail: f64,
     /// |q|, |q̇| above this end the run as failed.
     pub state_bound: f64,
+    /// Polled every [`POLL_EVERY`] steps; a triggered token ends the run as interrupted.
+    pub cancel: crate::sim::cancel::Cancel,
 }
 
 /// How a run ended.
@@ -362,7 +364,7 @@ pub fn simulate_into<P: Plant<f64>, C: Controller<f64>>(
 
         let full = (k + 1) % FULL_CHECK_EVERY == 0 || k + 1 == steps;
         if full && (k + 1) % POLL_EVERY == 0 {
-            if crate::io::output::stop_requested() {
+            if cfg.cancel.is_cancelled() {
                 status = Status::Interrupted { t: t + dt };
                 break;
             }

@@ -9,14 +9,17 @@
 //! * [`sensor`], [`disturbance`]: the measurement and the torque disturbance d(t) of eq. (3);
 //! * [`metrics`]: the performance indices, accumulated step by step;
 //! * [`trace`], [`record`]: the recorded rows and where they go (kept, discarded, streamed);
-//! * [`run`]: a resolved [`crate::Scenario`] run through `scenario::setup` — the dispatch
-//!   from a scenario to the typed simulation, and its [`run::RunResult`].
+//! * [`cancel`]: the cancel token every long loop polls.
+//!
+//! Running a resolved [`crate::Scenario`] — building these from it through `scenario::setup`
+//! and dispatching to the typed simulation — is [`crate::run`](mod@crate::run), one floor up, so that nothing
+//! here depends on the scenario model.
 
+pub mod cancel;
 pub mod disturbance;
 pub mod dop853;
 pub mod engine;
 pub mod metrics;
 pub mod record;
-pub mod run;
 pub mod sensor;
 pub mod trace;

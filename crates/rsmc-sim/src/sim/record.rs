@@ -3,7 +3,7 @@
 //! The engine hands every recorded row ([`TraceRow`], every `output_every` steps) to a
 //! [`Recorder`] as soon as it is computed, and tells it the simulated time every few thousand
 //! steps. A [`Trace`] keeps every row in memory (what library callers — Python, the page, the
-//! studies — get from [`crate::sim::run`]); [`Discard`] keeps none; `rsmc run` streams them to disk
+//! studies — get from [`crate::run()`]); [`Discard`] keeps none; `rsmc run` streams them to disk
 //! and keeps only what its figures draw ([`crate::io::stream`]), so its memory does not depend on
 //! the run's length.
 

@@ -1,7 +1,15 @@
-//! What the study files share (Monte Carlo, sweeps, tuning): the base scenario with its fixed
-//! changes, a value of a study file set on a parameter path, and the metrics a study reads —
-//! the run's indices ([`METRICS`]) and three of the estimator's own, which
-//! say whether the network learns.
+//! Studies: many runs of one base scenario over parameter paths.
+//!
+//! * [`montecarlo`]: parameters drawn from distributions, a specification to pass, the
+//!   summary (percentiles, pass rate with its interval, what failures go with);
+//! * [`sweep`]: one or two paths over a grid, across named cases;
+//! * [`tune`]: CMA-ES, Nelder–Mead or particle swarm on a weighted objective, optionally over
+//!   sampled plants (feature `tune`).
+//!
+//! This file holds what the three share: the base scenario with its fixed changes, a value of
+//! a study file set on a parameter path, the metrics a study reads — the run's indices
+//! ([`METRICS`]) and three of the estimator's own, which say whether the network learns — and
+//! the cells of the CSV files they write and read back.
 
 pub mod montecarlo;
 pub mod sweep;
@@ -64,15 +72,6 @@ pub fn read_file<T: serde::de::DeserializeOwned, R>(
     resolve(file, path.parent().unwrap_or(Path::new(".")), &name)
 }
 
-/// The note that says why a run failed or stopped (empty for a completed run).
-pub fn failure_note(r: &RunResult) -> String {
-    r.notes
-        .iter()
-        .find(|n| n.starts_with("FAILED") || n.starts_with("interrupted"))
-        .cloned()
-        .unwrap_or_default()
-}
-
 /// A number for a CSV cell: every digit, empty for NaN (a metric that does not exist).
 pub fn csv_cell(x: f64) -> String {
     if x.is_nan() {
@@ -80,6 +79,27 @@ pub fn csv_cell(x: f64) -> String {
     } else {
         crate::io::report::exact(x)
     }
+}
+
+/// The [`crate::RunStatus`] in column `k` of a results file a study wrote.
+pub fn status_cell(
+    rec: &csv::StringRecord,
+    k: usize,
+    file: &str,
+    line: usize,
+) -> Result<crate::RunStatus, Error> {
+    let cell = rec.get(k).unwrap_or("");
+    crate::RunStatus::from_name(cell).ok_or_else(|| {
+        line_error(
+            file,
+            line,
+            format!(
+                "column {}: `{cell}` is not a status (one of {})",
+                k + 1,
+                crate::RunStatus::ALL.map(|s| s.name()).join(", ")
+            ),
+        )
+    })
 }
 
 /// An error at `line` of a results file a study wrote (read back to merge or resume).
@@ -156,24 +176,20 @@ pub fn load_scenario(
     field: &str,
 ) -> Result<Scenario, Error> {
     match scenario.strip_prefix("builtin:") {
-        Some(b) => crate::paper::Experiment::ALL
-            .iter()
-            .find(|e| e.file().trim_end_matches(".toml") == b)
-            .ok_or_else(|| {
-                study_error(
-                    name,
-                    field,
-                    format!(
-                        "= \"{scenario}\": no such built-in; one of {}",
-                        crate::paper::Experiment::ALL
-                            .iter()
-                            .map(|e| format!("builtin:{}", e.file().trim_end_matches(".toml")))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?
-            .scenario(),
+        Some(b) => match crate::scenario::builtin::text(b) {
+            Some(_) => crate::scenario::builtin::scenario(b),
+            None => Err(study_error(
+                name,
+                field,
+                format!(
+                    "= \"{scenario}\": no such built-in; one of {}",
+                    crate::scenario::builtin::names()
+                        .map(|n| format!("builtin:{n}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )),
+        },
         None => Scenario::from_file(&dir.join(scenario)),
     }
 }

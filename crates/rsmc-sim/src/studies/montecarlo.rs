@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
 
-use crate::{RunResult, Scenario};
+use crate::{Cancel, RunResult, RunStatus, Scenario};
 
 /// A distribution of one parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -433,7 +433,7 @@ pub struct Sample {
     /// Drawn values, in [`Study::vary`] order.
     pub values: Vec<f64>,
     /// completed | failed | interrupted.
-    pub status: String,
+    pub status: RunStatus,
     /// Met the specification.
     pub passed: bool,
     /// Metric values in [`METRICS`] order (NaN where absent).
@@ -448,27 +448,27 @@ impl Sample {
             index,
             seed,
             values,
-            status: r.status_word().to_string(),
+            status: r.run_status(),
             passed: study.passes(r),
             metrics: METRICS
                 .iter()
                 .map(|(_, f)| f(&r.output.metrics).unwrap_or(f64::NAN))
                 .collect(),
-            failure: crate::studies::failure_note(r),
+            failure: r.failure_note(),
         }
     }
 }
 
 /// Runs the samples `range` of `study` on the batched engine over every core (rayon), in
 /// index order. Interrupted samples are returned as such.
-pub fn run_range(study: &Study, range: std::ops::Range<u64>) -> Vec<Sample> {
+pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) -> Vec<Sample> {
     use rayon::prelude::*;
     let isa = crate::batch::Isa::detect();
     let indices: Vec<u64> = range.collect();
     indices
         .par_chunks(crate::batch::LANES)
         .flat_map_iter(|chunk| {
-            if crate::io::output::stop_requested() {
+            if cancel.is_cancelled() {
                 // stopping: the chunks not yet started are neither drawn nor run, and say so
                 return chunk
                     .iter()
@@ -476,31 +476,31 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>) -> Vec<Sample> {
                         index: i,
                         seed: 0,
                         values: vec![f64::NAN; study.vary.len()],
-                        status: "interrupted".into(),
+                        status: RunStatus::Interrupted,
                         passed: false,
                         metrics: vec![f64::NAN; METRICS.len()],
                         failure: "interrupted before it was drawn".into(),
                     })
                     .collect::<Vec<_>>();
             }
-            let drawn: Vec<_> = chunk.iter().map(|&i| (i, study.sample(i))).collect();
-            let scs: Vec<Scenario> = drawn
-                .iter()
-                .filter_map(|(_, (s, _, _))| s.as_ref().ok().cloned())
-                .collect();
-            let mut results = crate::batch::run_many(&scs, isa).into_iter();
+            let mut drawn = Vec::with_capacity(chunk.len());
+            let mut scs = Vec::with_capacity(chunk.len());
+            for &i in chunk {
+                let (s, values, seed) = study.sample(i);
+                drawn.push((i, values, seed));
+                scs.push(s);
+            }
+            let results = crate::batch::run_each(scs, isa, cancel);
             drawn
                 .into_iter()
-                .map(|(i, (s, values, seed))| match s {
-                    Ok(_) => {
-                        let r = results.next().expect("one result per valid sample");
-                        Sample::of(i, seed, values, study, &r)
-                    }
+                .zip(results)
+                .map(|((i, values, seed), r)| match r {
+                    Ok(r) => Sample::of(i, seed, values, study, &r),
                     Err(why) => Sample {
                         index: i,
                         seed,
                         values,
-                        status: "invalid".into(),
+                        status: RunStatus::Invalid,
                         passed: false,
                         metrics: vec![f64::NAN; METRICS.len()],
                         failure: why,
@@ -540,7 +540,7 @@ pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
         .map(|s| {
             let mut r = vec![s.index.to_string(), s.seed.to_string()];
             r.extend(s.values.iter().map(|x| num(*x)));
-            r.push(s.status.clone());
+            r.push(s.status.name().to_string());
             r.push(s.passed.to_string());
             r.extend(s.metrics.iter().map(|x| num(*x)));
             r.push(s.failure.clone());
@@ -577,7 +577,7 @@ pub fn read_samples_csv(study: &Study, text: &str, file: &str) -> Result<Vec<Sam
             index: int(0)?,
             seed: int(1)?,
             values: (0..nv).map(|k| f(2 + k)).collect::<Result<_, _>>()?,
-            status: rec[2 + nv].to_string(),
+            status: crate::studies::status_cell(&rec, 2 + nv, file, line)?,
             passed: &rec[3 + nv] == "true",
             metrics: (0..nm).map(|k| f(4 + nv + k)).collect::<Result<_, _>>()?,
             failure: rec[4 + nv + nm].to_string(),
@@ -702,7 +702,7 @@ fn pearson(x: &[f64], y: &[f64]) -> f64 {
 /// The summary of `samples`.
 pub fn summarize(study: &Study, samples: &[Sample]) -> Summary {
     let n = samples.len();
-    let count = |s: &str| samples.iter().filter(|x| x.status == s).count();
+    let count = |s: RunStatus| samples.iter().filter(|x| x.status == s).count();
     let passed = samples.iter().filter(|s| s.passed).count();
     let metrics = METRICS
         .iter()
@@ -710,7 +710,7 @@ pub fn summarize(study: &Study, samples: &[Sample]) -> Summary {
         .map(|(k, (name, _))| {
             let mut v: Vec<f64> = samples
                 .iter()
-                .filter(|s| s.status == "completed")
+                .filter(|s| s.status == RunStatus::Completed)
                 .map(|s| s.metrics[k])
                 .filter(|x| x.is_finite())
                 .collect();
@@ -763,9 +763,9 @@ pub fn summarize(study: &Study, samples: &[Sample]) -> Summary {
     Summary {
         study: study.file.name.clone(),
         samples: n,
-        completed: count("completed"),
-        failed: count("failed"),
-        invalid: count("invalid"),
+        completed: count(RunStatus::Completed),
+        failed: count(RunStatus::Failed),
+        invalid: count(RunStatus::Invalid),
         passed,
         pass_rate: if n == 0 {
             f64::NAN

@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::Error;
 use crate::io::report::exact;
 use crate::studies::{self, study_error};
-use crate::{RunResult, Scenario, Value};
+use crate::{Cancel, RunResult, RunStatus, Scenario, Value};
 
 /// Spacing of a generated axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -183,7 +183,7 @@ pub struct PointResult {
     /// Index along each axis.
     pub at: Vec<usize>,
     /// completed | failed | interrupted | invalid.
-    pub status: String,
+    pub status: RunStatus,
     /// The metrics in [`Sweep::metrics`] order (NaN where absent).
     pub metrics: Vec<f64>,
     /// Why it failed or was invalid.
@@ -420,18 +420,18 @@ impl Sweep {
             Ok(r) => PointResult {
                 case,
                 at,
-                status: r.status_word().to_string(),
+                status: r.run_status(),
                 metrics: self
                     .metrics
                     .iter()
                     .map(|m| studies::metric(&r, m).unwrap_or(f64::NAN))
                     .collect(),
-                failure: studies::failure_note(&r),
+                failure: r.failure_note(),
             },
             Err(why) => PointResult {
                 case,
                 at,
-                status: "invalid".into(),
+                status: RunStatus::Invalid,
                 metrics: vec![f64::NAN; self.metrics.len()],
                 failure: why,
             },
@@ -439,14 +439,16 @@ impl Sweep {
     }
 
     /// Runs points `range` over every core, in order.
-    pub fn run_range(&self, range: std::ops::Range<usize>) -> Vec<PointResult> {
+    pub fn run_range(&self, range: std::ops::Range<usize>, cancel: &Cancel) -> Vec<PointResult> {
         use rayon::prelude::*;
         let idx: Vec<usize> = range.collect();
         if self.trace {
             return idx
                 .par_iter()
                 .map(|&i| {
-                    let r = self.scenario(i).map(|sc| crate::run_guarded(&sc));
+                    let r = self
+                        .scenario(i)
+                        .map(|sc| crate::run_guarded_with(&sc, cancel));
                     self.result(i, r)
                 })
                 .collect();
@@ -455,18 +457,11 @@ impl Sweep {
         idx.par_chunks(crate::batch::LANES)
             .flat_map_iter(|chunk| {
                 let scs: Vec<_> = chunk.iter().map(|&i| self.scenario(i)).collect();
-                let ok: Vec<Scenario> = scs
-                    .iter()
-                    .filter_map(|s| s.as_ref().ok().cloned())
-                    .collect();
-                let mut results = crate::batch::run_many(&ok, isa).into_iter();
+                let results = crate::batch::run_each(scs, isa, cancel);
                 chunk
                     .iter()
-                    .zip(scs)
-                    .map(|(&i, s)| {
-                        let r = s.map(|_| results.next().expect("one result per valid point"));
-                        self.result(i, r)
-                    })
+                    .zip(results)
+                    .map(|(&i, r)| self.result(i, r))
                     .collect::<Vec<_>>()
             })
             .collect()
@@ -481,7 +476,7 @@ impl Sweep {
             .map(|p| {
                 let mut row = vec![self.cases[p.case].0.clone()];
                 row.extend(p.at.iter().zip(&labels).map(|(&j, l)| l[j].clone()));
-                row.push(p.status.clone());
+                row.push(p.status.name().to_string());
                 row.extend(p.metrics.iter().map(|&x| studies::csv_cell(x)));
                 row.push(p.failure.clone());
                 row
@@ -535,7 +530,7 @@ impl Sweep {
             out.push(PointResult {
                 case,
                 at,
-                status: rec[1 + na].to_string(),
+                status: studies::status_cell(&rec, 1 + na, file, line)?,
                 metrics,
                 failure: rec[2 + na + self.metrics.len()].to_string(),
             });

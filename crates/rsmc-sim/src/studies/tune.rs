@@ -50,7 +50,7 @@ use crate::error::Error;
 use crate::studies::montecarlo::{Bound, Distribution};
 use crate::studies::sweep::Scale;
 use crate::studies::{self, study_error};
-use crate::{RunResult, Scenario};
+use crate::{Cancel, RunResult, Scenario};
 
 /// The optimisation method.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -537,7 +537,7 @@ impl Tuning {
 
     /// Runs candidates `xs` on every plant (the batched engine when a candidate has at least
     /// half a batch of plants, the scalar engine otherwise), in parallel, in order.
-    pub fn evaluate(&self, xs: &[Vec<f64>], generation: usize) -> Vec<Eval> {
+    pub fn evaluate(&self, xs: &[Vec<f64>], generation: usize, cancel: &Cancel) -> Vec<Eval> {
         use rayon::prelude::*;
         let k = self.plants.len();
         let per_candidate: Vec<Vec<Result<RunResult, String>>> = if k >= crate::batch::LANES / 2 {
@@ -546,14 +546,7 @@ impl Tuning {
                 .map(|x| {
                     let scs: Vec<Result<Scenario, String>> =
                         self.plants.iter().map(|p| self.with_x(p, x)).collect();
-                    let ok: Vec<Scenario> = scs
-                        .iter()
-                        .filter_map(|s| s.as_ref().ok().cloned())
-                        .collect();
-                    let mut rs = crate::batch::run_many(&ok, isa).into_iter();
-                    scs.into_iter()
-                        .map(|s| s.map(|_| rs.next().expect("one result per scenario")))
-                        .collect()
+                    crate::batch::run_each(scs, isa, cancel)
                 })
                 .collect()
         } else {
@@ -561,7 +554,7 @@ impl Tuning {
                 .into_par_iter()
                 .map(|i| {
                     self.with_x(&self.plants[i % k], &xs[i / k])
-                        .map(|sc| crate::run_guarded(&sc))
+                        .map(|sc| crate::run_guarded_with(&sc, cancel))
                 })
                 .collect();
             let mut it = flat.into_iter();
@@ -630,6 +623,7 @@ pub type Progress<'a> = &'a (dyn Fn(usize, usize, f64) + Sync);
 
 struct Recorder<'a> {
     tuning: &'a Tuning,
+    cancel: &'a Cancel,
     history: Mutex<Vec<Eval>>,
     generation: AtomicUsize,
 }
@@ -639,7 +633,7 @@ impl Recorder<'_> {
     fn costs(&self, zs: &[Vec<f64>]) -> Vec<f64> {
         let xs: Vec<Vec<f64>> = zs.iter().map(|z| self.tuning.x_of(z)).collect();
         let g = self.generation.load(Ordering::SeqCst);
-        let evals = self.tuning.evaluate(&xs, g);
+        let evals = self.tuning.evaluate(&xs, g, self.cancel);
         let costs = evals
             .iter()
             .zip(zs)
@@ -655,7 +649,7 @@ impl Recorder<'_> {
                 e.cost + 1e3 * d2
             })
             .collect();
-        if !crate::io::output::stop_requested() {
+        if !self.cancel.is_cancelled() {
             self.history
                 .lock()
                 .unwrap_or_else(|p| p.into_inner())
@@ -704,7 +698,7 @@ impl argmin::core::CostFunction for ArgminProblem<'_> {
     type Output = f64;
 
     fn cost(&self, z: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        if crate::io::output::stop_requested() {
+        if self.rec.cancel.is_cancelled() {
             return Err(argmin::core::Error::msg("interrupted"));
         }
         let c = self.rec.costs(std::slice::from_ref(z))[0];
@@ -718,7 +712,7 @@ impl argmin::core::CostFunction for ArgminProblem<'_> {
         f64: argmin::core::SendAlias,
         Self: argmin::core::SyncAlias,
     {
-        if crate::io::output::stop_requested() {
+        if self.rec.cancel.is_cancelled() {
             return Err(argmin::core::Error::msg("interrupted"));
         }
         let zs: Vec<Vec<f64>> = params.iter().map(|p| p.borrow().clone()).collect();
@@ -734,15 +728,18 @@ fn best_of(h: &[Eval]) -> Option<f64> {
 
 /// Runs the tuning: the initial parameters first (generation 0), then the method. Ctrl-C stops
 /// it between generations and keeps what finished.
-pub fn run(t: &Tuning, progress: Progress<'_>) -> Outcome {
+pub fn run(t: &Tuning, progress: Progress<'_>, cancel: &Cancel) -> Outcome {
     let rec = Recorder {
         tuning: t,
+        cancel,
         history: Mutex::new(Vec::new()),
         generation: AtomicUsize::new(0),
     };
     let x0 = t.initial_x();
     let z0 = t.z_of(&x0);
-    let initial = t.evaluate(std::slice::from_ref(&t.x_of(&z0)), 0).remove(0);
+    let initial = t
+        .evaluate(std::slice::from_ref(&t.x_of(&z0)), 0, cancel)
+        .remove(0);
     rec.generation.store(1, Ordering::SeqCst);
     let total = t.file.generations;
     let d = t.file.param.len();
@@ -759,7 +756,7 @@ pub fn run(t: &Tuning, progress: Progress<'_>) -> Outcome {
                 .build(objective);
             if let Ok(mut es) = built {
                 for _ in 0..total {
-                    if crate::io::output::stop_requested() {
+                    if cancel.is_cancelled() {
                         break;
                     }
                     let stop = es.next_parallel();
@@ -820,7 +817,7 @@ pub fn run(t: &Tuning, progress: Progress<'_>) -> Outcome {
                 .run();
         }
     }
-    let interrupted = crate::io::output::stop_requested();
+    let interrupted = cancel.is_cancelled();
     let mut history = rec.history.into_inner().unwrap_or_else(|p| p.into_inner());
     history.insert(0, initial.clone());
     let best = history

@@ -6,10 +6,58 @@ use crate::scenario::kinds::{SolverKind, SwitchKind};
 use crate::scenario::nodes::{self, WithNodes};
 use crate::scenario::setup;
 use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
+use crate::sim::cancel::Cancel;
 use crate::sim::dop853::{simulate_adaptive, AdaptiveOptions};
 use crate::sim::engine::{rows_of, simulate_into, RunOutput, Status};
 use crate::sim::record::Recorder;
 use crate::sim::trace::Trace;
+
+/// How one run of a study ended: the status column of `samples.csv` and `points.csv`, the
+/// tuning history's failures, the manifest. [`Status`] is the engine's, with the time and the
+/// reason; this is its kind, plus [`RunStatus::Invalid`] for a study's scenario that was
+/// refused before it ran (a drawn parameter outside its range).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RunStatus {
+    /// Reached the end time.
+    Completed,
+    /// Stopped by a numerical failure (the run's notes say when and why).
+    Failed,
+    /// Stopped by a cancel request.
+    Interrupted,
+    /// Not run: the scenario was refused (the failure text says which field and why).
+    Invalid,
+}
+
+impl RunStatus {
+    /// Every status, in this order.
+    pub const ALL: [RunStatus; 4] = [
+        RunStatus::Completed,
+        RunStatus::Failed,
+        RunStatus::Interrupted,
+        RunStatus::Invalid,
+    ];
+
+    /// The word in CSV files and manifests.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunStatus::Completed => "completed",
+            RunStatus::Failed => "failed",
+            RunStatus::Interrupted => "interrupted",
+            RunStatus::Invalid => "invalid",
+        }
+    }
+
+    /// The status written as `s` ([`RunStatus::name`]).
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|x| x.name() == s)
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// A finished (or failed) run of one scenario.
 #[derive(Clone, Debug)]
@@ -55,13 +103,23 @@ impl RunResult {
         self.output.status == Status::Completed
     }
 
+    /// Why the run failed or stopped, from its status (empty for a completed run).
+    pub fn failure_note(&self) -> String {
+        status_note(&self.output.status).unwrap_or_default()
+    }
+
+    /// How the run ended, as a study records it.
+    pub fn run_status(&self) -> RunStatus {
+        match self.output.status {
+            Status::Completed => RunStatus::Completed,
+            Status::Failed { .. } => RunStatus::Failed,
+            Status::Interrupted { .. } => RunStatus::Interrupted,
+        }
+    }
+
     /// "completed", "failed" or "interrupted".
     pub fn status_word(&self) -> &'static str {
-        match self.output.status {
-            Status::Completed => "completed",
-            Status::Failed { .. } => "failed",
-            Status::Interrupted { .. } => "interrupted",
-        }
+        self.run_status().name()
     }
 
     /// The flat summary of this run.
@@ -97,6 +155,7 @@ struct RsmcRun<'a> {
     spec: &'a RsmcSpec,
     notes: &'a mut Vec<String>,
     rec: &'a mut dyn Recorder,
+    cancel: &'a Cancel,
 }
 
 impl WithNodes for RsmcRun<'_> {
@@ -106,7 +165,8 @@ impl WithNodes for RsmcRun<'_> {
         let plant = setup::plant(sc);
         let ctl = setup::rsmc::<N, M>(self.spec);
         let mut env = setup::environment(sc);
-        let cfg = setup::loop_config(sc);
+        let mut cfg = setup::loop_config(sc);
+        cfg.cancel = self.cancel.clone();
         match sc.simulation.solver {
             SolverKind::Rk4 => {
                 simulate_into(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg, self.rec)
@@ -134,24 +194,35 @@ impl WithNodes for RsmcRun<'_> {
 }
 
 /// Runs `scenarios` on every core (rayon), each guarded as [`run_guarded`]; results in order.
-pub fn run_all(scenarios: &[Scenario]) -> Vec<RunResult> {
+pub fn run_all(scenarios: &[Scenario], cancel: &Cancel) -> Vec<RunResult> {
     use rayon::prelude::*;
-    scenarios.par_iter().map(run_guarded).collect()
+    scenarios
+        .par_iter()
+        .map(|sc| run_guarded_with(sc, cancel))
+        .collect()
 }
 
 /// Runs a validated scenario, turning a panic inside the run (a bug) into a failed result so
 /// that multi-run commands record it and go on.
 pub fn run_guarded(sc: &Scenario) -> RunResult {
     let mut trace = Trace::with_capacity(rows_of(&setup::loop_config(sc)));
-    let mut r = run_guarded_into(sc, &mut trace);
+    let mut r = run_guarded_into(sc, &mut trace, &Cancel::never());
+    r.output.trace = trace;
+    r
+}
+
+/// [`run_guarded`] polling `cancel`, every recorded row kept.
+pub fn run_guarded_with(sc: &Scenario, cancel: &Cancel) -> RunResult {
+    let mut trace = Trace::with_capacity(rows_of(&setup::loop_config(sc)));
+    let mut r = run_guarded_into(sc, &mut trace, cancel);
     r.output.trace = trace;
     r
 }
 
 /// [`run_guarded`] with the rows handed to `rec` as the run goes (the result's trace is
 /// empty).
-pub fn run_guarded_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_into(sc, rec))) {
+pub fn run_guarded_into(sc: &Scenario, rec: &mut dyn Recorder, cancel: &Cancel) -> RunResult {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_into(sc, rec, cancel))) {
         Ok(r) => r,
         Err(p) => {
             let what = p
@@ -165,11 +236,12 @@ pub fn run_guarded_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
                 t: f64::NAN,
                 reason: reason.clone(),
             };
+            let notes = status_note(&output.status).into_iter().collect();
             RunResult {
                 scenario: sc.clone(),
                 controller: sc.controller.display_name().to_string(),
                 output,
-                notes: vec![format!("FAILED: {reason}")],
+                notes,
             }
         }
     }
@@ -178,7 +250,7 @@ pub fn run_guarded_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
 /// Runs a validated scenario, every recorded row kept in the result's trace.
 pub fn run(sc: &Scenario) -> RunResult {
     let mut trace = Trace::with_capacity(rows_of(&setup::loop_config(sc)));
-    let mut r = run_into(sc, &mut trace);
+    let mut r = run_into(sc, &mut trace, &Cancel::never());
     r.output.trace = trace;
     r
 }
@@ -186,7 +258,8 @@ pub fn run(sc: &Scenario) -> RunResult {
 /// Runs a validated scenario, handing its rows to `rec` as the run goes (the result's trace
 /// is empty): [`Trace`] keeps them, [`crate::sim::record::Discard`] drops them,
 /// [[`crate::io::stream::Streamed`]] writes them to disk.
-pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
+/// `cancel` is polled as the run goes; a triggered token ends it as interrupted.
+pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder, cancel: &Cancel) -> RunResult {
     let mut notes = Vec::new();
     let output = match &sc.controller {
         ControllerSpec::RsmcNq(c) => {
@@ -202,6 +275,7 @@ pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
                 spec: c,
                 notes: &mut notes,
                 rec,
+                cancel,
             };
             match nodes::dispatch(c.rbf.nodes, obs.regressor_filter, job) {
                 Some(out) => out,
@@ -215,14 +289,16 @@ pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder) -> RunResult {
         ControllerSpec::Smc(c) => {
             let plant = setup::plant(sc);
             let mut env = setup::environment(sc);
-            let cfg = setup::loop_config(sc);
+            let mut cfg = setup::loop_config(sc);
+            cfg.cancel = cancel.clone();
             let ctl = setup::smc(c, plant.gravity);
             simulate_into(&plant, setup::plant_x0(sc), &ctl, &mut env, &cfg, rec)
         }
         ControllerSpec::Pid(c) => {
             let plant = setup::plant(sc);
             let mut env = setup::environment(sc);
-            let cfg = setup::loop_config(sc);
+            let mut cfg = setup::loop_config(sc);
+            cfg.cancel = cancel.clone();
             simulate_into(&plant, setup::plant_x0(sc), c, &mut env, &cfg, rec)
         }
     };
@@ -264,10 +340,17 @@ pub fn outcome_notes(output: &RunOutput, notes: &mut Vec<String>) {
             c.nonfinite_steps
         ));
     }
-    match &output.status {
-        Status::Failed { t, reason } => notes.push(format!("FAILED at t = {t:.6} s: {reason}")),
-        Status::Interrupted { t } => notes.push(format!("interrupted at t = {t:.6} s")),
-        Status::Completed => {}
+    notes.extend(status_note(&output.status));
+}
+
+/// The note a status gives: why a run failed (with the time, when it is known) or when it was
+/// interrupted; none for a completed run.
+pub fn status_note(status: &Status) -> Option<String> {
+    match status {
+        Status::Failed { t, reason } if t.is_nan() => Some(format!("FAILED: {reason}")),
+        Status::Failed { t, reason } => Some(format!("FAILED at t = {t:.6} s: {reason}")),
+        Status::Interrupted { t } => Some(format!("interrupted at t = {t:.6} s")),
+        Status::Completed => None,
     }
 }
 

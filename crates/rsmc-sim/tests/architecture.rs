@@ -1,0 +1,275 @@
+//! The architecture invariants of ARCHITECTURE.md, checked against the code: which folder of
+//! rsmc-sim may import which, no import cycle between folders or files, who may know TOML,
+//! no global stop flag, and a crate map in `lib.rs` that names every module.
+//!
+//! Imports are read as text (`crate::a::b` paths and `use crate::{…}` groups, comments left
+//! out), which is what a reader of the code sees; a path the compiler would resolve through a
+//! re-export at the root (`crate::Scenario`) is counted as the root's.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+fn src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// Every source file: (module path as `folder::file`, code without comment lines).
+fn files() -> BTreeMap<String, String> {
+    fn walk(dir: &Path, base: &Path, out: &mut BTreeMap<String, String>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, base, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let rel = p.strip_prefix(base).unwrap().with_extension("");
+                let mut parts: Vec<String> = rel
+                    .components()
+                    .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                    .collect();
+                if parts.last().is_some_and(|l| l == "mod" || l == "lib") {
+                    parts.pop();
+                }
+                let code = std::fs::read_to_string(&p)
+                    .unwrap()
+                    .lines()
+                    .filter(|l| !l.trim_start().starts_with("//"))
+                    .collect::<Vec<_>>()
+                    .join("\n");
+                out.insert(parts.join("::"), code);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(&src(), &src(), &mut out);
+    out
+}
+
+fn ident(s: &str) -> String {
+    s.chars()
+        .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
+        .collect()
+}
+
+/// The modules `code` refers to, as known module paths (`sim::engine`, `studies`, `run`).
+fn refs(code: &str, modules: &BTreeSet<String>) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let mut add = |path: &str| {
+        // the longest known module that prefixes the path
+        let parts: Vec<&str> = path.split("::").collect();
+        for n in (1..=parts.len().min(2)).rev() {
+            let m = parts[..n].join("::");
+            if modules.contains(&m) {
+                out.insert(m);
+                return;
+            }
+        }
+    };
+    for (i, _) in code.match_indices("crate::") {
+        let rest = &code[i + 7..];
+        if let Some(group) = rest.strip_prefix('{') {
+            // `use crate::{a::b, c}`: each part, braces within parts not nested further
+            let body = &group[..group.find("};").or(group.find('}')).unwrap_or(0)];
+            for part in body.split(',') {
+                let p = part.trim().replace(' ', "");
+                let p = p.trim_start_matches('{');
+                let first = ident(p);
+                let second = p
+                    .strip_prefix(&first)
+                    .and_then(|r| r.strip_prefix("::"))
+                    .map(ident)
+                    .unwrap_or_default();
+                add(&format!("{first}::{second}"));
+            }
+            continue;
+        }
+        let first = ident(rest);
+        let second = rest[first.len()..]
+            .strip_prefix("::")
+            .map(ident)
+            .unwrap_or_default();
+        add(&format!("{first}::{second}"));
+    }
+    out
+}
+
+/// The module graph: module → the modules it refers to (itself left out).
+fn graph() -> BTreeMap<String, BTreeSet<String>> {
+    let files = files();
+    let modules: BTreeSet<String> = files.keys().cloned().collect();
+    files
+        .iter()
+        .map(|(m, code)| {
+            let mut r = refs(code, &modules);
+            r.remove(m);
+            r.remove("");
+            (m.clone(), r)
+        })
+        .collect()
+}
+
+/// The layer of a module: its folder, or the top-level file.
+fn layer(m: &str) -> &str {
+    m.split("::").next().unwrap_or("")
+}
+
+/// ARCHITECTURE.md's "who may import whom", by layer (each may import itself).
+const ALLOWED: &[(&str, &[&str])] = &[
+    ("error", &[]),
+    ("sim", &["error"]),
+    ("scenario", &["sim", "error"]),
+    ("run", &["scenario", "sim", "error"]),
+    ("batch", &["run", "scenario", "sim", "error"]),
+    ("io", &["sim", "error"]),
+    (
+        "studies",
+        &["batch", "run", "scenario", "sim", "io", "error"],
+    ),
+    ("paper", &["run", "scenario", "sim", "io", "error"]),
+];
+
+#[test]
+fn every_layer_imports_only_the_layers_below_it() {
+    let g = graph();
+    let allowed: BTreeMap<&str, &[&str]> = ALLOWED.iter().copied().collect();
+    let mut seen_layers = BTreeSet::new();
+    let mut breaches = Vec::new();
+    for (m, deps) in &g {
+        if m.is_empty() {
+            continue; // lib.rs: the crate root re-exports
+        }
+        let l = layer(m);
+        seen_layers.insert(l.to_string());
+        let ok = allowed
+            .get(l)
+            .unwrap_or_else(|| panic!("{m}: layer `{l}` is not in ARCHITECTURE.md's table"));
+        for d in deps {
+            let dl = layer(d);
+            if dl != l && !ok.contains(&dl) {
+                breaches.push(format!("{m} imports {d} ({l} may import {ok:?})"));
+            }
+        }
+    }
+    assert!(breaches.is_empty(), "{}", breaches.join("\n"));
+    // the table names no layer that is gone
+    for (l, _) in ALLOWED {
+        assert!(seen_layers.contains(*l), "layer {l} has no module");
+    }
+}
+
+#[test]
+fn no_import_cycles_between_files_or_layers() {
+    let g = graph();
+    fn visit(
+        g: &BTreeMap<String, BTreeSet<String>>,
+        m: &str,
+        stack: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) {
+        if done.contains(m) {
+            return;
+        }
+        assert!(
+            !stack.iter().any(|s| s == m),
+            "import cycle: {} -> {m}",
+            stack.join(" -> ")
+        );
+        stack.push(m.to_string());
+        for d in g.get(m).into_iter().flatten() {
+            visit(g, d, stack, done);
+        }
+        stack.pop();
+        done.insert(m.to_string());
+    }
+    let mut done = BTreeSet::new();
+    for m in g.keys().filter(|m| !m.is_empty()) {
+        visit(&g, m, &mut Vec::new(), &mut done);
+    }
+    // the layers: collapse files into their folders
+    let mut lg: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (m, deps) in g.iter().filter(|(m, _)| !m.is_empty()) {
+        let e = lg.entry(layer(m).to_string()).or_default();
+        e.extend(
+            deps.iter()
+                .map(|d| layer(d).to_string())
+                .filter(|d| d != layer(m)),
+        );
+    }
+    let mut done = BTreeSet::new();
+    for l in lg.keys() {
+        visit(&lg, l, &mut Vec::new(), &mut done);
+    }
+}
+
+#[test]
+fn only_the_scenario_model_and_the_study_files_know_toml() {
+    for (m, code) in files() {
+        if matches!(layer(&m), "scenario" | "studies") {
+            continue;
+        }
+        assert!(!code.contains("toml::"), "{m} uses the toml crate");
+    }
+}
+
+#[test]
+fn no_global_flag_is_read_by_the_runtime() {
+    for (m, code) in files() {
+        for line in code.lines() {
+            let l = line.trim_start();
+            let global = l.starts_with("static ") || l.starts_with("pub static ");
+            assert!(
+                !(global && l.contains("Atomic")),
+                "{m}: a global atomic flag: {l} (pass a Cancel token instead)"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_crate_map_names_every_module() {
+    let lib = std::fs::read_to_string(src().join("lib.rs")).unwrap();
+    let g = graph();
+    let top: BTreeSet<&str> = g
+        .keys()
+        .map(|m| layer(m))
+        .filter(|l| !l.is_empty())
+        .collect();
+    for l in top {
+        assert!(
+            lib.contains(&format!("pub mod {l};")),
+            "lib.rs declares {l}"
+        );
+        assert!(
+            lib.contains(&format!("[`{l}`]")),
+            "lib.rs's map describes [`{l}`]"
+        );
+    }
+    // each folder's mod.rs describes each of its files
+    for (m, _) in g.iter().filter(|(m, _)| m.contains("::")) {
+        let (folder, file) = m.split_once("::").unwrap();
+        let text = std::fs::read_to_string(src().join(folder).join("mod.rs")).unwrap();
+        assert!(
+            text.contains(&format!("[`{file}`]")),
+            "{folder}/mod.rs describes [`{file}`]"
+        );
+    }
+}
+
+#[test]
+fn the_reader_sees_what_the_checks_see() {
+    // the parser of this file, on a known snippet: a check that cannot see imports cannot fail
+    let modules: BTreeSet<String> = ["sim::engine", "io::output", "studies", "run", "error"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let code = "use crate::sim::engine::Status;\nuse crate::{io::output::ResultDir, run};\nlet x = crate::studies::csv_cell(1.0);";
+    let r = refs(code, &modules);
+    let want: BTreeSet<String> = ["sim::engine", "io::output", "run", "studies"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    assert_eq!(r, want);
+    // and the real graph has the edges everyone knows of
+    let g = graph();
+    assert!(g["run"].contains("sim::engine"), "{:?}", g["run"]);
+    assert!(g["studies::montecarlo"].contains("batch"));
+}
