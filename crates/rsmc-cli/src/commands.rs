@@ -221,7 +221,7 @@ pub fn params(scenario: Option<&Path>, json: bool) -> Result<String, Error> {
     if json {
         return serde_json::to_string_pretty(&list)
             .map(|s| s + "\n")
-            .map_err(|e| Error::io("stdout", std::io::Error::other(e)));
+            .map_err(|e| Error::internal("the parameter listing", e));
     }
     let show = |v: &Option<rsmc_sim::Value>| match v {
         Some(v) => v.to_string(),

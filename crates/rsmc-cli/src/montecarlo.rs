@@ -187,7 +187,7 @@ pub fn montecarlo(
                 end: range.end,
             };
             let text = serde_json::to_string_pretty(&info)
-                .map_err(|e| Error::io("shard.json", std::io::Error::other(e)))?;
+                .map_err(|e| Error::internal("shard.json", e))?;
             dir.write("shard.json", text.as_bytes())?;
             None
         }
@@ -436,8 +436,8 @@ fn box_series(
 fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Result<Summary, Error> {
     dir.write("samples.csv", samples_csv(study, samples).as_bytes())?;
     let summary = summarize(study, samples);
-    let json = serde_json::to_string_pretty(&summary)
-        .map_err(|e| Error::io("summary.json", std::io::Error::other(e)))?;
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| Error::internal("summary.json", e))?;
     dir.write("summary.json", (json + "\n").as_bytes())?;
 
     let mut figs = Vec::new();

@@ -194,12 +194,7 @@ pub fn render<S: Serialize>(name: &str, ctx: S) -> Result<String, rsmc_sim::Erro
     let env = environment(name.ends_with(".html"));
     env.get_template(name)
         .and_then(|t| t.render(minijinja::value::Serde(ctx)))
-        .map_err(|e| {
-            rsmc_sim::Error::io(
-                name,
-                std::io::Error::other(format!("template {name}: {e:#}")),
-            )
-        })
+        .map_err(|e| rsmc_sim::Error::internal(format!("template {name}"), format!("{e:#}")))
 }
 
 #[cfg(test)]

@@ -33,7 +33,7 @@ pub struct StudyOutcome {
 }
 
 fn toml_text<T: serde::Serialize>(v: &T, name: &str) -> Result<String, Error> {
-    toml::to_string(v).map_err(|e| Error::io(name, std::io::Error::other(e)))
+    toml::to_string(v).map_err(|e| Error::internal(name, e))
 }
 
 /// An axis's values as tables and figures show them (4 significant digits; CSV keeps every one).
@@ -305,7 +305,7 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
     dir.write("history.csv", history_csv(&t, &o.history).as_bytes())?;
     let mut best_sc = t
         .with_x(&t.base, &o.best.x)
-        .map_err(|m| Error::io("best.toml", std::io::Error::other(m)))?;
+        .map_err(|m| Error::Scenario(rsmc_sim::ScenarioError::whole_file("best.toml", &m)))?;
     best_sc.name = format!("{}-best", t.file.name);
     best_sc.description = format!(
         "{} tuned by `rsmc tune` ({}, cost {} against {} at the start)",

@@ -75,17 +75,35 @@ pub enum Error {
     Numerical(String),
     /// The command was asked to stop (Ctrl-C, SIGTERM) and did.
     Interrupted,
+    /// A fault of rsmc itself, not of the input or the disk: data of ours that did not
+    /// serialise, a template that did not render, a writer thread that panicked.
+    Internal {
+        /// What was being made (a file name, "stdout").
+        what: String,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 impl Error {
     /// The process exit code for this error (documented in the README): 2 bad input,
-    /// 3 numerical failure, 4 I/O failure, 130 interrupted.
+    /// 3 numerical failure, 4 I/O failure, 70 internal error (sysexits' EX_SOFTWARE),
+    /// 130 interrupted.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Scenario(_) => 2,
             Error::Numerical(_) => 3,
             Error::Io { .. } => 4,
+            Error::Internal { .. } => 70,
             Error::Interrupted => 130,
+        }
+    }
+
+    /// A fault of rsmc's own while making `what`.
+    pub fn internal(what: impl fmt::Display, message: impl fmt::Display) -> Self {
+        Error::Internal {
+            what: what.to_string(),
+            message: message.to_string(),
         }
     }
 
@@ -105,6 +123,9 @@ impl fmt::Display for Error {
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Numerical(m) => write!(f, "numerical failure: {m}"),
             Error::Interrupted => write!(f, "interrupted"),
+            Error::Internal { what, message } => {
+                write!(f, "internal error (please report) making {what}: {message}")
+            }
         }
     }
 }

@@ -228,7 +228,7 @@ impl ResultDir {
 
     fn save(&self) -> Result<(), Error> {
         let text = serde_json::to_string_pretty(&self.manifest)
-            .map_err(|e| Error::io(self.path("manifest.json"), std::io::Error::other(e)))?;
+            .map_err(|e| Error::internal("manifest.json", e))?;
         self.write("manifest.json", text.as_bytes())
     }
 
@@ -236,7 +236,12 @@ impl ResultDir {
     pub fn read_manifest(root: &Path) -> Result<Manifest, Error> {
         let p = root.join("manifest.json");
         let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-        serde_json::from_str(&text).map_err(|e| Error::io(&p, std::io::Error::other(e)))
+        serde_json::from_str(&text).map_err(|e| {
+            Error::Scenario(crate::ScenarioError::whole_file(
+                &p.display().to_string(),
+                &format!("not a manifest rsmc wrote: {e}"),
+            ))
+        })
     }
 }
 

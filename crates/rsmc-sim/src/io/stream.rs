@@ -224,13 +224,13 @@ impl Streamed {
         self.tx = None;
         let written = match self.worker.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
-            Some(Err(_)) => Err(Error::io(
-                "the trace writer thread",
-                std::io::Error::other("panicked (please report)"),
+            Some(Err(_)) => Err(Error::internal(
+                "the trace files",
+                "the writer thread panicked",
             )),
-            None => Err(Error::io(
-                "the trace writer thread",
-                std::io::Error::other("already finished"),
+            None => Err(Error::internal(
+                "the trace files",
+                "the writer was already finished",
             )),
         };
         let pending = std::mem::take(&mut self.pending);

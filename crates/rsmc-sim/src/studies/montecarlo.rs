@@ -269,7 +269,7 @@ pub struct StudyFile {
 impl StudyFile {
     /// As TOML text.
     pub fn to_toml(&self) -> Result<String, Error> {
-        toml::to_string(self).map_err(|e| Error::io("study.toml", std::io::Error::other(e)))
+        toml::to_string(self).map_err(|e| Error::internal("study.toml", e))
     }
 
     /// From TOML text; `file` names it in errors.
