@@ -1,6 +1,6 @@
 //! `rsmc`: robust sliding-mode control with an adaptive RBFNN observer — run, compare,
 //! reproduce, and list parameters. Exit codes: 0 success, 2 bad input, 3 numerical failure
-//! (a run diverged), 4 I/O failure, 130 interrupted (Ctrl-C, SIGTERM).
+//! (a run diverged), 4 I/O failure, 70 internal error, 130 interrupted (Ctrl-C, SIGTERM).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,6 +10,27 @@ use clap::{Parser, Subcommand};
 use rsmc_cli::render::plain_table;
 use rsmc_cli::{commands, interrupt, reproduce};
 use rsmc_sim::scenario::kinds::TraceFormatKind;
+
+/// `--out DIR` and `--force`: the same on every command that writes a result directory.
+#[derive(clap::Args)]
+struct OutDir {
+    /// Output directory [default: results/COMMAND; for `reproduce`, results/paper]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Overwrite a non-empty output directory (a resumable study: start afresh)
+    #[arg(long)]
+    force: bool,
+}
+
+impl OutDir {
+    /// The directory (`default` when not given) and whether to overwrite it.
+    fn or(self, default: &str) -> (PathBuf, bool) {
+        (
+            self.out.unwrap_or_else(|| PathBuf::from(default)),
+            self.force,
+        )
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -32,12 +53,8 @@ enum Command {
         /// `rsmc params` lists the paths).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
-        /// Output directory.
-        #[arg(long, default_value = "results/run")]
-        out: PathBuf,
-        /// Overwrite a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
         /// Skip the plots.
         #[arg(long)]
         no_plots: bool,
@@ -54,21 +71,13 @@ enum Command {
         /// Scenario files (TOML).
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
-        /// Output directory.
-        #[arg(long, default_value = "results/compare")]
-        out: PathBuf,
-        /// Overwrite a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
     },
     /// Re-run the paper's experiments: Table 1, Figures 1-7 and an honest report.
     Reproduce {
-        /// Output directory.
-        #[arg(long, default_value = "results/paper")]
-        out: PathBuf,
-        /// Overwrite a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
     },
     /// A Monte Carlo study: distributions on parameter paths, a specification to pass;
     /// samples.csv, summary (percentiles, pass rate with a 95 % interval, what failures go
@@ -86,36 +95,24 @@ enum Command {
         /// Run shard K of N (1-based), e.g. --shard 2/4; join the shards with `rsmc merge`.
         #[arg(long, value_name = "K/N")]
         shard: Option<rsmc_cli::montecarlo::Shard>,
-        /// Output directory.
-        #[arg(long, default_value = "results/montecarlo")]
-        out: PathBuf,
-        /// Start afresh in a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
     },
     /// Join the shard directories of one Monte Carlo study into the files of one unsharded run.
     Merge {
         /// The shards' output directories.
         #[arg(required = true)]
         parts: Vec<PathBuf>,
-        /// Output directory.
-        #[arg(long, default_value = "results/montecarlo")]
-        out: PathBuf,
-        /// Overwrite a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
     },
     /// Finished Monte Carlo studies side by side: pass rates and box plots, one box per study.
     CompareStudies {
         /// The studies' output directories.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Output directory.
-        #[arg(long, default_value = "results/compare-studies")]
-        out: PathBuf,
-        /// Overwrite a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
     },
     /// Sweep one or two parameter paths over a grid, across named cases: points.csv, a table
     /// per metric, line plots or heat-maps. Ctrl-C keeps the finished points; the same command
@@ -123,24 +120,16 @@ enum Command {
     Sweep {
         /// The sweep file (TOML; see docs/studies.md).
         file: PathBuf,
-        /// Output directory.
-        #[arg(long, default_value = "results/sweep")]
-        out: PathBuf,
-        /// Overwrite a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
     },
     /// Tune parameter paths by CMA-ES, Nelder–Mead or particle swarm: best.toml, history.csv, a
     /// convergence plot, and the tuned against the initial parameters (also on held-out plants).
     Tune {
         /// The tuning file (TOML; see docs/studies.md).
         file: PathBuf,
-        /// Output directory.
-        #[arg(long, default_value = "results/tune")]
-        out: PathBuf,
-        /// Overwrite a non-empty output directory.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutDir,
     },
     /// Serve the tuning page (the simulation runs in the browser, in WebAssembly) on
     /// 127.0.0.1; prints the address. Ctrl-C stops it.
@@ -261,36 +250,41 @@ fn main() -> ExitCode {
             scenario,
             sets,
             out,
-            force,
             no_plots,
             trace_format,
-        } => match commands::run(&scenario, &sets, &out, force, !no_plots, trace_format) {
-            Ok(o) => report_outcome(&o, &out),
-            Err(e) => fail(&e),
-        },
-        Command::Compare {
-            scenarios,
-            out,
-            force,
-        } => match commands::compare(&scenarios, &out, force) {
-            Ok(o) => report_outcome(&o, &out),
-            Err(e) => fail(&e),
-        },
+        } => {
+            let (out, force) = out.or("results/run");
+            match commands::run(&scenario, &sets, &out, force, !no_plots, trace_format) {
+                Ok(o) => report_outcome(&o, &out),
+                Err(e) => fail(&e),
+            }
+        }
+        Command::Compare { scenarios, out } => {
+            let (out, force) = out.or("results/compare");
+            match commands::compare(&scenarios, &out, force) {
+                Ok(o) => report_outcome(&o, &out),
+                Err(e) => fail(&e),
+            }
+        }
         Command::Montecarlo {
             study,
             samples,
             seed,
             shard,
             out,
-            force,
-        } => report_study(
-            rsmc_cli::montecarlo::montecarlo(&study, samples, seed, shard, &out, force),
-            &out,
-        ),
-        Command::Merge { parts, out, force } => {
+        } => {
+            let (out, force) = out.or("results/montecarlo");
+            report_study(
+                rsmc_cli::montecarlo::montecarlo(&study, samples, seed, shard, &out, force),
+                &out,
+            )
+        }
+        Command::Merge { parts, out } => {
+            let (out, force) = out.or("results/merge");
             report_study(rsmc_cli::montecarlo::merge(&parts, &out, force), &out)
         }
-        Command::CompareStudies { dirs, out, force } => {
+        Command::CompareStudies { dirs, out } => {
+            let (out, force) = out.or("results/compare-studies");
             match rsmc_cli::montecarlo::compare_studies(&dirs, &out, force) {
                 Ok(n) => {
                     rsmc_cli::say!("{n} studies; wrote {}", out.display());
@@ -299,10 +293,12 @@ fn main() -> ExitCode {
                 Err(e) => fail(&e),
             }
         }
-        Command::Sweep { file, out, force } => {
+        Command::Sweep { file, out } => {
+            let (out, force) = out.or("results/sweep");
             report_study_outcome(rsmc_cli::studies::sweep(&file, &out, force), &out)
         }
-        Command::Tune { file, out, force } => {
+        Command::Tune { file, out } => {
+            let (out, force) = out.or("results/tune");
             report_study_outcome(rsmc_cli::studies::tune(&file, &out, force), &out)
         }
         Command::Serve { scenario, port } => {
@@ -324,37 +320,40 @@ fn main() -> ExitCode {
             }
             Err(e) => fail(&e),
         },
-        Command::Reproduce { out, force } => match reproduce::reproduce(&out, force) {
-            Ok(Some(rep)) => {
-                rsmc_cli::say!("Table 1 (paper beside rsmc; RMSE over the whole run):\n");
-                rsmc_cli::say_raw!("{}", plain_table(&rep.report.table1));
-                rsmc_cli::say!("\nAcceptance checks:");
-                for c in &rep.report.checks {
-                    rsmc_cli::say!("  [{}] {}", if c.passed { "pass" } else { "FAIL" }, c.text);
+        Command::Reproduce { out } => {
+            let (out, force) = out.or("results/paper");
+            match reproduce::reproduce(&out, force) {
+                Ok(Some(rep)) => {
+                    rsmc_cli::say!("Table 1 (paper beside rsmc; RMSE over the whole run):\n");
+                    rsmc_cli::say_raw!("{}", plain_table(&rep.report.table1));
+                    rsmc_cli::say!("\nAcceptance checks:");
+                    for c in &rep.report.checks {
+                        rsmc_cli::say!("  [{}] {}", if c.passed { "pass" } else { "FAIL" }, c.text);
+                    }
+                    for f in &rep.report.failures {
+                        rsmc_cli::say!("failed: {f}");
+                    }
+                    rsmc_cli::say!(
+                        "\n{} runs, {} failed. Report: {}",
+                        rep.study.runs.len(),
+                        rep.report.failures.len(),
+                        out.join("report.html").display()
+                    );
+                    if rep.report.failures.is_empty() {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::from(3)
+                    }
                 }
-                for f in &rep.report.failures {
-                    rsmc_cli::say!("failed: {f}");
+                Ok(None) => {
+                    rsmc_cli::warn!(
+                        "rsmc: interrupted; the finished runs are in {} (see manifest.json)",
+                        out.display()
+                    );
+                    ExitCode::from(130)
                 }
-                rsmc_cli::say!(
-                    "\n{} runs, {} failed. Report: {}",
-                    rep.study.runs.len(),
-                    rep.report.failures.len(),
-                    out.join("report.html").display()
-                );
-                if rep.report.failures.is_empty() {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::from(3)
-                }
+                Err(e) => fail(&e),
             }
-            Ok(None) => {
-                rsmc_cli::warn!(
-                    "rsmc: interrupted; the finished runs are in {} (see manifest.json)",
-                    out.display()
-                );
-                ExitCode::from(130)
-            }
-            Err(e) => fail(&e),
-        },
+        }
     }
 }

@@ -14,63 +14,14 @@ use std::path::{Path, PathBuf};
 use rsmc_sim::io::output::ResultDir;
 use rsmc_sim::io::report::{sig, Table};
 use rsmc_sim::studies::montecarlo::{
-    read_samples_csv, run_range, samples_csv, summarize, Sample, Study, StudyFile, Summary, METRICS,
+    merge_dirs, run_in_dir, summarize, Sample, Study, Summary, METRICS,
 };
-use rsmc_sim::{Error, ScenarioError};
-use serde::{Deserialize, Serialize};
+use rsmc_sim::Error;
 
 use crate::plot::{figure, Axis, Panel, Series, Style};
 use crate::render::{render, Figure};
 
-/// Samples per chunk: the unit of progress, of resumption and of what Ctrl-C keeps.
-pub const CHUNK: u64 = 2048;
-
-/// `K/N`: shard K (1-based) of N.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// This shard, 1 … n.
-    pub k: u64,
-    /// Shards in all.
-    pub n: u64,
-}
-
-impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let (k, n) = s
-            .split_once('/')
-            .ok_or_else(|| format!("--shard {s}: expected K/N, e.g. 2/4"))?;
-        let k: u64 = k
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard {s}: K must be a whole number"))?;
-        let n: u64 = n
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard {s}: N must be a whole number"))?;
-        if n == 0 || k == 0 || k > n {
-            return Err(format!("--shard {s}: must have 1 <= K <= N"));
-        }
-        Ok(Shard { k, n })
-    }
-}
-
-impl Shard {
-    /// The sample indices of this shard: contiguous, the same split for any run.
-    pub fn range(&self, samples: u64) -> std::ops::Range<u64> {
-        let lo = (self.k - 1) as u128 * samples as u128 / self.n as u128;
-        let hi = self.k as u128 * samples as u128 / self.n as u128;
-        lo as u64..hi as u64
-    }
-}
-
-/// What `shard.json` records.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct ShardInfo {
-    shard: Shard,
-    first: u64,
-    end: u64,
-}
+pub use rsmc_sim::studies::chunked::Shard;
 
 /// The outcome of a study command.
 pub struct McOutcome {
@@ -82,14 +33,8 @@ pub struct McOutcome {
     pub interrupted: bool,
 }
 
-fn study_toml(study: &Study) -> Result<(String, String), Error> {
-    let mut file = study.file.clone();
-    file.scenario = "base.toml".into();
-    file.set.clear();
-    Ok((file.to_toml()?, study.base.to_toml()))
-}
-
-/// `rsmc montecarlo STUDY [--samples N] [--seed S] [--shard K/N] --out DIR`.
+/// `rsmc montecarlo STUDY [--samples N] [--seed S] [--shard K/N] --out DIR`: the library's
+/// [`rsmc_sim::studies::montecarlo::run_in_dir`], then the figures and the report.
 pub fn montecarlo(
     path: &Path,
     samples: Option<u64>,
@@ -100,189 +45,56 @@ pub fn montecarlo(
 ) -> Result<McOutcome, Error> {
     let mut study = Study::from_file(path)?;
     if let Some(n) = samples {
-        if n == 0 || n > 100_000_000 {
-            return Err(Error::Scenario(ScenarioError::at_path(
-                "--samples",
-                format!("= {n}: must be in 1..=100000000"),
-            )));
-        }
-        study.file.samples = n;
+        study.set_samples(n).map_err(|e| match e {
+            Error::Scenario(mut s) => {
+                s.field = "--samples".into();
+                Error::Scenario(s)
+            }
+            other => other,
+        })?;
     }
     if let Some(s) = seed {
         study.file.seed = s;
     }
-    let (study_text, base_text) = study_toml(&study)?;
-    // from here on the study is the one in study.toml (merges read that one)
-    study.file.scenario = "base.toml".into();
-    study.file.set.clear();
-    let shard_text = shard
-        .map(|s| format!("{}/{}", s.k, s.n))
-        .unwrap_or_default();
-    let key = format!("{study_text}\n{base_text}\n{shard_text}");
-    let mut dir = ResultDir::create_or_resume(out, force, "montecarlo", &key)?;
-    dir.write("study.toml", study_text.as_bytes())?;
-    dir.write("base.toml", base_text.as_bytes())?;
-    let range = shard
-        .map(|s| s.range(study.file.samples))
-        .unwrap_or(0..study.file.samples);
-    let done: std::collections::BTreeSet<String> =
-        dir.units().iter().map(|u| u.name.clone()).collect();
-    let bar = crate::progress(range.end - range.start, "samples");
-    let mut interrupted = false;
-    let mut start = range.start;
-    while start < range.end {
-        let end = (start + CHUNK).min(range.end);
-        let unit = format!("{start:010}");
-        if done.contains(&unit) {
-            bar.inc(end - start);
-            start = end;
-            continue;
-        }
-        if crate::interrupt::stopped() {
-            interrupted = true;
-            break;
-        }
-        let chunk = run_range(&study, start..end, crate::interrupt::token());
-        if crate::interrupt::stopped()
-            || chunk
-                .iter()
-                .any(|s| s.status == rsmc_sim::RunStatus::Interrupted)
-        {
-            interrupted = true;
-            break;
-        }
-        dir.write(
-            format!("parts/{unit}.csv"),
-            samples_csv(&study, &chunk).as_bytes(),
-        )?;
-        dir.record(&unit, "completed")?;
-        bar.inc(end - start);
-        start = end;
-    }
+    let bar = crate::progress(
+        shard
+            .map(|s| s.range(study.file.samples))
+            .unwrap_or(0..study.file.samples)
+            .count() as u64,
+        "samples",
+    );
+    let (mut dir, study, run) = run_in_dir(
+        study,
+        shard,
+        out,
+        force,
+        crate::interrupt::token(),
+        &|done, _| bar.set_position(done),
+    )?;
     bar.finish_and_clear();
-    if interrupted {
-        dir.finish(true)?;
-        return Ok(McOutcome {
-            summary: None,
-            samples: 0,
-            interrupted: true,
-        });
+    if let (Some(summary), false) = (&run.summary, run.interrupted) {
+        write_figures(&mut dir, &study, &run.samples, summary)?;
     }
-    // every chunk is on disk: join them, in order
-    let mut all = Vec::with_capacity((range.end - range.start) as usize);
-    let mut s = range.start;
-    while s < range.end {
-        let p = dir.path(format!("parts/{s:010}.csv"));
-        let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-        all.extend(read_samples_csv(&study, &text, &p.display().to_string())?);
-        s = (s + CHUNK).min(range.end);
-    }
-    let n = all.len();
-    let summary = match shard {
-        Some(sh) => {
-            dir.write("samples.csv", samples_csv(&study, &all).as_bytes())?;
-            let info = ShardInfo {
-                shard: sh,
-                first: range.start,
-                end: range.end,
-            };
-            let text = serde_json::to_string_pretty(&info)
-                .map_err(|e| Error::internal("shard.json", e))?;
-            dir.write("shard.json", text.as_bytes())?;
-            None
-        }
-        None => Some(write_outputs(&mut dir, &study, &all)?),
-    };
-    let _ = std::fs::remove_dir_all(dir.path("parts"));
-    let stopped = crate::interrupt::stopped();
+    let stopped = run.interrupted || crate::interrupt::stopped();
     dir.finish(stopped)?;
     Ok(McOutcome {
-        summary,
-        samples: n,
+        summary: run.summary,
+        samples: run.samples.len(),
         interrupted: stopped,
     })
 }
 
 /// `rsmc merge SHARD_DIR... --out DIR`: the shards of one study into the files one unsharded
-/// run writes.
+/// run writes ([`rsmc_sim::studies::montecarlo::merge_dirs`]), with its figures and report.
 pub fn merge(parts: &[PathBuf], out: &Path, force: bool) -> Result<McOutcome, Error> {
-    let bad = |p: &Path, m: String| {
-        Error::Scenario(ScenarioError {
-            file: p.display().to_string(),
-            line: None,
-            field: String::new(),
-            message: m,
-        })
-    };
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
-    let mut shards = Vec::new();
-    for d in parts {
-        let info: ShardInfo = serde_json::from_str(&read(&d.join("shard.json"))?)
-            .map_err(|e| bad(&d.join("shard.json"), format!("not a shard's record: {e}")))?;
-        shards.push((info, d.clone()));
+    let (mut dir, study, run) = merge_dirs(parts, out, force)?;
+    if let Some(summary) = &run.summary {
+        write_figures(&mut dir, &study, &run.samples, summary)?;
     }
-    shards.sort_by_key(|(i, _)| i.first);
-    let first = &shards
-        .first()
-        .ok_or_else(|| bad(out, "no shard directories given".into()))?
-        .1;
-    let study_text = read(&first.join("study.toml"))?;
-    let base_text = read(&first.join("base.toml"))?;
-    let n_shards = shards[0].0.shard.n;
-    let mut expect = 0;
-    for (info, d) in &shards {
-        if read(&d.join("study.toml"))? != study_text || read(&d.join("base.toml"))? != base_text {
-            return Err(bad(d, "is a shard of another study".into()));
-        }
-        if info.shard.n != n_shards {
-            return Err(bad(
-                d,
-                format!(
-                    "is shard {}/{}, not of {n_shards}",
-                    info.shard.k, info.shard.n
-                ),
-            ));
-        }
-        if info.first != expect {
-            return Err(bad(
-                d,
-                format!(
-                    "starts at sample {}, but the shards before end at {expect} (a shard is \
-                     missing or given twice)",
-                    info.first
-                ),
-            ));
-        }
-        expect = info.end;
-    }
-    let file = StudyFile::from_toml(&study_text, &first.join("study.toml").display().to_string())?;
-    if expect != file.samples {
-        return Err(bad(
-            out,
-            format!(
-                "the shards cover samples 0..{expect} of {}: a shard is missing",
-                file.samples
-            ),
-        ));
-    }
-    let study = Study::resolve(file, first, &first.join("study.toml").display().to_string())?;
-    let mut all = Vec::new();
-    for (_, d) in &shards {
-        let p = d.join("samples.csv");
-        all.extend(read_samples_csv(
-            &study,
-            &read(&p)?,
-            &p.display().to_string(),
-        )?);
-    }
-    let mut dir = ResultDir::create(out, force, "montecarlo")?;
-    dir.write("study.toml", study_text.as_bytes())?;
-    dir.write("base.toml", base_text.as_bytes())?;
-    let summary = write_outputs(&mut dir, &study, &all)?;
     dir.finish(crate::interrupt::stopped())?;
     Ok(McOutcome {
-        summary: Some(summary),
-        samples: all.len(),
+        summary: run.summary,
+        samples: run.samples.len(),
         interrupted: crate::interrupt::stopped(),
     })
 }
@@ -340,50 +152,19 @@ fn sensitivity_table(s: &Summary) -> Table {
     }
 }
 
-/// The metrics drawn as histograms and box plots: the bounded ones, then IAE and max |u|.
-fn plotted(study: &Study) -> Vec<(usize, String)> {
-    let mut names: Vec<String> = study.file.pass.keys().cloned().collect();
-    for extra in ["iae", "max_abs_u"] {
-        if !names.iter().any(|n| n == extra) {
-            names.push(extra.into());
-        }
-    }
-    names
-        .into_iter()
-        .filter_map(|n| METRICS.iter().position(|(m, _)| *m == n).map(|k| (k, n)))
-        .collect()
-}
-
-/// A histogram as a stair-step outline of `bins` bins.
+/// A histogram ([`rsmc_sim::studies::montecarlo::histogram`]) as a stair-step outline.
 fn histogram(values: &[f64], bins: usize, label: &str, color: usize) -> Series {
-    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, w, counts) = rsmc_sim::studies::montecarlo::histogram(values, bins);
     let mut points = Vec::new();
-    if values.is_empty() || !lo.is_finite() {
-        return Series {
-            label: label.into(),
-            points,
-            color,
-            style: Style::Solid,
-        };
+    if !counts.is_empty() {
+        points.push((lo, 0.0));
+        for (b, c) in counts.iter().enumerate() {
+            let x0 = lo + b as f64 * w;
+            points.push((x0, *c as f64));
+            points.push((x0 + w, *c as f64));
+        }
+        points.push((lo + counts.len() as f64 * w, 0.0));
     }
-    let w = if hi > lo {
-        (hi - lo) / bins as f64
-    } else {
-        1.0
-    };
-    let mut counts = vec![0usize; bins];
-    for v in values {
-        let b = (((v - lo) / w) as usize).min(bins - 1);
-        counts[b] += 1;
-    }
-    points.push((lo, 0.0));
-    for (b, c) in counts.iter().enumerate() {
-        let x0 = lo + b as f64 * w;
-        points.push((x0, *c as f64));
-        points.push((x0 + w, *c as f64));
-    }
-    points.push((lo + bins as f64 * w, 0.0));
     Series {
         label: label.into(),
         points,
@@ -432,16 +213,15 @@ fn box_series(
     ]
 }
 
-/// Writes `samples.csv`, `summary.json`, `summary.md`, the figures and `report.html`.
-fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Result<Summary, Error> {
-    dir.write("samples.csv", samples_csv(study, samples).as_bytes())?;
-    let summary = summarize(study, samples);
-    let json =
-        serde_json::to_string_pretty(&summary).map_err(|e| Error::internal("summary.json", e))?;
-    dir.write("summary.json", (json + "\n").as_bytes())?;
-
+/// Writes the figures, `summary.md` and `report.html` beside the library's files.
+fn write_figures(
+    dir: &mut ResultDir,
+    study: &Study,
+    samples: &[Sample],
+    summary: &Summary,
+) -> Result<(), Error> {
     let mut figs = Vec::new();
-    for (k, name) in plotted(study) {
+    for (k, name) in study.plotted_metrics() {
         let values: Vec<f64> = samples
             .iter()
             .filter(|s| s.status == rsmc_sim::RunStatus::Completed)
@@ -465,7 +245,8 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
             &svg,
         ));
     }
-    let panels: Vec<Panel> = plotted(study)
+    let panels: Vec<Panel> = study
+        .plotted_metrics()
         .iter()
         .filter_map(|(k, name)| {
             summary.metrics.get(*k).map(|m| Panel {
@@ -490,9 +271,9 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
     let ctx = minijinja::context! {
         study => minijinja::value::Serde(&study.file),
         base => &study.base.name,
-        summary => minijinja::value::Serde(&summary),
-        metrics => minijinja::value::Serde(summary_table(&summary)),
-        sensitivity => minijinja::value::Serde(sensitivity_table(&summary)),
+        summary => minijinja::value::Serde(summary),
+        metrics => minijinja::value::Serde(summary_table(summary)),
+        sensitivity => minijinja::value::Serde(sensitivity_table(summary)),
         varied => minijinja::value::Serde(
             study.vary.iter().map(|(p, d)| format!("`{p}` ~ {}", describe(d))).collect::<Vec<_>>()
         ),
@@ -506,7 +287,7 @@ fn write_outputs(dir: &mut ResultDir, study: &Study, samples: &[Sample]) -> Resu
     };
     dir.write("summary.md", render("montecarlo.md", &ctx)?.as_bytes())?;
     dir.write("report.html", render("montecarlo.html", &ctx)?.as_bytes())?;
-    Ok(summary)
+    Ok(())
 }
 
 fn describe(d: &rsmc_sim::studies::montecarlo::Distribution) -> String {
@@ -547,14 +328,9 @@ fn describe(d: &rsmc_sim::studies::montecarlo::Distribution) -> String {
 /// `rsmc compare-studies DIR... --out DIR`: finished studies side by side — their pass rates
 /// and box plots of the metrics they bound, one box per study (`compare.md`, `compare.png/svg`).
 pub fn compare_studies(dirs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Error> {
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
     let mut studies = Vec::new();
     for d in dirs {
-        let st_path = d.join("study.toml");
-        let file = StudyFile::from_toml(&read(&st_path)?, &st_path.display().to_string())?;
-        let study = Study::resolve(file, d, &st_path.display().to_string())?;
-        let p = d.join("samples.csv");
-        let samples = read_samples_csv(&study, &read(&p)?, &p.display().to_string())?;
+        let (study, samples) = rsmc_sim::studies::montecarlo::read_dir(d)?;
         let summary = summarize(&study, &samples);
         studies.push((study, summary));
     }
@@ -562,7 +338,7 @@ pub fn compare_studies(dirs: &[PathBuf], out: &Path, force: bool) -> Result<usiz
     // the metrics any of them bounds, then IAE and max |u|
     let mut names: Vec<String> = Vec::new();
     for (s, _) in &studies {
-        for (_, n) in plotted(s) {
+        for (_, n) in s.plotted_metrics() {
             if !names.contains(&n) {
                 names.push(n);
             }

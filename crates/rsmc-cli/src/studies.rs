@@ -14,15 +14,12 @@ use std::path::Path;
 
 use rsmc_sim::io::output::ResultDir;
 use rsmc_sim::io::report::{exact, sig, Table};
-use rsmc_sim::studies::sweep::{PointResult, Sweep};
+use rsmc_sim::studies::sweep::Sweep;
 use rsmc_sim::studies::tune::{self, Eval, Tuning};
 use rsmc_sim::Error;
 
 use crate::plot::{figure, heatmap, Axis, Heatmap, Panel, Series, Style};
 use crate::render::markdown_table;
-
-/// Points per unit of progress and of what Ctrl-C keeps.
-const CHUNK: usize = 256;
 
 /// What a study command did.
 pub struct StudyOutcome {
@@ -61,61 +58,13 @@ fn cell(x: f64) -> String {
 /// only by the same sweep on the same scenarios; `--force` starts afresh).
 pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error> {
     let sw = Sweep::from_file(path)?;
-    let file_text = toml_text(&sw.file, "sweep.toml")?;
-    // the work, for resuming: the sweep and every case's resolved scenario
-    let mut key = file_text.clone();
-    for (name, sc) in &sw.cases {
-        key += &format!("\n[case {name}]\n{}", sc.to_toml());
-    }
-    let mut dir = ResultDir::create_or_resume(out, force, "sweep", &key)?;
-    dir.write("sweep.toml", file_text.as_bytes())?;
-    let done: std::collections::BTreeSet<String> =
-        dir.units().iter().map(|u| u.name.clone()).collect();
     let n = sw.len();
     let bar = crate::progress(n as u64, "points");
-    let mut results: Vec<PointResult> = Vec::with_capacity(n);
-    let mut interrupted = false;
-    let mut resumed = 0;
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        let unit = format!("{start:08}");
-        let part = format!("parts/{unit}.csv");
-        if done.contains(&unit) {
-            let p = dir.path(&part);
-            let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-            let kept = sw.read_points_csv(&text, &p.display().to_string())?;
-            resumed += kept.len();
-            results.extend(kept);
-            bar.set_position(end as u64);
-            start = end;
-            continue;
-        }
-        if crate::interrupt::stopped() {
-            interrupted = true;
-            break;
-        }
-        let chunk = sw.run_range(start..end, crate::interrupt::token());
-        if chunk
-            .iter()
-            .any(|p| p.status == rsmc_sim::RunStatus::Interrupted)
-        {
-            interrupted = true;
-            results.extend(
-                chunk
-                    .into_iter()
-                    .filter(|p| p.status != rsmc_sim::RunStatus::Interrupted),
-            );
-            break;
-        }
-        dir.write(&part, sw.points_csv(&chunk).as_bytes())?;
-        dir.record(&unit, "completed")?;
-        results.extend(chunk);
-        bar.set_position(end as u64);
-        start = end;
-    }
+    let (mut dir, run) = sw.run_in_dir(out, force, crate::interrupt::token(), &|k, _| {
+        bar.set_position(k)
+    })?;
     bar.finish_and_clear();
-    dir.write("points.csv", sw.points_csv(&results).as_bytes())?;
+    let (results, resumed, interrupted) = (run.points, run.resumed, run.interrupted);
     if interrupted {
         dir.finish(true)?;
         return Ok(StudyOutcome {
@@ -303,18 +252,7 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
     let o = tune::run(&t, &progress, crate::interrupt::token());
     bar.finish_and_clear();
     dir.write("history.csv", history_csv(&t, &o.history).as_bytes())?;
-    let mut best_sc = t
-        .with_x(&t.base, &o.best.x)
-        .map_err(|m| Error::Scenario(rsmc_sim::ScenarioError::whole_file("best.toml", &m)))?;
-    best_sc.name = format!("{}-best", t.file.name);
-    best_sc.description = format!(
-        "{} tuned by `rsmc tune` ({}, cost {} against {} at the start)",
-        t.base.name,
-        t.file.method.name(),
-        sig(o.best.cost),
-        sig(o.initial.cost)
-    );
-    best_sc.simulation.output_every = t.base.simulation.output_every;
+    let best_sc = tune::best_scenario(&t, &o)?;
     dir.write("best.toml", best_sc.to_toml().as_bytes())?;
 
     // convergence: best so far against evaluations, log10 of the cost
@@ -395,34 +333,9 @@ pub fn tune(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error>
         r.extend(e.metrics.iter().map(|&v| cell(v)));
         rows.push(r);
     };
-    add("the tuning plant(s)", "initial", &o.initial);
-    add("the tuning plant(s)", "tuned", &o.best);
-    for (name, sc) in &t.compare[1..] {
-        let tc = Tuning {
-            plants: vec![sc.clone()],
-            ..t.clone()
-        };
-        let ev = tc.evaluate(
-            &[o.initial.x.clone(), o.best.x.clone()],
-            0,
-            crate::interrupt::token(),
-        );
-        add(name, "initial", &ev[0]);
-        add(name, "tuned", &ev[1]);
-    }
-    if !t.holdout.is_empty() {
-        let th = Tuning {
-            plants: t.holdout.clone(),
-            ..t.clone()
-        };
-        let ev = th.evaluate(
-            &[o.initial.x.clone(), o.best.x.clone()],
-            0,
-            crate::interrupt::token(),
-        );
-        let label = format!("held out ({} plants)", t.holdout.len());
-        add(&label, "initial", &ev[0]);
-        add(&label, "tuned", &ev[1]);
+    for c in tune::compare(&t, &o, crate::interrupt::token()) {
+        add(&c.label, "initial", &c.initial);
+        add(&c.label, "tuned", &c.tuned);
     }
     md += &format!(
         "## Tuned against initial\n\nCosts and metrics are means over the plants of each row; \

@@ -84,10 +84,12 @@ fn value_of(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
     }
     if let Ok(i) = v.extract::<u64>() {
         // a whole number given to a float path is that float
-        return Ok(match rsmc_sim::scenario::params::find(path).map(|d| d.ty()) {
-            Some(rsmc_sim::scenario::params::ParamType::Float) => Value::Float(i as f64),
-            _ => Value::Int(i),
-        });
+        return Ok(
+            match rsmc_sim::scenario::params::find(path).map(|d| d.ty()) {
+                Some(rsmc_sim::scenario::params::ParamType::Float) => Value::Float(i as f64),
+                _ => Value::Int(i),
+            },
+        );
     }
     if let Ok(x) = v.extract::<f64>() {
         return Ok(Value::Float(x));
@@ -301,7 +303,10 @@ impl RunOut {
     #[getter]
     fn units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (n, u) in rsmc_sim::sim::trace::COLUMNS.iter().zip(rsmc_sim::sim::trace::UNITS) {
+        for (n, u) in rsmc_sim::sim::trace::COLUMNS
+            .iter()
+            .zip(rsmc_sim::sim::trace::UNITS)
+        {
             d.set_item(*n, u)?;
         }
         Ok(d)
@@ -449,33 +454,97 @@ fn metrics<'py>(
 /// A Monte Carlo study file run on every core: a dict of arrays (one entry per sample) and
 /// the summary.
 #[pyfunction]
-#[pyo3(signature = (path, samples = None, seed = None))]
+#[pyo3(signature = (path, samples = None, seed = None, out = None, shard = None, force = false))]
 fn montecarlo<'py>(
     py: Python<'py>,
     path: &str,
     samples: Option<u64>,
     seed: Option<u64>,
+    out: Option<std::path::PathBuf>,
+    shard: Option<&str>,
+    force: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut study = rsmc_sim::studies::montecarlo::Study::from_file(Path::new(path)).map_err(to_py)?;
+    use rsmc_sim::studies::montecarlo as mc;
+    let mut study = mc::Study::from_file(Path::new(path)).map_err(to_py)?;
     if let Some(n) = samples {
-        if n == 0 || n > 100_000_000 {
-            return Err(ScenarioError::new_err(format!(
-                "samples = {n}: must be in 1..=100000000"
-            )));
-        }
-        study.file.samples = n;
+        study.set_samples(n).map_err(to_py)?;
     }
     if let Some(s) = seed {
         study.file.seed = s;
     }
-    let st = study.clone();
-    let all = interruptible(py, move |cancel| {
-        rsmc_sim::studies::montecarlo::run_range(&st, 0..st.file.samples, cancel)
-    })?;
-    if all.iter().any(|s| s.status == rsmc_sim::RunStatus::Interrupted) {
-        return Err(PyKeyboardInterrupt::new_err("interrupted"));
+    let shard: Option<rsmc_sim::studies::chunked::Shard> = match shard {
+        Some(t) => Some(
+            t.parse()
+                .map_err(|e: String| ScenarioError::new_err(e.replace("--shard", "shard =")))?,
+        ),
+        None => None,
+    };
+    if shard.is_some() && out.is_none() {
+        return Err(ScenarioError::new_err(
+            "shard: needs out=DIR (a shard is written for rsmc.merge to join)",
+        ));
     }
-    let summary = rsmc_sim::studies::montecarlo::summarize(&study, &all);
+    let (study, all) = match out {
+        // into a directory: resumable (the same call after an interruption goes on where it
+        // stopped), optionally one shard
+        Some(dir) => {
+            let st = study.clone();
+            let (study, run) = interruptible(py, move |cancel| {
+                mc::run_in_dir(st, shard, &dir, force, cancel, &|_, _| {}).and_then(
+                    |(mut d, study, run)| {
+                        d.finish(run.interrupted)?;
+                        Ok((study, run))
+                    },
+                )
+            })?
+            .map_err(to_py)?;
+            if run.interrupted {
+                return Err(PyKeyboardInterrupt::new_err(
+                    "interrupted; the finished chunks are kept and the same call resumes",
+                ));
+            }
+            (study, run.samples)
+        }
+        None => {
+            let st = study.clone();
+            let all = interruptible(py, move |cancel| {
+                mc::run_range(&st, 0..st.file.samples, cancel)
+            })?;
+            if all
+                .iter()
+                .any(|s| s.status == rsmc_sim::RunStatus::Interrupted)
+            {
+                return Err(PyKeyboardInterrupt::new_err("interrupted"));
+            }
+            (study, all)
+        }
+    };
+    samples_dict(py, &study, &all)
+}
+
+/// The shard directories of one Monte Carlo study (`montecarlo(..., out=DIR, shard="K/N")`)
+/// joined into `out`: the files and arrays of one unsharded run.
+#[pyfunction]
+#[pyo3(signature = (dirs, out, force = false))]
+fn merge<'py>(
+    py: Python<'py>,
+    dirs: Vec<std::path::PathBuf>,
+    out: std::path::PathBuf,
+    force: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (mut d, study, run) =
+        rsmc_sim::studies::montecarlo::merge_dirs(&dirs, &out, force).map_err(to_py)?;
+    d.finish(false).map_err(to_py)?;
+    samples_dict(py, &study, &run.samples)
+}
+
+/// A study's samples as arrays, with the summary.
+fn samples_dict<'py>(
+    py: Python<'py>,
+    study: &rsmc_sim::studies::montecarlo::Study,
+    all: &[rsmc_sim::studies::montecarlo::Sample],
+) -> PyResult<Bound<'py, PyDict>> {
+    let summary = rsmc_sim::studies::montecarlo::summarize(study, all);
     let d = PyDict::new(py);
     d.set_item(
         "index",
@@ -525,7 +594,10 @@ fn sweep<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     let sw = rsmc_sim::studies::sweep::Sweep::from_file(Path::new(path)).map_err(to_py)?;
     let s2 = sw.clone();
     let points = interruptible(py, move |cancel| s2.run_range(0..s2.len(), cancel))?;
-    if points.iter().any(|p| p.status == rsmc_sim::RunStatus::Interrupted) {
+    if points
+        .iter()
+        .any(|p| p.status == rsmc_sim::RunStatus::Interrupted)
+    {
         return Err(PyKeyboardInterrupt::new_err("interrupted"));
     }
     let d = PyDict::new(py);
@@ -597,10 +669,30 @@ fn tune<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
         )?;
     }
     d.set_item("x", xs)?;
-    let sc = t
-        .with_x(&t.base, &o.best.x)
-        .map_err(ScenarioError::new_err)?;
+    let sc = rsmc_sim::studies::tune::best_scenario(&t, &o).map_err(to_py)?;
     d.set_item("best_scenario", Scenario { inner: sc })?;
+    // the tuned against the initial parameters: the tuning plants, the compared scenarios,
+    // the held-out plants
+    let (t3, o3) = (t.clone(), o.clone());
+    let cmp = interruptible(py, move |cancel| {
+        rsmc_sim::studies::tune::compare(&t3, &o3, cancel)
+    })?;
+    let rows = pyo3::types::PyList::empty(py);
+    for c in &cmp {
+        let row = PyDict::new(py);
+        row.set_item("plants", &c.label)?;
+        row.set_item("initial_cost", c.initial.cost)?;
+        row.set_item("tuned_cost", c.tuned.cost)?;
+        let (mi, mt) = (PyDict::new(py), PyDict::new(py));
+        for (k, name) in t.metrics.iter().enumerate() {
+            mi.set_item(name, c.initial.metrics[k])?;
+            mt.set_item(name, c.tuned.metrics[k])?;
+        }
+        row.set_item("initial_metrics", mi)?;
+        row.set_item("tuned_metrics", mt)?;
+        rows.append(row)?;
+    }
+    d.set_item("comparison", rows)?;
     Ok(d)
 }
 
@@ -650,6 +742,7 @@ fn _rsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<RunOut>()?;
     m.add_function(wrap_pyfunction!(run_many, m)?)?;
+    m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(metrics, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;

@@ -219,6 +219,81 @@ def test_the_studies_return_arrays():
     assert all(ok for _, ok in rep["checks"])
 
 
+def test_a_study_in_a_directory_resumes_and_shards_merge_to_the_cli_files(tmp_path):
+    # issue 20: resume, shard and merge are the library's, so Python has them too
+    study = str(ROOT / "studies/mc-rsmc.toml")
+    whole = rsmc.montecarlo(study, samples=300, seed=5, out=str(tmp_path / "whole"))
+    plain = rsmc.montecarlo(study, samples=300, seed=5)
+    np.testing.assert_array_equal(whole["metrics"]["iae"], plain["metrics"]["iae"])
+    # a finished directory is not overwritten without force (as the CLI's --out)
+    with pytest.raises(OSError, match="force"):
+        rsmc.montecarlo(study, samples=300, seed=5, out=str(tmp_path / "whole"))
+    forced = rsmc.montecarlo(study, samples=300, seed=5, out=str(tmp_path / "whole"), force=True)
+    np.testing.assert_array_equal(forced["metrics"]["iae"], whole["metrics"]["iae"])
+    # Ctrl-C keeps the finished chunks; the same call resumes from them to the same arrays
+    import _thread
+    import signal
+
+    big = dict(samples=24_000, seed=9, out=str(tmp_path / "big"))
+    parts = tmp_path / "big" / "parts"
+
+    def interrupt_after_the_first_chunk():
+        deadline = time.monotonic() + 60
+        while not any(parts.glob("*.csv")) and time.monotonic() < deadline:
+            time.sleep(0.005)
+        _thread.interrupt_main(signal.SIGINT)
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    watcher = threading.Thread(target=interrupt_after_the_first_chunk)
+    watcher.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            rsmc.montecarlo(study, **big)
+    finally:
+        watcher.join()
+        signal.signal(signal.SIGINT, previous)
+    kept = sorted(p.name for p in parts.glob("*.csv"))
+    assert 0 < len(kept) < 12, kept  # some of the 12 chunks of 2 048, not all
+    resumed = rsmc.montecarlo(study, **big)
+    fresh = rsmc.montecarlo(study, samples=24_000, seed=9)
+    np.testing.assert_array_equal(resumed["metrics"]["iae"], fresh["metrics"]["iae"])
+    assert not (tmp_path / "big" / "parts").exists()
+    # three shards from Python, merged from Python, equal the CLI's unsharded files
+    shards = [str(tmp_path / f"s{k}") for k in (1, 2, 3)]
+    for k, d in enumerate(shards, start=1):
+        part = rsmc.montecarlo(study, samples=300, seed=5, out=d, shard=f"{k}/3")
+        assert part["index"][0] == (k - 1) * 100
+    merged = rsmc.merge(shards, str(tmp_path / "merged"))
+    np.testing.assert_array_equal(merged["metrics"]["iae"], whole["metrics"]["iae"])
+    cli = tmp_path / "cli"
+    subprocess.run([BIN, "montecarlo", study, "--samples", "300", "--seed", "5", "--out", str(cli)],
+                   check=True, capture_output=True)
+    for f in ("samples.csv", "summary.json", "study.toml", "base.toml"):
+        assert (tmp_path / "merged" / f).read_bytes() == (cli / f).read_bytes(), f
+    with pytest.raises(ValueError, match="shard = 4/3"):
+        rsmc.montecarlo(study, samples=300, out=str(tmp_path / "bad"), shard="4/3")
+    with pytest.raises(ValueError, match="shard: needs out=DIR"):
+        rsmc.montecarlo(study, samples=300, shard="1/3")
+    with pytest.raises(ValueError, match="missing or given twice"):
+        rsmc.merge([shards[0], shards[2]], str(tmp_path / "gap"))
+    with pytest.raises(ValueError, match=r"samples: = 0: must be in 1\.\.=100000000"):
+        rsmc.montecarlo(study, samples=0)
+
+
+def test_tune_returns_the_comparison_of_its_report(tmp_path):
+    out = rsmc.tune(str(ROOT / "studies/tune-step.toml"))
+    rows = out["comparison"]
+    assert rows[0]["plants"] == "the tuning plant(s)"
+    assert rows[0]["tuned_cost"] == out["best_cost"] and rows[0]["initial_cost"] == out["initial_cost"]
+    # the same numbers as rsmc tune's report.md
+    subprocess.run([BIN, "tune", str(ROOT / "studies/tune-step.toml"), "--out", str(tmp_path / "t")],
+                   check=True, capture_output=True)
+    report = (tmp_path / "t" / "summary.md").read_text()
+    for r in rows:
+        assert r["plants"] in report
+    assert len(rows) >= 2, [r["plants"] for r in rows]
+
+
 def _interrupted_after(seconds, call):
     """Ctrl-C (SIGINT's handler, as a terminal would run it) `seconds` into `call`: the call
     must raise KeyboardInterrupt, and soon — a liveness bound, not a speed measurement."""

@@ -35,6 +35,7 @@ __all__ = [
     "metrics",
     "reproduce",
     "montecarlo",
+    "merge",
     "sweep",
     "tune",
     "SUPPORTED_NODES",
@@ -122,10 +123,29 @@ def reproduce() -> dict:
     return _rsmc.reproduce()
 
 
-def montecarlo(path: str, samples: int | None = None, seed: int | None = None) -> dict:
+def montecarlo(
+    path: str,
+    samples: int | None = None,
+    seed: int | None = None,
+    out: str | None = None,
+    shard: str | None = None,
+    force: bool = False,
+) -> dict:
     """A Monte Carlo study file (see docs/studies.md) on every core: per-sample arrays
-    (``index``, ``seed``, ``passed``, ``values[path]``, ``metrics[name]``) and the ``summary``."""
-    return _rsmc.montecarlo(path, samples=samples, seed=seed)
+    (``index``, ``seed``, ``passed``, ``values[path]``, ``metrics[name]``) and the ``summary``.
+
+    With ``out=DIR`` the study runs into that directory as ``rsmc montecarlo --out DIR`` does
+    (``study.toml``, ``base.toml``, ``samples.csv``, ``summary.json``, no figures): finished
+    chunks are kept there, so the same call after a Ctrl-C resumes where it stopped.
+    ``shard="K/N"`` (with ``out``) runs shard K of N; :func:`merge` joins the shards."""
+    return _rsmc.montecarlo(path, samples=samples, seed=seed, out=out, shard=shard, force=force)
+
+
+def merge(dirs: Sequence[str], out: str, force: bool = False) -> dict:
+    """The shard directories of one Monte Carlo study (``montecarlo(..., out=D, shard="K/N")``
+    or ``rsmc montecarlo --shard``) joined into ``out``: the files and the arrays of one
+    unsharded run. Shards of another study, of another split, missing or repeated are refused."""
+    return _rsmc.merge([str(d) for d in dirs], str(out), force=force)
 
 
 def sweep(path: str) -> dict:
@@ -139,5 +159,9 @@ def sweep(path: str) -> dict:
 
 def tune(path: str) -> dict:
     """A tuning file: the ``best`` and ``initial`` parameters by path, their costs, the history
-    as arrays (``cost``, ``generation``, ``x[path]``) and ``best_scenario``."""
+    as arrays (``cost``, ``generation``, ``x[path]``), ``best_scenario``, and ``comparison``:
+    the tuned against the initial parameters on the tuning plants, on each scenario of the
+    file's ``compare`` list and on the held-out plants — rows of ``plants``,
+    ``initial_cost``, ``tuned_cost``, ``initial_metrics``, ``tuned_metrics`` (the numbers of
+    ``rsmc tune``'s report)."""
     return _rsmc.tune(path)

@@ -478,18 +478,10 @@ fn floor_pct(r: &RunResult) -> f64 {
     100.0 * c.g_floor_steps as f64 / c.steps.max(1) as f64
 }
 
-/// RMS over the trace rows with `t ≥ from` of `f`.
+/// RMS over the trace rows with `t ≥ from` of `f` ([`crate::sim::trace::Trace::rms_from`];
+/// 0 for no value, which the paper's runs, all with a network, never give).
 fn rms_from(r: &RunResult, from: f64, f: impl Fn(&crate::sim::trace::TraceRow) -> f64) -> f64 {
-    let rows: Vec<f64> = r
-        .output
-        .trace
-        .rows
-        .iter()
-        .filter(|x| x.t >= from)
-        .map(f)
-        .collect();
-    let n = rows.len().max(1) as f64;
-    (rows.iter().map(|v| v * v).sum::<f64>() / n).sqrt()
+    r.output.trace.rms_from(from, f).unwrap_or(0.0)
 }
 
 impl Study {

@@ -193,6 +193,22 @@ pub fn csv_row<W: std::io::Write>(
     w.write_record(None::<&[u8]>)
 }
 
+impl Trace {
+    /// The RMS of `f` over the rows with `t ≥ from`, its non-finite values left out (a signal
+    /// a controller does not have, f̂ of the SMC say, is NaN); `None` when no value is left.
+    pub fn rms_from(&self, from: f64, f: impl Fn(&TraceRow) -> f64) -> Option<f64> {
+        let (mut s, mut n) = (0.0, 0usize);
+        for row in self.rows.iter().filter(|row| row.t >= from) {
+            let v = f(row);
+            if v.is_finite() {
+                s += v * v;
+                n += 1;
+            }
+        }
+        (n > 0).then(|| (s / n as f64).sqrt())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

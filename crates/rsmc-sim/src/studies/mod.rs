@@ -1,5 +1,6 @@
 //! Studies: many runs of one base scenario over parameter paths.
 //!
+//! * [`chunked`]: resumable execution in chunks, and shards of a study for separate processes;
 //! * [`montecarlo`]: parameters drawn from distributions, a specification to pass, the
 //!   summary (percentiles, pass rate with its interval, what failures go with);
 //! * [`sweep`]: one or two paths over a grid, across named cases;
@@ -11,6 +12,7 @@
 //! ([`METRICS`]) and three of the estimator's own, which say whether the network learns — and
 //! the cells of the CSV files they write and read back.
 
+pub mod chunked;
 pub mod montecarlo;
 pub mod sweep;
 #[cfg(feature = "tune")]
@@ -276,17 +278,9 @@ pub fn unknown_metric(m: &str) -> String {
 }
 
 fn rms_second_half(r: &RunResult, f: impl Fn(&crate::sim::trace::TraceRow) -> f64) -> Option<f64> {
-    let rows = &r.output.trace.rows;
-    let half = 0.5 * r.output.metrics.duration_s;
-    let (mut s, mut n) = (0.0, 0usize);
-    for row in rows.iter().filter(|row| row.t >= half) {
-        let v = f(row);
-        if v.is_finite() {
-            s += v * v;
-            n += 1;
-        }
-    }
-    (n > 0).then(|| (s / n as f64).sqrt())
+    r.output
+        .trace
+        .rms_from(0.5 * r.output.metrics.duration_s, f)
 }
 
 /// Metric `name` of run `r` (`None` where it does not exist: a rise never reached, f̂ of a

@@ -43,6 +43,8 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
+use crate::io::output::ResultDir;
+use crate::studies::chunked::{run_chunks, Chunks, Shard, ShardInfo};
 
 use crate::{Cancel, RunResult, RunStatus, Scenario};
 
@@ -292,6 +294,22 @@ pub struct Study {
 }
 
 use crate::studies::study_error;
+
+/// The largest number of samples a study may draw.
+pub const MAX_SAMPLES: u64 = 100_000_000;
+
+/// Samples per chunk of a study run into a directory: the unit of progress, of resumption
+/// and of what an interruption keeps.
+pub const CHUNK: u64 = 2048;
+
+/// Checks a sample count (`= 0: must be in 1..=100000000`).
+pub fn check_samples(n: u64) -> Result<(), String> {
+    if n == 0 || n > MAX_SAMPLES {
+        Err(format!("= {n}: must be in 1..={MAX_SAMPLES}"))
+    } else {
+        Ok(())
+    }
+}
 pub use crate::studies::{MetricFn, METRICS};
 
 impl Study {
@@ -305,12 +323,8 @@ impl Study {
     /// Checks a parsed study; `dir` resolves a relative scenario path, `name` names the file
     /// in errors.
     pub fn resolve(file: StudyFile, dir: &Path, name: &str) -> Result<Study, Error> {
-        if file.samples == 0 || file.samples > 100_000_000 {
-            return Err(study_error(
-                name,
-                "samples",
-                format!("= {}: must be in 1..=100000000", file.samples),
-            ));
+        if let Err(m) = check_samples(file.samples) {
+            return Err(study_error(name, "samples", m));
         }
         let mut base = crate::studies::load_scenario(&file.scenario, dir, name, "scenario")?;
         crate::studies::apply_set(&mut base, &file.set, name, "set")?;
@@ -816,5 +830,268 @@ mod tests {
         b.dedup();
         assert_eq!(a.len(), b.len());
         assert_ne!(mix(1, 0), mix(2, 0));
+    }
+}
+
+// ---------------------------------------------------------------- a study in a directory
+
+/// What [`run_in_dir`] and [`merge_dirs`] produced.
+#[derive(Debug)]
+pub struct DirRun {
+    /// Every sample of the range, in index order (empty when interrupted).
+    pub samples: Vec<Sample>,
+    /// The summary (whole studies and merges; not a shard's).
+    pub summary: Option<Summary>,
+    /// Stopped by the cancel token; the finished chunks are kept and the same call resumes.
+    pub interrupted: bool,
+}
+
+/// The study as it is written into its directory: `study.toml` (with `scenario = "base.toml"`
+/// and no `set`, every change applied) and `base.toml`.
+fn as_written(study: &Study) -> Result<(String, String), Error> {
+    let mut file = study.file.clone();
+    file.scenario = "base.toml".into();
+    file.set.clear();
+    Ok((file.to_toml()?, study.base.to_toml()))
+}
+
+/// A Monte Carlo study run into `out`, resumable: `study.toml`, `base.toml`, the chunks in
+/// `parts/` as they finish (recorded in the manifest), then `samples.csv` and either
+/// `summary.json` (a whole study) or `shard.json` (one shard of several). The directory is
+/// reused only by the same study (and shard); `force` starts afresh. The result directory is
+/// returned open, for the caller to add its figures and [`ResultDir::finish`] it, with the
+/// study as written there (its scenario `base.toml`).
+pub fn run_in_dir(
+    mut study: Study,
+    shard: Option<Shard>,
+    out: &Path,
+    force: bool,
+    cancel: &Cancel,
+    progress: &dyn Fn(u64, u64),
+) -> Result<(ResultDir, Study, DirRun), Error> {
+    let (study_text, base_text) = as_written(&study)?;
+    // from here on the study is the one in study.toml (merges read that one)
+    study.file.scenario = "base.toml".into();
+    study.file.set.clear();
+    let shard_text = shard
+        .map(|s| format!("{}/{}", s.k, s.n))
+        .unwrap_or_default();
+    let key = format!("{study_text}\n{base_text}\n{shard_text}");
+    let mut dir = ResultDir::create_or_resume(out, force, "montecarlo", &key)?;
+    dir.write("study.toml", study_text.as_bytes())?;
+    dir.write("base.toml", base_text.as_bytes())?;
+    let range = shard
+        .map(|s| s.range(study.file.samples))
+        .unwrap_or(0..study.file.samples);
+    let total = range.end - range.start;
+    let chunks = Chunks {
+        size: CHUNK,
+        digits: 10,
+        run: &|r| run_range(&study, r, cancel),
+        finished: &|s: &Sample| s.status != RunStatus::Interrupted,
+        write: &|xs| samples_csv(&study, xs),
+        read: &|text, file| read_samples_csv(&study, text, file),
+    };
+    let done = run_chunks(&mut dir, range.clone(), &chunks, cancel, &|k| {
+        progress(k, total)
+    })?;
+    if done.interrupted {
+        return Ok((
+            dir,
+            study,
+            DirRun {
+                samples: Vec::new(),
+                summary: None,
+                interrupted: true,
+            },
+        ));
+    }
+    let all = done.results;
+    dir.write("samples.csv", samples_csv(&study, &all).as_bytes())?;
+    let summary = match shard {
+        Some(sh) => {
+            let info = ShardInfo {
+                shard: sh,
+                first: range.start,
+                end: range.end,
+            };
+            let text = serde_json::to_string_pretty(&info)
+                .map_err(|e| Error::internal("shard.json", e))?;
+            dir.write("shard.json", text.as_bytes())?;
+            None
+        }
+        None => Some(write_summary(&dir, &study, &all)?),
+    };
+    let _ = std::fs::remove_dir_all(dir.path("parts"));
+    let interrupted = cancel.is_cancelled();
+    Ok((
+        dir,
+        study,
+        DirRun {
+            samples: all,
+            summary,
+            interrupted,
+        },
+    ))
+}
+
+/// `summary.json` of `samples`.
+fn write_summary(dir: &ResultDir, study: &Study, samples: &[Sample]) -> Result<Summary, Error> {
+    let summary = summarize(study, samples);
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| Error::internal("summary.json", e))?;
+    dir.write("summary.json", (json + "\n").as_bytes())?;
+    Ok(summary)
+}
+
+/// A finished study directory read back: the study (its `study.toml` and `base.toml`) and its
+/// samples.
+pub fn read_dir(d: &Path) -> Result<(Study, Vec<Sample>), Error> {
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
+    let st_path = d.join("study.toml");
+    let file = StudyFile::from_toml(&read(&st_path)?, &st_path.display().to_string())?;
+    let study = Study::resolve(file, d, &st_path.display().to_string())?;
+    let p = d.join("samples.csv");
+    let samples = read_samples_csv(&study, &read(&p)?, &p.display().to_string())?;
+    Ok((study, samples))
+}
+
+/// The shards of one study (directories [`run_in_dir`] wrote with a shard) joined into `out`:
+/// exactly the `study.toml`, `base.toml`, `samples.csv` and `summary.json` of one unsharded
+/// run. Refuses shards of different studies, of different splits, and a missing or repeated
+/// shard. The directory is returned open, as by [`run_in_dir`].
+pub fn merge_dirs(
+    parts: &[std::path::PathBuf],
+    out: &Path,
+    force: bool,
+) -> Result<(ResultDir, Study, DirRun), Error> {
+    let bad = |p: &Path, m: String| {
+        Error::Scenario(crate::ScenarioError {
+            file: p.display().to_string(),
+            line: None,
+            field: String::new(),
+            message: m,
+        })
+    };
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
+    let mut shards = Vec::new();
+    for d in parts {
+        let info: ShardInfo = serde_json::from_str(&read(&d.join("shard.json"))?)
+            .map_err(|e| bad(&d.join("shard.json"), format!("not a shard's record: {e}")))?;
+        shards.push((info, d.clone()));
+    }
+    shards.sort_by_key(|(i, _)| i.first);
+    let first = &shards
+        .first()
+        .ok_or_else(|| bad(out, "no shard directories given".into()))?
+        .1;
+    let study_text = read(&first.join("study.toml"))?;
+    let base_text = read(&first.join("base.toml"))?;
+    let n_shards = shards[0].0.shard.n;
+    let mut expect = 0;
+    for (info, d) in &shards {
+        if read(&d.join("study.toml"))? != study_text || read(&d.join("base.toml"))? != base_text {
+            return Err(bad(d, "is a shard of another study".into()));
+        }
+        if info.shard.n != n_shards {
+            return Err(bad(
+                d,
+                format!(
+                    "is shard {}/{}, not of {n_shards}",
+                    info.shard.k, info.shard.n
+                ),
+            ));
+        }
+        if info.first != expect {
+            return Err(bad(
+                d,
+                format!(
+                    "starts at sample {}, but the shards before end at {expect} (a shard is \
+                     missing or given twice)",
+                    info.first
+                ),
+            ));
+        }
+        expect = info.end;
+    }
+    let file = StudyFile::from_toml(&study_text, &first.join("study.toml").display().to_string())?;
+    if expect != file.samples {
+        return Err(bad(
+            out,
+            format!(
+                "the shards cover samples 0..{expect} of {}: a shard is missing",
+                file.samples
+            ),
+        ));
+    }
+    let study = Study::resolve(file, first, &first.join("study.toml").display().to_string())?;
+    let mut all = Vec::new();
+    for (_, d) in &shards {
+        let p = d.join("samples.csv");
+        all.extend(read_samples_csv(
+            &study,
+            &read(&p)?,
+            &p.display().to_string(),
+        )?);
+    }
+    let dir = ResultDir::create(out, force, "montecarlo")?;
+    dir.write("study.toml", study_text.as_bytes())?;
+    dir.write("base.toml", base_text.as_bytes())?;
+    dir.write("samples.csv", samples_csv(&study, &all).as_bytes())?;
+    let summary = write_summary(&dir, &study, &all)?;
+    Ok((
+        dir,
+        study,
+        DirRun {
+            samples: all,
+            summary: Some(summary),
+            interrupted: false,
+        },
+    ))
+}
+
+/// A histogram of `values` in `bins` equal bins over their range: (lowest edge, bin width,
+/// counts). Empty counts for no finite value.
+pub fn histogram(values: &[f64], bins: usize) -> (f64, f64, Vec<usize>) {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if values.is_empty() || !lo.is_finite() || bins == 0 {
+        return (0.0, 0.0, Vec::new());
+    }
+    let w = if hi > lo {
+        (hi - lo) / bins as f64
+    } else {
+        1.0
+    };
+    let mut counts = vec![0usize; bins];
+    for v in values {
+        let b = (((v - lo) / w) as usize).min(bins - 1);
+        counts[b] += 1;
+    }
+    (lo, w, counts)
+}
+
+impl Study {
+    /// The metrics a report plots for this study: the bounded ones, then IAE and max |u|, as
+    /// (index into [`METRICS`], name).
+    pub fn plotted_metrics(&self) -> Vec<(usize, String)> {
+        let mut names: Vec<String> = self.file.pass.keys().cloned().collect();
+        for extra in ["iae", "max_abs_u"] {
+            if !names.iter().any(|n| n == extra) {
+                names.push(extra.into());
+            }
+        }
+        names
+            .into_iter()
+            .filter_map(|n| METRICS.iter().position(|(m, _)| *m == n).map(|k| (k, n)))
+            .collect()
+    }
+
+    /// Sets the number of samples (`--samples`, Python's `samples=`), checked as in the file.
+    pub fn set_samples(&mut self, n: u64) -> Result<(), Error> {
+        check_samples(n)
+            .map_err(|m| Error::Scenario(crate::ScenarioError::at_path("samples", m)))?;
+        self.file.samples = n;
+        Ok(())
     }
 }

@@ -34,7 +34,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
+use crate::io::output::ResultDir;
 use crate::io::report::exact;
+use crate::studies::chunked::{run_chunks, Chunks};
 use crate::studies::{self, study_error};
 use crate::{Cancel, RunResult, RunStatus, Scenario, Value};
 
@@ -536,5 +538,64 @@ impl Sweep {
             });
         }
         Ok(out)
+    }
+}
+
+/// Points per chunk of a sweep run into a directory.
+pub const CHUNK: u64 = 256;
+
+/// What [`Sweep::run_in_dir`] did.
+#[derive(Debug)]
+pub struct SweepRun {
+    /// The finished points, in order (all of them unless interrupted).
+    pub points: Vec<PointResult>,
+    /// Points read back from chunks an earlier call finished.
+    pub resumed: usize,
+    /// Stopped by the cancel token; the same call resumes.
+    pub interrupted: bool,
+}
+
+impl Sweep {
+    /// The sweep run into `out`, resumable: `sweep.toml`, the chunks of points in `parts/` as
+    /// they finish (recorded in the manifest), then `points.csv` (the finished points, also
+    /// after an interruption). The directory is reused only by the same sweep on the same
+    /// scenarios; `force` starts afresh. Returned open, for the caller's tables and figures.
+    pub fn run_in_dir(
+        &self,
+        out: &Path,
+        force: bool,
+        cancel: &Cancel,
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<(ResultDir, SweepRun), Error> {
+        let file_text =
+            toml::to_string(&self.file).map_err(|e| Error::internal("sweep.toml", e))?;
+        // the work, for resuming: the sweep and every case's resolved scenario
+        let mut key = file_text.clone();
+        for (name, sc) in &self.cases {
+            key += &format!("\n[case {name}]\n{}", sc.to_toml());
+        }
+        let mut dir = ResultDir::create_or_resume(out, force, "sweep", &key)?;
+        dir.write("sweep.toml", file_text.as_bytes())?;
+        let n = self.len() as u64;
+        let chunks = Chunks {
+            size: CHUNK,
+            digits: 8,
+            run: &|r: std::ops::Range<u64>| {
+                self.run_range(r.start as usize..r.end as usize, cancel)
+            },
+            finished: &|p: &PointResult| p.status != RunStatus::Interrupted,
+            write: &|ps| self.points_csv(ps),
+            read: &|text, file| self.read_points_csv(text, file),
+        };
+        let done = run_chunks(&mut dir, 0..n, &chunks, cancel, &|k| progress(k, n))?;
+        dir.write("points.csv", self.points_csv(&done.results).as_bytes())?;
+        Ok((
+            dir,
+            SweepRun {
+                points: done.results,
+                resumed: done.resumed,
+                interrupted: done.interrupted,
+            },
+        ))
     }
 }

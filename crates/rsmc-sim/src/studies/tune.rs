@@ -832,3 +832,69 @@ pub fn run(t: &Tuning, progress: Progress<'_>, cancel: &Cancel) -> Outcome {
         interrupted,
     }
 }
+
+/// One row pair of a tuning's comparison: the initial and the tuned parameters on one set of
+/// plants.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// Which plants: "the tuning plant(s)", a compared scenario's name, or
+    /// "held out (N plants)".
+    pub label: String,
+    /// The initial parameters there.
+    pub initial: Eval,
+    /// The tuned parameters there.
+    pub tuned: Eval,
+}
+
+/// The tuned against the initial parameters: on the tuning plants (from the history), on each
+/// scenario of the file's `compare` list, and on the held-out plants when there are any.
+pub fn compare(t: &Tuning, o: &Outcome, cancel: &Cancel) -> Vec<Comparison> {
+    let mut out = vec![Comparison {
+        label: "the tuning plant(s)".into(),
+        initial: o.initial.clone(),
+        tuned: o.best.clone(),
+    }];
+    let both = [o.initial.x.clone(), o.best.x.clone()];
+    let mut on = |label: String, plants: Vec<Scenario>| {
+        let tc = Tuning {
+            plants,
+            ..t.clone()
+        };
+        let mut ev = tc.evaluate(&both, 0, cancel).into_iter();
+        if let (Some(initial), Some(tuned)) = (ev.next(), ev.next()) {
+            out.push(Comparison {
+                label,
+                initial,
+                tuned,
+            });
+        }
+    };
+    for (name, sc) in &t.compare[1..] {
+        on(name.clone(), vec![sc.clone()]);
+    }
+    if !t.holdout.is_empty() {
+        on(
+            format!("held out ({} plants)", t.holdout.len()),
+            t.holdout.clone(),
+        );
+    }
+    out
+}
+
+/// The base scenario with the best parameters, named `NAME-best` and described by the cost
+/// it reached: what `best.toml` holds, runnable as it is.
+pub fn best_scenario(t: &Tuning, o: &Outcome) -> Result<Scenario, Error> {
+    let mut best = t
+        .with_x(&t.base, &o.best.x)
+        .map_err(|m| Error::Scenario(crate::ScenarioError::whole_file("best.toml", &m)))?;
+    best.name = format!("{}-best", t.file.name);
+    best.description = format!(
+        "{} tuned by `rsmc tune` ({}, cost {} against {} at the start)",
+        t.base.name,
+        t.file.method.name(),
+        crate::io::report::sig(o.best.cost),
+        crate::io::report::sig(o.initial.cost)
+    );
+    best.simulation.output_every = t.base.simulation.output_every;
+    Ok(best)
+}
