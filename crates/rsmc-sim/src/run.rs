@@ -314,7 +314,7 @@ pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder, cancel: &Cancel) -> RunRe
 
 /// The notes every run carries about its counters and status (floor, limit, non-finite law
 /// values, failure or interruption).
-pub fn outcome_notes(output: &RunOutput, notes: &mut Vec<String>) {
+pub(crate) fn outcome_notes(output: &RunOutput, notes: &mut Vec<String>) {
     let c = &output.counters;
     let share = |n: u64| 100.0 * n as f64 / c.steps.max(1) as f64;
     if c.g_floor_steps > 0 {

@@ -83,7 +83,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
 
 /// Prepares an output directory: creates it, or refuses to reuse a non-empty one unless
 /// `force` is set.
-pub fn prepare_dir(dir: &Path, force: bool) -> Result<(), Error> {
+pub(crate) fn prepare_dir(dir: &Path, force: bool) -> Result<(), Error> {
     if dir.exists() {
         if !dir.is_dir() {
             return Err(Error::io(

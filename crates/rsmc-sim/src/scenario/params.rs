@@ -1451,7 +1451,7 @@ pub fn find(path: &str) -> Option<&'static Param> {
 }
 
 /// The message for a path that does not exist, with the closest known paths.
-pub fn unknown_path(path: &str) -> String {
+pub(crate) fn unknown_path(path: &str) -> String {
     let last = path.rsplit('.').next().unwrap_or(path);
     let near: Vec<&str> = PARAMS
         .iter()

@@ -337,7 +337,7 @@ impl ControllerSpec {
 }
 
 /// The reference of `kind` with its defaults and the given amplitude.
-pub fn default_reference(kind: ReferenceKind, amplitude: f64) -> Reference<f64> {
+pub(crate) fn default_reference(kind: ReferenceKind, amplitude: f64) -> Reference<f64> {
     match kind {
         ReferenceKind::Step => Reference::Step {
             amplitude,
@@ -358,7 +358,7 @@ pub fn default_reference(kind: ReferenceKind, amplitude: f64) -> Reference<f64> 
 }
 
 /// The kind of a reference.
-pub fn reference_kind(r: &Reference<f64>) -> ReferenceKind {
+pub(crate) fn reference_kind(r: &Reference<f64>) -> ReferenceKind {
     match r {
         Reference::Step { .. } => ReferenceKind::Step,
         Reference::Sine { .. } => ReferenceKind::Sine,
@@ -367,7 +367,7 @@ pub fn reference_kind(r: &Reference<f64>) -> ReferenceKind {
 }
 
 /// The reaching law of `kind`, keeping `eta` and (where it has one) `mu`.
-pub fn reaching_of(
+pub(crate) fn reaching_of(
     kind: ReachingKind,
     eta: f64,
     mu: Option<f64>,
@@ -386,7 +386,7 @@ pub fn reaching_of(
 }
 
 /// The kind of a reaching law.
-pub fn reaching_kind(r: &ReachingLaw<f64>) -> ReachingKind {
+pub(crate) fn reaching_kind(r: &ReachingLaw<f64>) -> ReachingKind {
     match r {
         ReachingLaw::Constant { .. } => ReachingKind::Constant,
         ReachingLaw::Exponential { .. } => ReachingKind::Exponential,
@@ -395,7 +395,7 @@ pub fn reaching_kind(r: &ReachingLaw<f64>) -> ReachingKind {
 }
 
 /// η of a reaching law.
-pub fn reaching_eta(r: &ReachingLaw<f64>) -> f64 {
+pub(crate) fn reaching_eta(r: &ReachingLaw<f64>) -> f64 {
     match *r {
         ReachingLaw::Constant { eta }
         | ReachingLaw::Exponential { eta, .. }
@@ -404,7 +404,7 @@ pub fn reaching_eta(r: &ReachingLaw<f64>) -> f64 {
 }
 
 /// The switching function of `kind` with `width` (default: the paper's α).
-pub fn switching_of(kind: SwitchKind, width: Option<f64>) -> Switching<f64> {
+pub(crate) fn switching_of(kind: SwitchKind, width: Option<f64>) -> Switching<f64> {
     let width = width.unwrap_or(defaults::SWITCH_WIDTH);
     match kind {
         SwitchKind::Sign => Switching::Sign,
@@ -414,7 +414,7 @@ pub fn switching_of(kind: SwitchKind, width: Option<f64>) -> Switching<f64> {
 }
 
 /// The kind of a switching function.
-pub fn switching_kind(s: &Switching<f64>) -> SwitchKind {
+pub(crate) fn switching_kind(s: &Switching<f64>) -> SwitchKind {
     match s {
         Switching::Sign => SwitchKind::Sign,
         Switching::Tanh { .. } => SwitchKind::Tanh,
@@ -423,7 +423,7 @@ pub fn switching_kind(s: &Switching<f64>) -> SwitchKind {
 }
 
 /// The width of a switching function, if it has one.
-pub fn switching_width(s: &Switching<f64>) -> Option<f64> {
+pub(crate) fn switching_width(s: &Switching<f64>) -> Option<f64> {
     match *s {
         Switching::Sign => None,
         Switching::Tanh { width } | Switching::Saturation { width } => Some(width),
@@ -431,7 +431,7 @@ pub fn switching_width(s: &Switching<f64>) -> Option<f64> {
 }
 
 /// The disturbance of `kind` with its defaults, keeping `value` where it applies.
-pub fn default_disturbance(kind: DisturbanceKind, value: f64) -> Shape {
+pub(crate) fn default_disturbance(kind: DisturbanceKind, value: f64) -> Shape {
     match kind {
         DisturbanceKind::None => Shape::None,
         DisturbanceKind::Constant => Shape::Constant { value },
@@ -451,7 +451,7 @@ pub fn default_disturbance(kind: DisturbanceKind, value: f64) -> Shape {
 }
 
 /// The kind of a disturbance.
-pub fn disturbance_kind(d: &Shape) -> DisturbanceKind {
+pub(crate) fn disturbance_kind(d: &Shape) -> DisturbanceKind {
     match d {
         Shape::None => DisturbanceKind::None,
         Shape::Constant { .. } => DisturbanceKind::Constant,
@@ -487,7 +487,7 @@ impl SimulationSpec {
 }
 
 /// Engine mode ↔ file name.
-pub fn mode_kind(m: Mode) -> ModeKind {
+pub(crate) fn mode_kind(m: Mode) -> ModeKind {
     match m {
         Mode::Continuous => ModeKind::Continuous,
         Mode::Sampled => ModeKind::Sampled,
@@ -495,7 +495,7 @@ pub fn mode_kind(m: Mode) -> ModeKind {
 }
 
 /// File name → engine mode.
-pub fn mode_of(k: ModeKind) -> Mode {
+pub(crate) fn mode_of(k: ModeKind) -> Mode {
     match k {
         ModeKind::Continuous => Mode::Continuous,
         ModeKind::Sampled => Mode::Sampled,
@@ -503,7 +503,7 @@ pub fn mode_of(k: ModeKind) -> Mode {
 }
 
 /// Discretisation ↔ file name.
-pub fn discretization_kind(d: Discretization) -> DiscretizationKind {
+pub(crate) fn discretization_kind(d: Discretization) -> DiscretizationKind {
     match d {
         Discretization::Euler => DiscretizationKind::Euler,
         Discretization::Rk4 => DiscretizationKind::Rk4,
@@ -511,7 +511,7 @@ pub fn discretization_kind(d: Discretization) -> DiscretizationKind {
 }
 
 /// File name → discretisation.
-pub fn discretization_of(k: DiscretizationKind) -> Discretization {
+pub(crate) fn discretization_of(k: DiscretizationKind) -> Discretization {
     match k {
         DiscretizationKind::Euler => Discretization::Euler,
         DiscretizationKind::Rk4 => Discretization::Rk4,

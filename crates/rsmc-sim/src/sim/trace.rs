@@ -145,7 +145,7 @@ pub const NPY_ROW_BYTES: usize = 8 * COLUMNS.len();
 /// The `.npy` header (magic, version 1.0, length, the dictionary) of a trace of `rows` rows.
 /// Its length does not depend on `rows` (the dictionary is padded as for the largest count),
 /// so a file streamed with a first guess can have its header rewritten in place at the end.
-pub fn npy_header(rows: u64) -> Vec<u8> {
+pub(crate) fn npy_header(rows: u64) -> Vec<u8> {
     let dict = |n: u64| {
         let fields: Vec<String> = COLUMNS.iter().map(|c| format!("('{c}', '<f8')")).collect();
         format!(
@@ -169,7 +169,7 @@ pub fn npy_header(rows: u64) -> Vec<u8> {
 
 /// Appends one row's `.npy` bytes.
 #[inline]
-pub fn npy_row(out: &mut Vec<u8>, r: &TraceRow) {
+pub(crate) fn npy_row(out: &mut Vec<u8>, r: &TraceRow) {
     for v in r.values() {
         out.extend_from_slice(&v.to_le_bytes());
     }
@@ -177,7 +177,7 @@ pub fn npy_row(out: &mut Vec<u8>, r: &TraceRow) {
 
 /// Writes one CSV record of a row (ten significant digits; NaN as an empty field); `cell` is
 /// scratch space.
-pub fn csv_row<W: std::io::Write>(
+pub(crate) fn csv_row<W: std::io::Write>(
     w: &mut csv::Writer<W>,
     cell: &mut String,
     r: &TraceRow,

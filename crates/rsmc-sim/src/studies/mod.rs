@@ -64,7 +64,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Res
 
 /// Reads study file `path` as a `T` and checks it with `resolve(file, its directory, its name)`:
 /// the one reader of Monte Carlo, sweep and tuning files.
-pub fn read_file<T: serde::de::DeserializeOwned, R>(
+pub(crate) fn read_file<T: serde::de::DeserializeOwned, R>(
     path: &Path,
     resolve: impl FnOnce(T, &Path, &str) -> Result<R, Error>,
 ) -> Result<R, Error> {
@@ -84,7 +84,7 @@ pub fn csv_cell(x: f64) -> String {
 }
 
 /// The [`crate::RunStatus`] in column `k` of a results file a study wrote.
-pub fn status_cell(
+pub(crate) fn status_cell(
     rec: &csv::StringRecord,
     k: usize,
     file: &str,
@@ -105,7 +105,7 @@ pub fn status_cell(
 }
 
 /// An error at `line` of a results file a study wrote (read back to merge or resume).
-pub fn line_error(file: &str, line: usize, message: String) -> Error {
+pub(crate) fn line_error(file: &str, line: usize, message: String) -> Error {
     Error::Scenario(ScenarioError {
         file: file.into(),
         line: Some(line),
@@ -116,7 +116,7 @@ pub fn line_error(file: &str, line: usize, message: String) -> Error {
 
 /// The records of a CSV file a study wrote, each with its line number, after checking that
 /// its columns are `header` (else `mismatch` is the message); errors name the file and line.
-pub fn csv_records(
+pub(crate) fn csv_records(
     text: &str,
     file: &str,
     header: &[String],
@@ -139,7 +139,7 @@ pub fn csv_records(
 }
 
 /// A number cell as [`csv_cell`] writes it (empty: NaN), read back to the same bits.
-pub fn number_cell(
+pub(crate) fn number_cell(
     rec: &csv::StringRecord,
     k: usize,
     file: &str,
@@ -160,7 +160,7 @@ pub fn number_cell(
 }
 
 /// An error in study file `file` at `field`.
-pub fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error {
+pub(crate) fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error {
     Error::Scenario(ScenarioError {
         file: file.into(),
         line: None,
@@ -171,7 +171,7 @@ pub fn study_error(file: &str, field: &str, message: impl Into<String>) -> Error
 
 /// A paper scenario by the name of its file (`builtin:paper-step`), or a scenario file
 /// relative to `dir`; `name` and `field` name the study file and its key in errors.
-pub fn load_scenario(
+pub(crate) fn load_scenario(
     scenario: &str,
     dir: &Path,
     name: &str,
@@ -198,7 +198,7 @@ pub fn load_scenario(
 
 /// A study file's TOML value as a parameter value for `path` (integers become floats where
 /// the path is a float).
-pub fn value_for(path: &str, v: &toml::Value) -> Result<crate::Value, String> {
+pub(crate) fn value_for(path: &str, v: &toml::Value) -> Result<crate::Value, String> {
     Ok(match v {
         toml::Value::Float(x) => crate::Value::Float(*x),
         toml::Value::Integer(i) if *i >= 0 => match params::find(path).map(|d| d.ty()) {
@@ -214,7 +214,7 @@ pub fn value_for(path: &str, v: &toml::Value) -> Result<crate::Value, String> {
 
 /// Applies `set` to `sc`, in an order that lets a shorter duration follow its tail window;
 /// errors name `prefix.PATH` of study file `name`.
-pub fn apply_set(
+pub(crate) fn apply_set(
     sc: &mut Scenario,
     set: &BTreeMap<String, toml::Value>,
     name: &str,
@@ -232,7 +232,7 @@ pub fn apply_set(
 
 /// A float parameter at `path` of `base` that a study may vary or tune: its range's text, or
 /// the error naming `field` of study file `name`.
-pub fn float_path(
+pub(crate) fn float_path(
     base: &Scenario,
     path: &str,
     name: &str,
@@ -259,7 +259,7 @@ pub fn float_path(
 pub const ESTIMATION_METRICS: [&str; 3] = ["rms_f_error", "rms_g_error", "g_floor_fraction"];
 
 /// Does metric `name` need the run's trace?
-pub fn needs_trace(name: &str) -> bool {
+pub(crate) fn needs_trace(name: &str) -> bool {
     matches!(name, "rms_f_error" | "rms_g_error")
 }
 
@@ -273,7 +273,7 @@ pub fn metric_names() -> Vec<&'static str> {
 }
 
 /// An unknown metric's message.
-pub fn unknown_metric(m: &str) -> String {
+pub(crate) fn unknown_metric(m: &str) -> String {
     format!("unknown metric `{m}`; one of {}", metric_names().join(", "))
 }
 

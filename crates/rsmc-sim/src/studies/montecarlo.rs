@@ -303,7 +303,7 @@ pub const MAX_SAMPLES: u64 = 100_000_000;
 pub const CHUNK: u64 = 2048;
 
 /// Checks a sample count (`= 0: must be in 1..=100000000`).
-pub fn check_samples(n: u64) -> Result<(), String> {
+pub(crate) fn check_samples(n: u64) -> Result<(), String> {
     if n == 0 || n > MAX_SAMPLES {
         Err(format!("= {n}: must be in 1..={MAX_SAMPLES}"))
     } else {
@@ -536,7 +536,7 @@ fn num(x: f64) -> String {
 }
 
 /// The header of `samples.csv`.
-pub fn csv_header(study: &Study) -> Vec<String> {
+pub(crate) fn csv_header(study: &Study) -> Vec<String> {
     let mut h = vec!["index".to_string(), "seed".to_string()];
     h.extend(study.vary.iter().map(|(p, _)| p.clone()));
     h.extend(["status".to_string(), "passed".to_string()]);
