@@ -273,3 +273,31 @@ fn the_reader_sees_what_the_checks_see() {
     assert!(g["run"].contains("sim::engine"), "{:?}", g["run"]);
     assert!(g["studies::montecarlo"].contains("batch"));
 }
+
+#[test]
+fn the_cli_prints_only_through_its_pipe_safe_macros() {
+    // ARCHITECTURE.md: a closed stdout must not panic the binary, so rsmc-cli writes with
+    // say!/say_raw!/warn! (which drop the line) and never with the std print macros
+    let cli = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rsmc-cli/src");
+    let mut seen = 0;
+    for e in std::fs::read_dir(&cli).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "rs") {
+            continue;
+        }
+        seen += 1;
+        let text = std::fs::read_to_string(&p).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for m in ["println!(", "print!(", "eprintln!(", "eprint!("] {
+                let bare = code.match_indices(m).any(|(k, _)| {
+                    k == 0
+                        || !code.as_bytes()[k - 1].is_ascii_alphanumeric()
+                            && code.as_bytes()[k - 1] != b'_'
+                });
+                assert!(!bare, "{}:{}: {m} (use say!/warn!)", p.display(), i + 1);
+            }
+        }
+    }
+    assert!(seen >= 10, "read the CLI's sources");
+}
