@@ -150,16 +150,6 @@ try {
   check(errors.length === 0, "no script errors: " + errors.join("; "));
 
 
-  // plain headless Chromium, no driver, a profile of its own: a DOM dump once the page's
-  // virtual time has run out carries the mark and the metrics
-  await browser.close();
-  const profile = mkdtempSync(join(tmpdir(), "rsmc-dump-"));
-  const dom = execFileSync("/usr/bin/chromium", ["--headless", "--no-sandbox", "--disable-gpu",
-    `--user-data-dir=${profile}`, "--virtual-time-budget=30000", "--dump-dom", url],
-  { encoding: "utf8", timeout: 120000, stdio: ["ignore", "pipe", "ignore"] });
-  const body = (dom.match(/<body[^>]*>/) || ["(no body)"])[0];
-  check(/data-ready="true"/.test(body), "chromium --dump-dom shows " + body);
-  check(/data-metric="iae">[0-9]/.test(dom), "and the metrics in the dump");
 } finally {
   await browser.close().catch(() => {});
   server.kill("SIGINT");

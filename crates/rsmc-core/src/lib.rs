@@ -38,7 +38,7 @@ pub mod switching;
 
 pub use closed_loop::{closed_loop_rk4_step, IdealInputs, LoopInputs};
 pub use controller::{ControlOutput, Controller, Measurement, Sampled};
-pub use observer::{AdaptiveObserver, ObserverParams, ObserverState};
+pub use observer::{AdaptiveObserver, Leakage, ObserverParams, ObserverState};
 pub use ode::OdeState;
 pub use pid::{Pid, PidState};
 pub use plant::{Plant, SingleLink};

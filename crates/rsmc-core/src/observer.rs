@@ -13,6 +13,20 @@
 //! regressor filter (`M = N`) — the filtered regressor `h̄`, `h̄̇ = h − a h̄`, the
 //! `L⁻¹(s) = 1/(s + a)` of the SPR argument. `F1`, `F2` are diagonal.
 //!
+//! The leakage term of eq. (10) is chosen per weight vector ([`Leakage`]): the κ|ỹ|Ŵ above
+//! (e-modification towards zero, the default), or one of the robust modifications of
+//! Ioannou & Sun, *Robust Adaptive Control*, ch. 8, towards a prior W⁰ (the initial weights):
+//!
+//! ```text
+//! σ-modification          Ŵ̇ = F(φ ε − σ (Ŵ − W⁰))                         (I&S §8.5.2)
+//! switching σ             Ŵ̇ = F(φ ε − σ_s (Ŵ − W⁰)),  σ_s = 0 for ‖Ŵ−W⁰‖ ≤ M₀,
+//!                         σ₀(‖Ŵ−W⁰‖/M₀ − 1) up to 2M₀, σ₀ beyond           (I&S §8.5.2, q₀ = 1)
+//! e-modification to W⁰    Ŵ̇ = F(φ ε − ν |ỹ| (Ŵ − W⁰))                      (Narendra & Annaswamy 1987)
+//! ```
+//!
+//! and a continuous dead zone on ỹ (I&S §8.5.4): ε uses D(ỹ) = ỹ − d₀ above d₀, ỹ + d₀ below
+//! −d₀ and 0 between, so that a biased ỹ at rest adapts nothing (d₀ = 0: no dead zone).
+//!
 //! A projection keeps `ĝ = Ŵ2ᵀh ≥ g_min`: when `ĝ ≤ g_min` and the update would lower `ĝ`,
 //! the component of `Ŵ̇2` that lowers it is removed (`Ŵ̇2 ← Ŵ̇2 − F2 h (hᵀŴ̇2)/(hᵀF2h)`).
 //! Because `h` moves with `x̂`, `ĝ` can still dip below the floor; the controllers divide by
@@ -22,6 +36,84 @@ use crate::ode::OdeState;
 use crate::rbf::{dot, dot2, Rbf};
 use crate::real::Real;
 use crate::switching::Switching;
+
+/// The leakage term of the adaptive law of one weight vector (eq. 10 and the robust
+/// modifications of the module's doc).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Leakage<T> {
+    /// κ|ỹ|Ŵ, κ = `kappa1`/`kappa2`: e-modification towards zero (docs/model.md §5's default).
+    EModZero,
+    /// σ(Ŵ − W⁰), σ > 0: fixed σ-modification towards the prior.
+    Sigma {
+        /// σ.
+        sigma: T,
+    },
+    /// σ_s(‖Ŵ − W⁰‖)(Ŵ − W⁰): switching σ, no leakage inside the ball of radius M₀.
+    SwitchingSigma {
+        /// σ₀.
+        sigma0: T,
+        /// M₀ > 0.
+        m0: T,
+    },
+    /// ν|ỹ|(Ŵ − W⁰), ν > 0: e-modification towards the prior.
+    EModPrior {
+        /// ν.
+        nu: T,
+    },
+}
+
+/// The continuous dead zone D(e) of width `d0` (identity for `d0 = 0`).
+#[inline(always)]
+fn dead_zone<T: Real>(e: T, d0: T) -> T {
+    if d0 > T::zero() {
+        if e > d0 {
+            e - d0
+        } else if e < -d0 {
+            e + d0
+        } else {
+            T::zero()
+        }
+    } else {
+        e
+    }
+}
+
+/// The switching σ of I&S §8.5.2 (q₀ = 1) at distance `r` = ‖Ŵ − W⁰‖.
+#[inline(always)]
+fn switching_sigma<T: Real>(r: T, sigma0: T, m0: T) -> T {
+    if r <= m0 {
+        T::zero()
+    } else if r <= m0 + m0 {
+        sigma0 * (r / m0 - T::one())
+    } else {
+        sigma0
+    }
+}
+
+/// The leakage of weight vector `w` (with prior `w0`): the coefficient c and the reference
+/// point, so that leak_i = c (w_i − ref_i); `EModZero`'s reference is zero.
+#[inline(always)]
+fn leakage_coefficient<T: Real, const N: usize>(
+    leak: Leakage<T>,
+    kappa: T,
+    abs_y: T,
+    w: &[T; N],
+    w0: &[T; N],
+) -> (T, bool) {
+    match leak {
+        Leakage::EModZero => (kappa * abs_y, false),
+        Leakage::Sigma { sigma } => (sigma, true),
+        Leakage::SwitchingSigma { sigma0, m0 } => {
+            let mut r2 = T::zero();
+            for i in 0..N {
+                let d = w[i] - w0[i];
+                r2 = r2 + d * d;
+            }
+            (switching_sigma(r2.sqrt(), sigma0, m0), true)
+        }
+        Leakage::EModPrior { nu } => (nu * abs_y, true),
+    }
+}
 
 /// Observer gains and options.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,6 +141,18 @@ pub struct ObserverParams<T, const N: usize> {
     /// The switching function standing for `ỹ/|ỹ|` in the robust term (eq. 9): `Sign` as in
     /// the paper, or `Tanh { width: ε }` for a smoothed switch.
     pub robust_switch: Switching<T>,
+    /// The leakage of Ŵ1's law.
+    pub leak1: Leakage<T>,
+    /// The leakage of Ŵ2's law.
+    pub leak2: Leakage<T>,
+    /// d₀ ≥ 0 of the dead zone on ỹ in Ŵ1's law (0: none).
+    pub dead_zone1: T,
+    /// d₀ ≥ 0 of the dead zone on ỹ in Ŵ2's law (0: none).
+    pub dead_zone2: T,
+    /// W⁰ of Ŵ1 (the prior the leakage pulls towards; the initial weights by default).
+    pub w1_prior: [T; N],
+    /// W⁰ of Ŵ2.
+    pub w2_prior: [T; N],
 }
 
 impl<T: Real, const N: usize> ObserverParams<T, N> {
@@ -68,6 +172,12 @@ impl<T: Real, const N: usize> ObserverParams<T, N> {
             g_min: T::lit(0.05),
             filter_a: T::lit(0.5),
             robust_switch: Switching::Sign,
+            leak1: Leakage::EModZero,
+            leak2: Leakage::EModZero,
+            dead_zone1: T::zero(),
+            dead_zone2: T::zero(),
+            w1_prior: [T::zero(); N],
+            w2_prior: [T::zero(); N],
         }
     }
 
@@ -233,7 +343,6 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
     ) -> ObserverState<T, N, M> {
         let p = &self.params;
         let y_tilde = y - x.x_hat[0];
-        let abs_y = y_tilde.abs();
         let h = &est.h;
 
         // eq. (8), with −v1 − v2 = (D1 + D2) σ(ỹ) from eq. (9)
@@ -246,12 +355,30 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
         let mut w1_dot = [T::zero(); N];
         let mut w2_dot = [T::zero(); N];
         let mut h_bar_dot = [T::zero(); M];
-        let (a1, b1) = (y_tilde, p.kappa1 * abs_y);
-        let (a2, b2) = (y_tilde * u, p.kappa2 * abs_y);
+        // ε with the dead zone (the identity at d₀ = 0), and the leakage coefficients
+        // (an |ỹ|-scaled leakage scales with |D(ỹ)|, so it too rests inside the dead zone)
+        let (e1, e2) = (
+            dead_zone(y_tilde, p.dead_zone1),
+            dead_zone(y_tilde, p.dead_zone2),
+        );
+        let (a1, a2) = (e1, e2 * u);
+        let (b1, prior1) = leakage_coefficient(p.leak1, p.kappa1, e1.abs(), &x.w1, &p.w1_prior);
+        let (b2, prior2) = leakage_coefficient(p.leak2, p.kappa2, e2.abs(), &x.w2, &p.w2_prior);
         for i in 0..N {
             let phi = if M == N { x.h_bar[i] } else { h[i] };
-            w1_dot[i] = p.f1[i] * (phi * a1 - b1 * x.w1[i]);
-            w2_dot[i] = p.f2[i] * (phi * a2 - b2 * x.w2[i]);
+            // e-modification towards zero keeps the published form b·Ŵ (bit for bit)
+            let l1 = if prior1 {
+                x.w1[i] - p.w1_prior[i]
+            } else {
+                x.w1[i]
+            };
+            let l2 = if prior2 {
+                x.w2[i] - p.w2_prior[i]
+            } else {
+                x.w2[i]
+            };
+            w1_dot[i] = p.f1[i] * (phi * a1 - b1 * l1);
+            w2_dot[i] = p.f2[i] * (phi * a2 - b2 * l2);
         }
         if M == N {
             for i in 0..M {

@@ -44,7 +44,13 @@ impl<T: Real> RsmcNq<T, 7> {
     /// Ŵ2(0) uniform with ĝ(0) = 1/`j_nominal`.
     pub fn paper(j_nominal: T) -> Self {
         let rbf = Rbf::paper();
-        let observer = AdaptiveObserver::new(rbf, ObserverParams::paper());
+        let initial = ObserverState::with_g0(&rbf, [T::zero(); 2], T::one() / j_nominal);
+        // the prior of the robust leakages (unused by the paper's e-modification towards
+        // zero) is the initial weights
+        let mut params = ObserverParams::paper();
+        params.w1_prior = initial.w1;
+        params.w2_prior = initial.w2;
+        let observer = AdaptiveObserver::new(rbf, params);
         Self {
             observer,
             lambda: T::lit(28.0),
@@ -54,7 +60,7 @@ impl<T: Real> RsmcNq<T, 7> {
             },
             switching: Switching::Tanh { width: T::lit(0.1) },
             u_max: None,
-            initial: ObserverState::with_g0(&rbf, [T::zero(); 2], T::one() / j_nominal),
+            initial,
         }
     }
 }

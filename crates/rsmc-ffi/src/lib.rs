@@ -255,6 +255,10 @@ impl RsmcParams {
         op.kappa2 = self.kappa2;
         op.g_min = self.g_min;
         let rbf = Rbf::<f32, RSMC_NODES>::grid(self.centre_min, self.centre_max, self.b);
+        let initial = ObserverState::with_g0(&rbf, [0.0; 2], self.g_hat0);
+        // the prior of the robust leakages (unused by the default law) is the initial weights
+        op.w1_prior = initial.w1;
+        op.w2_prior = initial.w2;
         let mut c = RsmcNq::<f32, RSMC_NODES>::paper(0.5);
         c.observer = AdaptiveObserver::new(rbf, op);
         c.lambda = self.lambda;
@@ -264,7 +268,7 @@ impl RsmcParams {
         };
         c.switching = Switching::Tanh { width: self.alpha };
         c.u_max = (self.u_max > 0.0).then_some(self.u_max);
-        c.initial = ObserverState::with_g0(&rbf, [0.0; 2], self.g_hat0);
+        c.initial = initial;
         Sampled::new(c, self.dt)
     }
 }

@@ -201,3 +201,48 @@ fn a_diverging_lane_fails_alone() {
     agree("failing lane", &run(&bad), &r[1]);
     agree("good lane", &run(&good), &r[0]);
 }
+
+/// The robust adaptive-law options (issue 21) run on the scalar engine: the kernel refuses
+/// them by name, and run_many's result for such a scenario is the scalar engine's, bit for bit.
+#[test]
+fn robust_law_options_fall_back_to_the_scalar_engine() {
+    let mut sc = Scenario::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper-step.toml"
+    )))
+    .unwrap();
+    sc.set("simulation.metrics_tail", 0.2).unwrap();
+    sc.set("duration", 1.0).unwrap();
+    assert!(batch::supports(&sc).is_ok());
+    for (path, value) in [
+        (
+            "controller.observer.leakage2",
+            rsmc_sim::Value::Choice("sigma".into()),
+        ),
+        (
+            "controller.observer.leakage1",
+            rsmc_sim::Value::Choice("e_prior".into()),
+        ),
+        (
+            "controller.observer.dead_zone2",
+            rsmc_sim::Value::Float(1e-6),
+        ),
+    ] {
+        let mut s = sc.clone();
+        s.set(path, value).unwrap();
+        let why = batch::supports(&s).unwrap_err();
+        assert!(why.contains("default adaptive law"), "{path}: {why}");
+        let batched = batch::run_many(
+            std::slice::from_ref(&s),
+            Isa::detect(),
+            &rsmc_sim::Cancel::never(),
+        );
+        let scalar = rsmc_sim::run_guarded(&s);
+        assert_eq!(batched[0].output.metrics, scalar.output.metrics, "{path}");
+        assert_ne!(
+            scalar.output.metrics,
+            rsmc_sim::run_guarded(&sc).output.metrics,
+            "{path} changes the run"
+        );
+    }
+}

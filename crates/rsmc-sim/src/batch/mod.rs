@@ -31,7 +31,7 @@ use rsmc_core::observer::ObserverState;
 use rsmc_core::{Rbf, ReachingLaw, Reference, Switching};
 
 use crate::run::outcome_notes;
-use crate::scenario::kinds::{SolverKind, SwitchKind};
+use crate::scenario::kinds::{LeakageKind, SolverKind, SwitchKind};
 use crate::scenario::nodes::{self, WithNodes};
 use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
 use crate::sim::cancel::Cancel;
@@ -99,6 +99,16 @@ pub fn supports(sc: &Scenario) -> Result<(), String> {
     }
     if matches!(c.reaching, ReachingLaw::Power { .. }) {
         return Err("the batched kernel has no power reaching law".into());
+    }
+    let o = &c.observer;
+    if o.leakage1 != LeakageKind::EZero
+        || o.leakage2 != LeakageKind::EZero
+        || o.dead_zone1 != 0.0
+        || o.dead_zone2 != 0.0
+    {
+        return Err(
+            "the batched kernel runs the default adaptive law (e_zero, no dead zone)".into(),
+        );
     }
     if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
         return Err(format!("{} nodes are not supported", c.rbf.nodes));

@@ -66,6 +66,20 @@ kind_enum!(
 );
 
 kind_enum!(
+    /// The leakage of an adaptive law (eq. 10 and its robust modifications, docs/model.md §2).
+    LeakageKind {
+        /// κ|ỹ|Ŵ: e-modification towards zero (the default).
+        EZero = "e_zero",
+        /// σ(Ŵ − W⁰): fixed σ-modification towards the initial weights.
+        Sigma = "sigma",
+        /// switching σ: σ₀(‖Ŵ − W⁰‖/M₀ − 1) clipped to [0, σ₀], times (Ŵ − W⁰).
+        SwitchingSigma = "switching_sigma",
+        /// ν|ỹ|(Ŵ − W⁰): e-modification towards the initial weights.
+        EPrior = "e_prior",
+    }
+);
+
+kind_enum!(
     /// Switching functions σ (eq. 37).
     SwitchKind {
         /// sign(s).

@@ -602,6 +602,30 @@ fn set_switching(s: &mut Scenario, name: &str) -> Result<(), String> {
     Ok(())
 }
 
+fn get_leakage1(s: &Scenario) -> Result<&'static str, String> {
+    match &s.controller {
+        ControllerSpec::RsmcNq(c) => Ok(c.observer.leakage1.name()),
+        other => Err(not_with("controller.kind", other.kind().name())),
+    }
+}
+
+fn set_leakage1(s: &mut Scenario, name: &str) -> Result<(), String> {
+    observer(s)?.leakage1 = LeakageKind::from_name(name).ok_or("unknown leakage")?;
+    Ok(())
+}
+
+fn get_leakage2(s: &Scenario) -> Result<&'static str, String> {
+    match &s.controller {
+        ControllerSpec::RsmcNq(c) => Ok(c.observer.leakage2.name()),
+        other => Err(not_with("controller.kind", other.kind().name())),
+    }
+}
+
+fn set_leakage2(s: &mut Scenario, name: &str) -> Result<(), String> {
+    observer(s)?.leakage2 = LeakageKind::from_name(name).ok_or("unknown leakage")?;
+    Ok(())
+}
+
 fn get_robust(s: &Scenario) -> Result<&'static str, String> {
     match &s.controller {
         ControllerSpec::RsmcNq(c) => Ok(c.observer.robust_switch.name()),
@@ -1077,6 +1101,78 @@ pub static PARAMS: &[Param] = &[
         OURS,
         Access::F64(|s| Ok(&mut observer(s)?.g_min)),
         |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.leakage1",
+        "",
+        "leakage of Ŵ1's law: e_zero (κ1|ỹ|Ŵ1), sigma, switching_sigma or e_prior (towards Ŵ1(0))",
+        "ours (docs/model.md §2; e_zero is the default)",
+        Access::Choice {
+            names: LeakageKind::NAMES,
+            get: get_leakage1,
+            set: set_leakage1
+        },
+        |_| Range::names(LeakageKind::NAMES)
+    ),
+    param!(
+        "controller.observer.sigma1",
+        "",
+        "σ (sigma), σ₀ (switching_sigma) or ν (e_prior) of Ŵ1's leakage",
+        "ours; unused with leakage1 = e_zero",
+        Access::F64(|s| Ok(&mut observer(s)?.sigma1)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.m0_1",
+        "",
+        "M₀ of Ŵ1's switching σ: no leakage while ‖Ŵ1 − Ŵ1(0)‖ ≤ M₀",
+        "ours; used with leakage1 = switching_sigma",
+        Access::F64(|s| Ok(&mut observer(s)?.m0_1)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.dead_zone1",
+        "rad",
+        "d₀ of the continuous dead zone on ỹ in Ŵ1's law (0: none)",
+        "ours (Ioannou & Sun §8.5.4)",
+        Access::F64(|s| Ok(&mut observer(s)?.dead_zone1)),
+        |_| Range::nonnegative()
+    ),
+    param!(
+        "controller.observer.leakage2",
+        "",
+        "leakage of Ŵ2's law: e_zero (κ2|ỹ|Ŵ2), sigma, switching_sigma or e_prior (towards Ŵ2(0))",
+        "ours (docs/model.md §2; e_zero is the default)",
+        Access::Choice {
+            names: LeakageKind::NAMES,
+            get: get_leakage2,
+            set: set_leakage2
+        },
+        |_| Range::names(LeakageKind::NAMES)
+    ),
+    param!(
+        "controller.observer.sigma2",
+        "",
+        "σ (sigma), σ₀ (switching_sigma) or ν (e_prior) of Ŵ2's leakage",
+        "ours; unused with leakage2 = e_zero",
+        Access::F64(|s| Ok(&mut observer(s)?.sigma2)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.m0_2",
+        "",
+        "M₀ of Ŵ2's switching σ: no leakage while ‖Ŵ2 − Ŵ2(0)‖ ≤ M₀",
+        "ours; used with leakage2 = switching_sigma",
+        Access::F64(|s| Ok(&mut observer(s)?.m0_2)),
+        |_| Range::positive()
+    ),
+    param!(
+        "controller.observer.dead_zone2",
+        "rad",
+        "d₀ of the continuous dead zone on ỹ in Ŵ2's law (0: none)",
+        "ours (Ioannou & Sun §8.5.4)",
+        Access::F64(|s| Ok(&mut observer(s)?.dead_zone2)),
+        |_| Range::nonnegative()
     ),
     param!(
         "controller.observer.robust_switch",

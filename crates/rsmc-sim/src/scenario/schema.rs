@@ -231,6 +231,30 @@ pub struct ObserverCfg {
     /// Floor under ĝ.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub g_min: Option<f64>,
+    /// Leakage of Ŵ1's law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leakage1: Option<LeakageKind>,
+    /// Leakage of Ŵ2's law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leakage2: Option<LeakageKind>,
+    /// σ, σ₀ or ν of Ŵ1's leakage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma1: Option<f64>,
+    /// σ, σ₀ or ν of Ŵ2's leakage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma2: Option<f64>,
+    /// M₀ of Ŵ1's switching σ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub m0_1: Option<f64>,
+    /// M₀ of Ŵ2's switching σ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub m0_2: Option<f64>,
+    /// d₀ of the dead zone on ỹ in Ŵ1's law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dead_zone1: Option<f64>,
+    /// d₀ of the dead zone on ỹ in Ŵ2's law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dead_zone2: Option<f64>,
     /// sign (paper) or tanh (smoothed, width `robust_eps`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust_switch: Option<SwitchKind>,

@@ -3,10 +3,10 @@
 
 use std::num::NonZeroUsize;
 
-use rsmc_core::observer::{AdaptiveObserver, ObserverParams, ObserverState};
+use rsmc_core::observer::{AdaptiveObserver, Leakage, ObserverParams, ObserverState};
 use rsmc_core::{ClassicSmc, Rbf, RsmcNq, SingleLink, Switching};
 
-use crate::scenario::kinds::SwitchKind;
+use crate::scenario::kinds::{LeakageKind, SwitchKind};
 use crate::scenario::spec::{RsmcSpec, Scenario, SmcSpec};
 use crate::sim::disturbance::Disturbance;
 use crate::sim::engine::{Environment, LoopConfig};
@@ -54,6 +54,14 @@ pub fn rsmc<const N: usize, const M: usize>(c: &RsmcSpec) -> RsmcNq<f64, N, M> {
     let o = &c.observer;
     let b = &c.rbf;
     let rbf = Rbf::<f64, N>::grid(b.centre_min, b.centre_max, b.b);
+    let mut initial = ObserverState::<f64, N, M>::with_g0(&rbf, o.x_hat0, o.g_hat0);
+    initial.w1 = [o.w1_0; N];
+    let leak = |k: LeakageKind, sigma: f64, m0: f64| match k {
+        LeakageKind::EZero => Leakage::EModZero,
+        LeakageKind::Sigma => Leakage::Sigma { sigma },
+        LeakageKind::SwitchingSigma => Leakage::SwitchingSigma { sigma0: sigma, m0 },
+        LeakageKind::EPrior => Leakage::EModPrior { nu: sigma },
+    };
     let params = ObserverParams {
         k1: o.k1,
         k2: o.k2,
@@ -72,9 +80,14 @@ pub fn rsmc<const N: usize, const M: usize>(c: &RsmcSpec) -> RsmcNq<f64, N, M> {
             },
             _ => Switching::Sign,
         },
+        leak1: leak(o.leakage1, o.sigma1, o.m0_1),
+        leak2: leak(o.leakage2, o.sigma2, o.m0_2),
+        dead_zone1: o.dead_zone1,
+        dead_zone2: o.dead_zone2,
+        // W⁰: the initial weights, so a leakage towards the prior pulls ĝ towards ĝ(0)
+        w1_prior: initial.w1,
+        w2_prior: initial.w2,
     };
-    let mut initial = ObserverState::<f64, N, M>::with_g0(&rbf, o.x_hat0, o.g_hat0);
-    initial.w1 = [o.w1_0; N];
     RsmcNq {
         observer: AdaptiveObserver::new(rbf, params),
         lambda: c.lambda,

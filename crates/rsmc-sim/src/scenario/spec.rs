@@ -55,6 +55,10 @@ pub mod defaults {
     pub const SMOOTH_EPS: f64 = 1e-4;
     /// |q|, |q̇| above this fail the run (ours).
     pub const STATE_BOUND: f64 = 1e6;
+    /// σ, σ₀ or ν of a robust leakage when the file gives none (ours; unused with e_zero).
+    pub const LEAK_SIGMA: f64 = 0.1;
+    /// M₀ of the switching σ when the file gives none (ours; unused unless switching_sigma).
+    pub const LEAK_M0: f64 = 1.0;
 }
 
 /// A resolved experiment.
@@ -140,6 +144,22 @@ pub struct ObserverSpec {
     pub kappa2: f64,
     /// Floor under ĝ.
     pub g_min: f64,
+    /// Leakage of Ŵ1's law (e_zero: κ1|ỹ|Ŵ1, the default).
+    pub leakage1: LeakageKind,
+    /// Leakage of Ŵ2's law.
+    pub leakage2: LeakageKind,
+    /// σ (sigma), σ₀ (switching_sigma) or ν (e_prior) of Ŵ1's leakage.
+    pub sigma1: f64,
+    /// The same for Ŵ2.
+    pub sigma2: f64,
+    /// M₀ of Ŵ1's switching σ.
+    pub m0_1: f64,
+    /// M₀ of Ŵ2's switching σ.
+    pub m0_2: f64,
+    /// d₀ of the dead zone on ỹ in Ŵ1's law (0: none).
+    pub dead_zone1: f64,
+    /// d₀ of the dead zone on ỹ in Ŵ2's law (0: none).
+    pub dead_zone2: f64,
     /// sign (paper) or tanh (width `robust_eps`).
     pub robust_switch: SwitchKind,
     /// ε of tanh(ỹ/ε) (used with `robust_switch = tanh`).
@@ -266,6 +286,14 @@ impl RsmcSpec {
                 kappa1: p.kappa1,
                 kappa2: p.kappa2,
                 g_min: p.g_min,
+                leakage1: LeakageKind::EZero,
+                leakage2: LeakageKind::EZero,
+                sigma1: defaults::LEAK_SIGMA,
+                sigma2: defaults::LEAK_SIGMA,
+                m0_1: defaults::LEAK_M0,
+                m0_2: defaults::LEAK_M0,
+                dead_zone1: 0.0,
+                dead_zone2: 0.0,
                 robust_switch: match p.robust_switch {
                     Switching::Sign => SwitchKind::Sign,
                     _ => SwitchKind::Tanh,
@@ -747,6 +775,14 @@ fn resolve_controller(c: &ControllerCfg) -> Result<ControllerSpec, PathError> {
                     kappa1: o.kappa1.unwrap_or(od.kappa1),
                     kappa2: o.kappa2.unwrap_or(od.kappa2),
                     g_min: o.g_min.unwrap_or(od.g_min),
+                    leakage1: o.leakage1.unwrap_or(od.leakage1),
+                    leakage2: o.leakage2.unwrap_or(od.leakage2),
+                    sigma1: o.sigma1.unwrap_or(od.sigma1),
+                    sigma2: o.sigma2.unwrap_or(od.sigma2),
+                    m0_1: o.m0_1.unwrap_or(od.m0_1),
+                    m0_2: o.m0_2.unwrap_or(od.m0_2),
+                    dead_zone1: o.dead_zone1.unwrap_or(od.dead_zone1),
+                    dead_zone2: o.dead_zone2.unwrap_or(od.dead_zone2),
                     robust_switch: o.robust_switch.unwrap_or(od.robust_switch),
                     robust_eps: o.robust_eps.unwrap_or(od.robust_eps),
                     regressor_filter: o.regressor_filter.unwrap_or(od.regressor_filter),
@@ -872,6 +908,14 @@ impl Scenario {
                     kappa1: Some(o.kappa1),
                     kappa2: Some(o.kappa2),
                     g_min: Some(o.g_min),
+                    leakage1: Some(o.leakage1),
+                    leakage2: Some(o.leakage2),
+                    sigma1: Some(o.sigma1),
+                    sigma2: Some(o.sigma2),
+                    m0_1: Some(o.m0_1),
+                    m0_2: Some(o.m0_2),
+                    dead_zone1: Some(o.dead_zone1),
+                    dead_zone2: Some(o.dead_zone2),
                     robust_switch: Some(o.robust_switch),
                     robust_eps: Some(o.robust_eps),
                     regressor_filter: Some(o.regressor_filter),
