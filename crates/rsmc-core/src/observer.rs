@@ -355,30 +355,45 @@ impl<T: Real, const N: usize, const M: usize> AdaptiveObserver<T, N, M> {
         let mut w1_dot = [T::zero(); N];
         let mut w2_dot = [T::zero(); N];
         let mut h_bar_dot = [T::zero(); M];
-        // ε with the dead zone (the identity at d₀ = 0), and the leakage coefficients
-        // (an |ỹ|-scaled leakage scales with |D(ỹ)|, so it too rests inside the dead zone)
-        let (e1, e2) = (
-            dead_zone(y_tilde, p.dead_zone1),
-            dead_zone(y_tilde, p.dead_zone2),
-        );
-        let (a1, a2) = (e1, e2 * u);
-        let (b1, prior1) = leakage_coefficient(p.leak1, p.kappa1, e1.abs(), &x.w1, &p.w1_prior);
-        let (b2, prior2) = leakage_coefficient(p.leak2, p.kappa2, e2.abs(), &x.w2, &p.w2_prior);
-        for i in 0..N {
-            let phi = if M == N { x.h_bar[i] } else { h[i] };
-            // e-modification towards zero keeps the published form b·Ŵ (bit for bit)
-            let l1 = if prior1 {
-                x.w1[i] - p.w1_prior[i]
-            } else {
-                x.w1[i]
-            };
-            let l2 = if prior2 {
-                x.w2[i] - p.w2_prior[i]
-            } else {
-                x.w2[i]
-            };
-            w1_dot[i] = p.f1[i] * (phi * a1 - b1 * l1);
-            w2_dot[i] = p.f2[i] * (phi * a2 - b2 * l2);
+        let default_law = matches!(p.leak1, Leakage::EModZero)
+            && matches!(p.leak2, Leakage::EModZero)
+            && p.dead_zone1 == T::zero()
+            && p.dead_zone2 == T::zero();
+        if default_law {
+            // the published law, exactly as written (and as cheap: the firmware runs this)
+            let abs_y = y_tilde.abs();
+            let (a1, b1) = (y_tilde, p.kappa1 * abs_y);
+            let (a2, b2) = (y_tilde * u, p.kappa2 * abs_y);
+            for i in 0..N {
+                let phi = if M == N { x.h_bar[i] } else { h[i] };
+                w1_dot[i] = p.f1[i] * (phi * a1 - b1 * x.w1[i]);
+                w2_dot[i] = p.f2[i] * (phi * a2 - b2 * x.w2[i]);
+            }
+        } else {
+            // ε with the dead zone, and the leakage coefficients (an |ỹ|-scaled leakage scales
+            // with |D(ỹ)|, so it too rests inside the dead zone)
+            let (e1, e2) = (
+                dead_zone(y_tilde, p.dead_zone1),
+                dead_zone(y_tilde, p.dead_zone2),
+            );
+            let (a1, a2) = (e1, e2 * u);
+            let (b1, prior1) = leakage_coefficient(p.leak1, p.kappa1, e1.abs(), &x.w1, &p.w1_prior);
+            let (b2, prior2) = leakage_coefficient(p.leak2, p.kappa2, e2.abs(), &x.w2, &p.w2_prior);
+            for i in 0..N {
+                let phi = if M == N { x.h_bar[i] } else { h[i] };
+                let l1 = if prior1 {
+                    x.w1[i] - p.w1_prior[i]
+                } else {
+                    x.w1[i]
+                };
+                let l2 = if prior2 {
+                    x.w2[i] - p.w2_prior[i]
+                } else {
+                    x.w2[i]
+                };
+                w1_dot[i] = p.f1[i] * (phi * a1 - b1 * l1);
+                w2_dot[i] = p.f2[i] * (phi * a2 - b2 * l2);
+            }
         }
         if M == N {
             for i in 0..M {
