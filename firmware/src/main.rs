@@ -1,21 +1,28 @@
 //! The firmware: the control loop of `lib.rs` on the Cortex-M4F of QEMU's `mps2-an386`,
 //! reporting through semihosting; on the host, the same loop printing the same lines.
 //!
-//! Output, one line per item: `case NAME STEPS fnv=HEX q_end=BITS u_max=BITS` (the FNV-1a of
-//! the bits of every q and u, so two runs match only if every value does), then on the target
-//! `stack_used=BYTES` and `control_stack=BYTES` (painted stack read back, whole run and the
-//! update loop alone) and `ticks=N updates=M` (SysTick at 25 MHz
-//! around M controller updates; under `-icount shift=0` one tick is 40 instructions).
+//! Output, one line per item: `case PRESET NAME STEPS fnv=HEX q_end=BITS u_max=BITS` (the
+//! FNV-1a of the bits of every q and u, so two runs match only if every value does), then on
+//! the target `stack_used=BYTES` (painted stack read back over the closed-loop cases) and per
+//! preset `control_stack PRESET BYTES` (the update loop alone) and
+//! `ticks PRESET N empty=N updates=M` (SysTick at 25 MHz around M controller updates; under
+//! `-icount shift=0` one tick is 40 instructions). The host adds `tracking` lines (max |e| over
+//! the last second, max |u|) and the f32-against-f64 differences.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
-use rsmc_firmware::{run_with, Case, Controller, Fnv, Sample};
+use rsmc_firmware::{run_with, Case, Controller, Fnv, Preset, Sample};
 
 /// Control periods per case: 5 s at 1 kHz.
 const STEPS: u32 = 5000;
 /// Updates timed for the instruction count.
 const TIMED: u32 = 2000;
 
-fn case_line(ctl: &mut Controller<f32>, case: Case, mut out: impl FnMut(core::fmt::Arguments<'_>)) {
+fn case_line(
+    ctl: &mut Controller<f32>,
+    preset: Preset,
+    case: Case,
+    mut out: impl FnMut(core::fmt::Arguments<'_>),
+) {
     let mut h = Fnv::default();
     let mut u_max = 0.0f32;
     let mut q_end = 0.0f32;
@@ -26,7 +33,8 @@ fn case_line(ctl: &mut Controller<f32>, case: Case, mut out: impl FnMut(core::fm
         q_end = s.q;
     });
     out(format_args!(
-        "case {} {} fnv={:08x} q_end={:08x} u_max={:08x}",
+        "case {} {} {} fnv={:08x} q_end={:08x} u_max={:08x}",
+        preset.name(),
         case.name(),
         STEPS,
         h.0,
@@ -37,38 +45,74 @@ fn case_line(ctl: &mut Controller<f32>, case: Case, mut out: impl FnMut(core::fm
 
 #[cfg(not(target_os = "none"))]
 fn main() {
-    // `workload N`: only N updates of the timed workload (for callgrind's count)
-    if std::env::args().nth(1).as_deref() == Some("workload") {
-        let n = std::env::args()
-            .nth(2)
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(TIMED);
-        println!("{}", rsmc_firmware::tick_workload(n));
+    // `workload PRESET N`: only N updates of the timed workload (for callgrind's count)
+    let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("workload") {
+        let preset = match args.get(2).map(String::as_str) {
+            Some("paper") => Preset::Paper,
+            Some("robust") => Preset::Robust,
+            other => {
+                eprintln!("workload: PRESET must be \"paper\" or \"robust\", got {other:?}");
+                std::process::exit(2);
+            }
+        };
+        let n = match args.get(3).map(|s| s.parse::<u32>()) {
+            None => TIMED,
+            Some(Ok(n)) => n,
+            Some(Err(_)) => {
+                eprintln!("workload: N must be a whole number >= 0, got {:?}", args[3]);
+                std::process::exit(2);
+            }
+        };
+        println!("{}", rsmc_firmware::tick_workload(preset, n));
         return;
     }
-    let mut ctl = rsmc_firmware::controller::<f32>();
-    for case in Case::ALL {
-        case_line(&mut ctl, case, |a| println!("{a}"));
+    for preset in Preset::ALL {
+        let mut ctl = rsmc_firmware::controller::<f32>(preset);
+        for case in Case::ALL {
+            case_line(&mut ctl, preset, case, |a| println!("{a}"));
+        }
+    }
+    // what the loops did: max |e| over the last second, max |u|
+    let tail = STEPS - 1000;
+    for preset in Preset::ALL {
+        for case in Case::ALL {
+            let (mut e_tail, mut umax) = (0.0f32, 0.0f32);
+            rsmc_firmware::run::<f32>(preset, case, STEPS, |s| {
+                if s.k >= tail {
+                    e_tail = e_tail.max(s.e.abs());
+                }
+                umax = umax.max(s.u.abs());
+            });
+            println!(
+                "tracking {} {} max_e_last_1s={e_tail:.3e} max_u={umax:.3e}",
+                preset.name(),
+                case.name()
+            );
+        }
     }
     // the f32 loop against the same loop in f64: max |Δq|, max |Δu| per case
-    for case in Case::ALL {
-        let mut q64 = Vec::new();
-        let mut u64 = Vec::new();
-        rsmc_firmware::run::<f64>(case, STEPS, |s| {
-            q64.push(s.q);
-            u64.push(s.u);
-        });
-        let (mut dq, mut du, mut umax) = (0.0f64, 0.0f64, 0.0f64);
-        rsmc_firmware::run::<f32>(case, STEPS, |s| {
-            let k = s.k as usize;
-            dq = dq.max((s.q as f64 - q64[k]).abs());
-            du = du.max((s.u as f64 - u64[k]).abs());
-            umax = umax.max(u64[k].abs());
-        });
-        println!(
-            "f32-vs-f64 {} max_dq={dq:.3e} max_du={du:.3e} max_u={umax:.3e}",
-            case.name()
-        );
+    for preset in Preset::ALL {
+        for case in Case::ALL {
+            let mut q64 = Vec::new();
+            let mut u64 = Vec::new();
+            rsmc_firmware::run::<f64>(preset, case, STEPS, |s| {
+                q64.push(s.q);
+                u64.push(s.u);
+            });
+            let (mut dq, mut du, mut umax) = (0.0f64, 0.0f64, 0.0f64);
+            rsmc_firmware::run::<f32>(preset, case, STEPS, |s| {
+                let k = s.k as usize;
+                dq = dq.max((s.q as f64 - q64[k]).abs());
+                du = du.max((s.u as f64 - u64[k]).abs());
+                umax = umax.max(u64[k].abs());
+            });
+            println!(
+                "f32-vs-f64 {} {} max_dq={dq:.3e} max_du={du:.3e} max_u={umax:.3e}",
+                preset.name(),
+                case.name()
+            );
+        }
     }
 }
 
@@ -126,44 +170,55 @@ mod target {
                 let _ = o.write_str("\n");
             }
         };
-        // the controller lives in a `static` (cortex-m's singleton: no allocator, taken once)
-        let Some(ctl) = cortex_m::singleton!(: Controller<f32> = rsmc_firmware::controller())
-        else {
+        // the controller lives in a `static` (cortex-m's singleton: no allocator, taken once);
+        // one static serves both presets, overwritten between them as a firmware would on a
+        // mode switch
+        let Some(ctl) = cortex_m::singleton!(
+            : Controller<f32> = rsmc_firmware::controller(Preset::Paper)
+        ) else {
             debug::exit(debug::EXIT_FAILURE);
             #[allow(clippy::empty_loop)]
             loop {}
         };
-        for case in Case::ALL {
-            case_line(ctl, case, &mut say);
+        for preset in Preset::ALL {
+            *ctl = rsmc_firmware::controller(preset);
+            for case in Case::ALL {
+                case_line(ctl, preset, case, &mut say);
+            }
         }
         say(format_args!("stack_used={}", stack_used()));
-        // the update loop alone: paint again, run it, read back
-        paint_stack();
-        let v0 = core::hint::black_box(rsmc_firmware::tick_workload(100));
-        say(format_args!(
-            "control_stack={} ({:08x})",
-            stack_used(),
-            v0.to_bits()
-        ));
-        // SysTick at the core clock (25 MHz on mps2), free-running from its 24-bit maximum
-        if let Some(mut p) = cortex_m::Peripherals::take() {
-            p.SYST.set_clock_source(SystClkSource::Core);
-            p.SYST.set_reload(0x00FF_FFFF);
-            p.SYST.clear_current();
-            p.SYST.enable_counter();
-            let t0 = cortex_m::peripheral::SYST::get_current();
-            let v = rsmc_firmware::tick_workload(TIMED);
-            let t1 = cortex_m::peripheral::SYST::get_current();
-            let t2 = cortex_m::peripheral::SYST::get_current();
-            let empty = rsmc_firmware::tick_workload(0);
-            let t3 = cortex_m::peripheral::SYST::get_current();
+        let mut p = cortex_m::Peripherals::take();
+        for preset in Preset::ALL {
+            // the update loop alone: paint again, run it, read back
+            paint_stack();
+            let v0 = core::hint::black_box(rsmc_firmware::tick_workload(preset, 100));
             say(format_args!(
-                "ticks={} empty_ticks={} updates={} checksum={:08x}",
-                t0.wrapping_sub(t1) & 0x00FF_FFFF,
-                t2.wrapping_sub(t3) & 0x00FF_FFFF,
-                TIMED,
-                (v + empty).to_bits()
+                "control_stack {} {} ({:08x})",
+                preset.name(),
+                stack_used(),
+                v0.to_bits()
             ));
+            // SysTick at the core clock (25 MHz on mps2), free-running from its 24-bit maximum
+            if let Some(p) = p.as_mut() {
+                p.SYST.set_clock_source(SystClkSource::Core);
+                p.SYST.set_reload(0x00FF_FFFF);
+                p.SYST.clear_current();
+                p.SYST.enable_counter();
+                let t0 = cortex_m::peripheral::SYST::get_current();
+                let v = rsmc_firmware::tick_workload(preset, TIMED);
+                let t1 = cortex_m::peripheral::SYST::get_current();
+                let t2 = cortex_m::peripheral::SYST::get_current();
+                let empty = rsmc_firmware::tick_workload(preset, 0);
+                let t3 = cortex_m::peripheral::SYST::get_current();
+                say(format_args!(
+                    "ticks {} {} empty={} updates={} checksum={:08x}",
+                    preset.name(),
+                    t0.wrapping_sub(t1) & 0x00FF_FFFF,
+                    t2.wrapping_sub(t3) & 0x00FF_FFFF,
+                    TIMED,
+                    (v + empty).to_bits()
+                ));
+            }
         }
         debug::exit(debug::EXIT_SUCCESS);
         #[allow(clippy::empty_loop)]

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The firmware on an emulated Cortex-M4F (QEMU's mps2-an386) against the same f32 loop on the
 # host: builds both (firmware/), runs the target image under QEMU with semihosting, and
-# requires every case line (an FNV-1a of the bits of every q and u over 5 s at 1 kHz) to be
-# identical. Also checks that no panic path is linked, and prints what docs/embedded.md
+# requires every case line (an FNV-1a of the bits of every q and u over 5 s at 1 kHz; four
+# cases for each of the paper's and the robust preset) to be identical. Also checks that no panic path is linked, and prints what docs/embedded.md
 # reports: code size, stack high-water mark, instructions per controller update counted by
 # QEMU (-icount shift=0: 1 ns of virtual time per instruction, SysTick at 25 MHz) beside
 # callgrind's count of the same workload on the host, and the f32-against-f64 differences.
@@ -34,8 +34,10 @@ diff <(grep '^case ' <<<"$on_target") <(grep '^case ' <<<"$on_host") >/dev/null 
   diff <(grep '^case ' <<<"$on_target") <(grep '^case ' <<<"$on_host") || true
   fail=1
 }
-[ "$(grep -c '^case ' <<<"$on_target")" = 3 ] || { echo "FAIL: the firmware did not report its three cases"; fail=1; }
-[ "$fail" = 0 ] && echo "ok: the Cortex-M4F under QEMU and the host give bit-identical f32 loops (3 cases x 5000 steps)"
+for preset in paper robust; do
+  [ "$(grep -c "^case $preset " <<<"$on_target")" = 4 ] || { echo "FAIL: the firmware did not report the four cases of the $preset preset"; fail=1; }
+done
+[ "$fail" = 0 ] && echo "ok: the Cortex-M4F under QEMU and the host give bit-identical f32 loops (2 presets x 4 cases x 5000 steps)"
 if nm -C "$elf" | grep -q 'core::panicking'; then
   echo "FAIL: a panic path is linked into the firmware:"; nm -C "$elf" | grep 'core::panicking'; fail=1
 else
@@ -47,16 +49,24 @@ ctl=0
 while read -r _ sz _ name; do ctl=$(( ctl + 16#$sz )); done < <(nm -S -C "$elf" | grep -E ' t (rsmc_firmware::control_update|rsmc_core::controller::Controller::step|libm::math::expf::expf|libm::math::expm1f::expm1f)')
 echo "  the controller (control_update, Controller::step, expf, expm1f): $ctl"
 stack=$(grep -o 'stack_used=[0-9]*' <<<"$on_target" | cut -d= -f2)
-ctl_stack=$(grep -o 'control_stack=[0-9]*' <<<"$on_target" | cut -d= -f2)
-echo "== stack high-water mark (painted stack): ${stack} bytes over the closed-loop cases with their reporting, ${ctl_stack} bytes over the timed update loop"
-read -r ticks empty updates < <(sed -n 's/^ticks=\([0-9]*\) empty_ticks=\([0-9]*\) updates=\([0-9]*\).*/\1 \2 \3/p' <<<"$on_target")
+echo "== stack high-water mark (painted stack): ${stack} bytes over the closed-loop cases with their reporting"
+for preset in paper robust; do
+  ctl_stack=$(sed -n "s/^control_stack $preset \([0-9]*\).*/\1/p" <<<"$on_target")
+  echo "  $preset: ${ctl_stack} bytes over the timed update loop"
+done
 echo "== instructions per controller update (f32, forward Euler, the bench/instructions workload)"
-echo "  Cortex-M4F (QEMU -icount): $(( (ticks - empty) * 40 / updates ))"
-if command -v valgrind >/dev/null; then
-  count() { valgrind --tool=callgrind --callgrind-out-file=/dev/null "$host" workload "$1" 2>&1 | awk '/Collected/ {print $4}'; }
-  a=$(count 0); b=$(count "$updates")
-  echo "  x86-64 host (callgrind):   $(( (b - a) / updates ))"
-fi
+for preset in paper robust; do
+  read -r ticks empty updates < <(sed -n "s/^ticks $preset \([0-9]*\) empty=\([0-9]*\) updates=\([0-9]*\).*/\1 \2 \3/p" <<<"$on_target")
+  if [ -z "${ticks:-}" ]; then echo "FAIL: no instruction count for the $preset preset"; fail=1; continue; fi
+  echo "  $preset, Cortex-M4F (QEMU -icount): $(( (ticks - empty) * 40 / updates ))"
+  if command -v valgrind >/dev/null; then
+    count() { valgrind --tool=callgrind --callgrind-out-file=/dev/null "$host" workload "$preset" "$1" 2>&1 | awk '/Collected/ {print $4}'; }
+    a=$(count 0); b=$(count "$updates")
+    echo "  $preset, x86-64 host (callgrind):   $(( (b - a) / updates ))"
+  fi
+done
+echo "== tracking (the host's f32 loop)"
+grep '^tracking' <<<"$on_host" | sed 's/^/  /'
 echo "== f32 against f64 (the same loop on the host)"
 grep '^f32-vs-f64' <<<"$on_host" | sed 's/^/  /'
 exit "$fail"
