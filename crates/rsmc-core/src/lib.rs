@@ -9,6 +9,7 @@
 //! |---|---|---|
 //! | scalar type | [`real`] | — |
 //! | single-link robot | [`plant`] | eqs. (1)–(3) |
+//! | serial arms: RNEA, CRBA, ABA (Featherstone) | [`arm`] | — (docs/arms.md) |
 //! | RBF network | [`rbf`] | eqs. (5), (7) |
 //! | adaptive observer | [`observer`] | eqs. (8)–(10) |
 //! | switching functions, reaching laws | [`switching`], [`reaching`] | eqs. (35), (37) |
@@ -22,6 +23,7 @@
 // Index loops over several equal-length arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod arm;
 pub mod closed_loop;
 pub mod controller;
 pub mod observer;
