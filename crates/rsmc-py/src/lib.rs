@@ -3,6 +3,8 @@
 //! GIL; every bad input raises `rsmc.ScenarioError` (a `ValueError`) with the message the CLI
 //! prints, naming the parameter path, the value and the allowed range.
 
+mod arm;
+
 use std::path::Path;
 
 use numpy::{PyArray1, PyReadonlyArray1};
@@ -741,6 +743,7 @@ fn _rsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add_class::<Scenario>()?;
     m.add_class::<RunOut>()?;
+    m.add_class::<arm::Arm>()?;
     m.add_function(wrap_pyfunction!(run_many, m)?)?;
     m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(metrics, m)?)?;

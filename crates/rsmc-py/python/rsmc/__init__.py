@@ -23,9 +23,10 @@ import os as _os
 from typing import Any, Mapping, Sequence
 
 from . import _rsmc
-from ._rsmc import Result, Scenario, ScenarioError
+from ._rsmc import Arm, Result, Scenario, ScenarioError
 
 __all__ = [
+    "Arm",
     "Scenario",
     "Result",
     "ScenarioError",

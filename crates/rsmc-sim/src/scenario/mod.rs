@@ -15,10 +15,11 @@
 //! * [`nodes`]: the supported RBF node counts and the dispatch to the const-generic network;
 //! * [`load`]: scenarios from text and files and back, with located messages;
 //! * [`builtin`]: the scenarios compiled into every build (`builtin:paper-step`, …);
+//! * [`urdf`]: serial arms from URDF files (roxmltree), with located messages;
 //! * [`setup`]: the only bridge to the runtime — builds the plant, controller, sensor,
 //!   disturbance and loop configuration of `sim/` from a [`Scenario`].
 //!
-//! Only this folder knows TOML (and the studies' own file schemas, which embed parameter
+//! Only this folder knows TOML and URDF (and the studies' own file schemas, which embed parameter
 //! paths); the runtime in `sim/` receives plain values.
 
 pub mod builtin;
@@ -29,6 +30,7 @@ pub mod params;
 pub mod schema;
 pub mod setup;
 pub mod spec;
+pub mod urdf;
 pub mod validate;
 
 pub use spec::Scenario;
