@@ -6,9 +6,14 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 use rsmc_core::arm::spatial::RigidInertia;
 use rsmc_core::arm::{JointKind, JointVector, MAX_JOINTS};
+use rsmc_core::RefSample;
 use rsmc_sim::scenario::urdf::{self, UrdfArm};
+use rsmc_sim::sim::arm::{self as simarm, ArmLaw, RsmcPreset};
 
 use crate::{to_py, ScenarioError};
+
+/// (q, q̇) as numpy arrays.
+type Pair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// A serial arm from URDF (`Arm.from_urdf(path)`): joint-space dynamics in SI units, q in the
 /// URDF's joint order.
@@ -189,9 +194,8 @@ impl Arm {
                 "payload.com: {c}; allowed: finite numbers (m)"
             )));
         }
-        for r in 0..3 {
-            for c in 0..3 {
-                let x = inertia[r][c];
+        for (r, row) in inertia.iter().enumerate() {
+            for (c, &x) in row.iter().enumerate() {
                 if !x.is_finite() || (inertia[r][c] - inertia[c][r]).abs() > 1e-12 * (1.0 + x.abs())
                 {
                     return Err(ScenarioError::new_err(format!(
@@ -209,6 +213,70 @@ impl Arm {
         Ok(())
     }
 
+    /// Sets joint `i`'s friction: viscous b (N·m·s/rad) and Coulomb F_c (N·m).
+    fn set_friction(&self, i: usize, viscous: f64, coulomb: f64) -> PyResult<()> {
+        let mut g = self.inner.write().unwrap_or_else(|e| e.into_inner());
+        let n = g.arm.n();
+        if i >= n {
+            return Err(ScenarioError::new_err(format!("i: {i}; allowed: 0..{n}")));
+        }
+        for (name, v) in [("viscous", viscous), ("coulomb", coulomb)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ScenarioError::new_err(format!(
+                    "{name}: {v}; allowed: >= 0 (finite)"
+                )));
+            }
+        }
+        g.arm
+            .set_friction(i, rsmc_core::arm::Friction { viscous, coulomb });
+        Ok(())
+    }
+
+    /// Advances (q, q̇) by `substeps` RK4 steps of `h` under the held torque τ (friction of
+    /// the URDF included, its Coulomb term smoothed over 1e-3 rad/s): rsmc's own plant, for
+    /// a loop written in Python.
+    #[pyo3(signature = (q, v, tau, h, substeps = 1))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'_, f64>,
+        v: PyReadonlyArray1<'_, f64>,
+        tau: PyReadonlyArray1<'_, f64>,
+        h: f64,
+        substeps: usize,
+    ) -> PyResult<Pair<'py>> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(ScenarioError::new_err(format!(
+                "h: {h}; allowed: > 0 s (finite)"
+            )));
+        }
+        if !(1..=1_000_000).contains(&substeps) {
+            return Err(ScenarioError::new_err(format!(
+                "substeps: {substeps}; allowed: 1..=1000000"
+            )));
+        }
+        let (arm, n) = self.with(|x| (x.arm, x.arm.n()));
+        let (mut q, mut v, t) = (
+            joint_vector("q", &q, n)?,
+            joint_vector("v", &v, n)?,
+            joint_vector("tau", &tau, n)?,
+        );
+        for _ in 0..substeps {
+            simarm::plant_step(&arm, &mut q, &mut v, &t, h, simarm::FRICTION_EPS);
+        }
+        Ok((
+            PyArray1::from_slice(py, &q[..n]),
+            PyArray1::from_slice(py, &v[..n]),
+        ))
+    }
+
+    /// The joints' effort limits (N·m or N; inf where the URDF gives none).
+    #[getter]
+    fn effort<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let e: Vec<f64> = self.with(|a| a.joints.iter().map(|j| j.effort).collect());
+        PyArray1::from_vec(py, e)
+    }
+
     fn __repr__(&self) -> String {
         self.with(|a| {
             format!(
@@ -219,5 +287,144 @@ impl Arm {
                 a.tool
             )
         })
+    }
+}
+
+/// A controller for an arm, stepped from Python at its control period: one law per joint
+/// (`rsmc`, `smc`, `pid`) or computed torque. `tick` takes the measured q (and q̇, which
+/// only the SMC, the PID's derivative and computed torque read) and the references, and
+/// returns τ — so any simulator (MuJoCo, a robot) can be closed around it.
+#[pyclass(module = "rsmc._rsmc")]
+pub struct ArmController {
+    law: ArmLaw,
+    initial: ArmLaw,
+    n: usize,
+}
+
+fn q0_of(
+    arm: &Arm,
+    q0: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<(rsmc_core::arm::Arm<f64>, Vec<f64>)> {
+    let (a, n) = arm.with(|x| (x.arm, x.arm.n()));
+    let q = joint_vector("q0", q0, n)?;
+    Ok((a, q[..n].to_vec()))
+}
+
+fn period(dt: f64) -> PyResult<()> {
+    if dt.is_finite() && dt > 0.0 && dt <= 1.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::new_err(format!(
+            "dt: {dt}; allowed: in (0, 1] s"
+        )))
+    }
+}
+
+impl ArmController {
+    fn new(law: ArmLaw, n: usize) -> Self {
+        ArmController {
+            initial: law.clone(),
+            law,
+            n,
+        }
+    }
+}
+
+#[pymethods]
+impl ArmController {
+    /// RSMC-NQ on every joint, `preset` "paper" or "robust", ĝ(0) = 1/M_ii(q0) of `arm`.
+    #[staticmethod]
+    #[pyo3(signature = (arm, q0, dt, preset = "paper"))]
+    fn rsmc(arm: &Arm, q0: PyReadonlyArray1<'_, f64>, dt: f64, preset: &str) -> PyResult<Self> {
+        period(dt)?;
+        let p = match preset {
+            "paper" => RsmcPreset::Paper,
+            "robust" => RsmcPreset::Robust,
+            other => {
+                return Err(ScenarioError::new_err(format!(
+                    "preset: {other:?}; allowed: \"paper\" or \"robust\""
+                )))
+            }
+        };
+        let (a, q) = q0_of(arm, &q0)?;
+        Ok(Self::new(ArmLaw::rsmc(&a, &q, p, dt), a.n()))
+    }
+
+    /// The classic SMC on every joint (Ĵ = M_ii(q0)).
+    #[staticmethod]
+    fn smc(arm: &Arm, q0: PyReadonlyArray1<'_, f64>, dt: f64) -> PyResult<Self> {
+        period(dt)?;
+        let (a, q) = q0_of(arm, &q0)?;
+        Ok(Self::new(ArmLaw::smc(&a, &q, dt), a.n()))
+    }
+
+    /// A PID on every joint (gains scaled to M_ii(q0)).
+    #[staticmethod]
+    fn pid(arm: &Arm, q0: PyReadonlyArray1<'_, f64>, dt: f64) -> PyResult<Self> {
+        period(dt)?;
+        let (a, q) = q0_of(arm, &q0)?;
+        Ok(Self::new(ArmLaw::pid(&a, &q, dt), a.n()))
+    }
+
+    /// Computed torque with `arm` as the model: ë + 2ζω ė + ω² e = 0.
+    #[staticmethod]
+    #[pyo3(signature = (arm, omega = 20.0, zeta = 1.0))]
+    fn computed_torque(arm: &Arm, omega: f64, zeta: f64) -> PyResult<Self> {
+        for (name, v) in [("omega", omega), ("zeta", zeta)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ScenarioError::new_err(format!(
+                    "{name}: {v}; allowed: > 0 (finite)"
+                )));
+            }
+        }
+        let a = arm.with(|x| x.arm);
+        Ok(Self::new(
+            ArmLaw::ComputedTorque {
+                model: Box::new(a),
+                omega,
+                zeta,
+            },
+            a.n(),
+        ))
+    }
+
+    /// τ at this sample (n values).
+    fn tick<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'_, f64>,
+        v: PyReadonlyArray1<'_, f64>,
+        r: PyReadonlyArray1<'_, f64>,
+        r_dot: PyReadonlyArray1<'_, f64>,
+        r_ddot: PyReadonlyArray1<'_, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.n;
+        let (q, v) = (joint_vector("q", &q, n)?, joint_vector("v", &v, n)?);
+        let (r, rd, rdd) = (
+            joint_vector("r", &r, n)?,
+            joint_vector("r_dot", &r_dot, n)?,
+            joint_vector("r_ddot", &r_ddot, n)?,
+        );
+        let refs: Vec<RefSample<f64>> = (0..n)
+            .map(|i| RefSample {
+                r: r[i],
+                r_dot: rd[i],
+                r_ddot: rdd[i],
+            })
+            .collect();
+        let mut g = vec![f64::NAN; n];
+        let u = simarm::control(&mut self.law, &q[..n], &v[..n], &refs, &mut g);
+        Ok(PyArray1::from_vec(py, u))
+    }
+
+    /// Back to the state it was made with.
+    fn reset(&mut self) {
+        self.law = self.initial.clone();
+    }
+
+    /// The number of joints.
+    #[getter]
+    fn n(&self) -> usize {
+        self.n
     }
 }

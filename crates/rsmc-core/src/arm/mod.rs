@@ -163,6 +163,13 @@ impl<T: Real> Arm<T> {
         self.friction[..self.n()].get(i)
     }
 
+    /// Sets joint i's friction (ignored for i ≥ n).
+    pub fn set_friction(&mut self, i: usize, friction: Friction<T>) {
+        if i < self.n() {
+            self.friction[i] = friction;
+        }
+    }
+
     /// Body i's own inertia (without the payload).
     pub fn body(&self, i: usize) -> Option<&RigidInertia<T>> {
         self.bodies[..self.n()].get(i)

@@ -23,10 +23,11 @@ import os as _os
 from typing import Any, Mapping, Sequence
 
 from . import _rsmc
-from ._rsmc import Arm, Result, Scenario, ScenarioError
+from ._rsmc import Arm, ArmController, Result, Scenario, ScenarioError
 
 __all__ = [
     "Arm",
+    "ArmController",
     "Scenario",
     "Result",
     "ScenarioError",

@@ -9,12 +9,14 @@
 //! * [`sensor`], [`disturbance`]: the measurement and the torque disturbance d(t) of eq. (3);
 //! * [`metrics`]: the performance indices, accumulated step by step;
 //! * [`trace`], [`record`]: the recorded rows and where they go (kept, discarded, streamed);
-//! * [`cancel`]: the cancel token every long loop polls.
+//! * [`cancel`]: the cancel token every long loop polls;
+//! * [`arm`]: closed loops on serial arms (per-joint laws, computed torque).
 //!
 //! Running a resolved [`crate::Scenario`] — building these from it through `scenario::setup`
 //! and dispatching to the typed simulation — is [`crate::run`](mod@crate::run), one floor up, so that nothing
 //! here depends on the scenario model.
 
+pub mod arm;
 pub mod cancel;
 pub mod disturbance;
 pub mod dop853;
