@@ -27,37 +27,6 @@ fn misstated(arm: &Arm<f64>, factor: f64) -> Arm<f64> {
     m
 }
 
-fn inverse_diag(m: &[[f64; 8]; 8], n: usize) -> Vec<f64> {
-    // Gauss-Jordan on the leading n x n block
-    let mut a: Vec<Vec<f64>> = (0..n)
-        .map(|i| {
-            let mut r = m[i][..n].to_vec();
-            r.extend((0..n).map(|j| if i == j { 1.0 } else { 0.0 }));
-            r
-        })
-        .collect();
-    for c in 0..n {
-        let p = (c..n)
-            .max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))
-            .unwrap();
-        a.swap(c, p);
-        let d = a[c][c];
-        for x in a[c].iter_mut() {
-            *x /= d;
-        }
-        for r in 0..n {
-            if r != c {
-                let k = a[r][c];
-                let row = a[c].clone();
-                for (x, y) in a[r].iter_mut().zip(&row) {
-                    *x -= k * y;
-                }
-            }
-        }
-    }
-    (0..n).map(|i| a[i][n + i]).collect()
-}
-
 fn main() {
     let path = std::env::args()
         .nth(1)
@@ -128,18 +97,6 @@ fn main() {
                 disturbance: None,
             };
             let r = lp.run(1.0, &Cancel::never()).unwrap();
-            if std::env::var("ARM_DEBUG").is_ok() {
-                let m0 = u.arm.crba(&{
-                    let mut v = [0.0; 8];
-                    v[..n].copy_from_slice(&q0);
-                    v
-                });
-                let mi = inverse_diag(&m0, n);
-                for (i, jm) in r.metrics.iter().enumerate() {
-                    let g_end = r.g_hat.last().map(|g| g[i]).unwrap_or(f64::NAN);
-                    eprintln!("  {name} joint {i}: max_e {:.3e} tail {:.3e} max_u {:.1} tv {:.0}  1/M_ii {:.3e} (M^-1)_ii {:.3e} g_hat_end {:.3e}", jm.max_e, jm.max_e_tail, jm.max_u, jm.tv_u, 1.0 / m0[i][i], mi[i], g_end);
-                }
-            }
             let m = &r.metrics;
             let f = |g: fn(&rsmc_sim::sim::arm::JointMetrics) -> f64| {
                 m.iter().map(g).fold(0.0, f64::max)
