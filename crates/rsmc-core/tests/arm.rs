@@ -3,6 +3,8 @@
 //! RNEA; CRBA's columns are RNEA's response to unit accelerations). Pinocchio's answers for the
 //! shipped URDFs are checked in rsmc-sim (tests/arm_pinocchio.rs).
 
+#![allow(clippy::needless_range_loop)] // index loops read like the matrix equations
+
 use rsmc_core::arm::spatial::{rpy, RigidInertia, Transform};
 use rsmc_core::arm::{Arm, Friction, Joint, JointKind, JointVector, MAX_JOINTS};
 
@@ -261,4 +263,30 @@ fn bad_joints_are_refused() {
         arm.push(j, RigidInertia::zero(), Friction::none()),
         Err(rsmc_core::arm::ArmError::TooManyJoints)
     );
+}
+
+#[test]
+fn the_blockwise_inertia_transform_is_the_full_congruence() {
+    use rsmc_core::arm::spatial::{inertia_to_parent, m6_congruence};
+    let mut rng = Rng(11);
+    for _ in 0..50 {
+        let x = Transform::from_pose(
+            &rpy(3.0 * rng.next(), 1.5 * rng.next(), 3.0 * rng.next()),
+            &rng.v3(),
+        );
+        // a symmetric 6×6 (an articulated inertia is symmetric, not rigid-body shaped)
+        let mut a = [[0.0; 6]; 6];
+        for r in 0..6 {
+            for c in r..6 {
+                a[r][c] = rng.next();
+                a[c][r] = a[r][c];
+            }
+        }
+        let (fast, full) = (inertia_to_parent(&x, &a), m6_congruence(&x.matrix(), &a));
+        for r in 0..6 {
+            for c in 0..6 {
+                assert!((fast[r][c] - full[r][c]).abs() < 1e-13, "[{r}][{c}]");
+            }
+        }
+    }
 }

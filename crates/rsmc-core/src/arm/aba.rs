@@ -1,7 +1,7 @@
 //! Forward dynamics by the articulated-body algorithm (Featherstone 2008, Table 7.1):
 //! q̈ = FD(q, q̇, τ) = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), in O(n) without forming M.
 
-use super::spatial::{m6_apply, m6_congruence, Force, Motion, M6};
+use super::spatial::{inertia_to_parent, m6_apply, Force, Motion, M6};
 use super::{Arm, JointVector, MAX_JOINTS};
 use crate::Real;
 
@@ -16,47 +16,53 @@ impl<T: Real> Arm<T> {
         let n = self.n();
         let mut x = [super::spatial::Transform::identity(); MAX_JOINTS];
         let mut c = [Motion::zero(); MAX_JOINTS];
-        let mut ia: [M6<T>; MAX_JOINTS] = [[[T::zero(); 6]; 6]; MAX_JOINTS];
         let mut pa = [Force::zero(); MAX_JOINTS];
         let mut v = Motion::zero();
+        // pass 1, base to tip: velocities, velocity-product accelerations, bias forces
         for i in 0..n {
             x[i] = self.transform(i, q[i]);
             let vj = self.subspace(i).scale(qd[i]);
             v = x[i].apply_motion(&v).add(&vj);
             c[i] = v.cross_motion(&vj);
-            let inertia = self.inertia(i);
-            ia[i] = inertia.matrix();
-            pa[i] = v.cross_force(&inertia.apply(&v));
+            pa[i] = v.cross_force(&self.inertia(i).apply(&v));
         }
+        // pass 2, tip to base: articulated inertias (only the current one is kept: body i's
+        // is complete once its child has been folded in)
         let mut u_vec = [Force::zero(); MAX_JOINTS];
         let mut d = [T::one(); MAX_JOINTS];
         let mut u = [T::zero(); MAX_JOINTS];
+        let mut ia: M6<T> = if n > 0 {
+            self.inertia(n - 1).matrix()
+        } else {
+            [[T::zero(); 6]; 6]
+        };
         for i in (0..n).rev() {
             let s = self.subspace(i);
-            u_vec[i] = m6_apply(&ia[i], &s);
+            u_vec[i] = m6_apply(&ia, &s);
             d[i] = s.dot(&u_vec[i]);
             u[i] = tau[i] - s.dot(&pa[i]);
             if i > 0 {
                 let uu = u_vec[i].to_array_f();
                 let inv_d = T::one() / d[i];
-                let mut iai = ia[i];
                 for r in 0..6 {
                     for k in 0..6 {
-                        iai[r][k] = iai[r][k] - uu[r] * uu[k] * inv_d;
+                        ia[r][k] = ia[r][k] - uu[r] * uu[k] * inv_d;
                     }
                 }
                 let pai = pa[i]
-                    .add(&m6_apply(&iai, &c[i]))
+                    .add(&m6_apply(&ia, &c[i]))
                     .add(&u_vec[i].scale(u[i] * inv_d));
-                let carried = m6_congruence(&x[i].matrix(), &iai);
+                let carried = inertia_to_parent(&x[i], &ia);
+                ia = self.inertia(i - 1).matrix();
                 for r in 0..6 {
                     for k in 0..6 {
-                        ia[i - 1][r][k] = ia[i - 1][r][k] + carried[r][k];
+                        ia[r][k] = ia[r][k] + carried[r][k];
                     }
                 }
                 pa[i - 1] = pa[i - 1].add(&x[i].apply_transpose_force(&pai));
             }
         }
+        // pass 3, base to tip: accelerations
         let mut qdd = [T::zero(); MAX_JOINTS];
         let mut a = self.base_acceleration();
         for i in 0..n {

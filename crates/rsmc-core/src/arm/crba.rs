@@ -1,7 +1,7 @@
 //! The joint-space inertia matrix M(q) by the composite-rigid-body algorithm (Featherstone
 //! 2008, Table 6.2).
 
-use super::spatial::{m6_apply, m6_congruence, M6};
+use super::spatial::{inertia_to_parent, m6_apply, M6};
 use super::{Arm, JointMatrix, JointVector, MAX_JOINTS};
 use crate::Real;
 
@@ -17,7 +17,7 @@ impl<T: Real> Arm<T> {
         }
         // composite inertias, tip to base
         for i in (1..n).rev() {
-            let carried = m6_congruence(&x[i].matrix(), &ic[i]);
+            let carried = inertia_to_parent(&x[i], &ic[i]);
             for r in 0..6 {
                 for c in 0..6 {
                     ic[i - 1][r][c] = ic[i - 1][r][c] + carried[r][c];

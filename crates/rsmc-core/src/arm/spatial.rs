@@ -435,3 +435,65 @@ pub fn m6_congruence<T: Real>(x: &M6<T>, a: &M6<T>) -> M6<T> {
     }
     out
 }
+
+/// Xᵀ I X for the motion transform X = rot(E) xlt(r) and a symmetric 6×6 inertia
+/// I = [A B; Bᵀ C] in the child's coordinates, by blocks (Featherstone 2008, eq. 2.66 in
+/// general form): rotate, A' = Eᵀ A E, B' = Eᵀ B E, C' = Eᵀ C E, then shift by r:
+/// A'' = A' − B' r× + r× B'ᵀ − r× C' r×, B'' = B' + r× C', C'' = C'. The same matrix as
+/// [`m6_congruence`] of [`Transform::matrix`] with a third of the products.
+pub fn inertia_to_parent<T: Real>(x: &Transform<T>, i: &M6<T>) -> M6<T> {
+    let mut a = [[T::zero(); 3]; 3];
+    let mut b = [[T::zero(); 3]; 3];
+    let mut c = [[T::zero(); 3]; 3];
+    for r in 0..3 {
+        for s in 0..3 {
+            a[r][s] = i[r][s];
+            b[r][s] = i[r][s + 3];
+            c[r][s] = i[r + 3][s + 3];
+        }
+    }
+    let et = transpose(&x.e);
+    // Eᵀ M E; for a symmetric M only the upper triangle is computed
+    let rot = |m: &M3<T>, symmetric: bool| {
+        let em = mul_m(&et, m);
+        let mut o = [[T::zero(); 3]; 3];
+        for r in 0..3 {
+            for s in 0..3 {
+                if symmetric && s < r {
+                    o[r][s] = o[s][r];
+                } else {
+                    o[r][s] = em[r][0] * x.e[0][s] + em[r][1] * x.e[1][s] + em[r][2] * x.e[2][s];
+                }
+            }
+        }
+        o
+    };
+    let (a1, b1, c1) = (rot(&a, true), rot(&b, false), rot(&c, true));
+    // M r× has the rows m_i × r; r× M the columns r × m_j
+    let r = &x.r;
+    let b1rx = [cross(&b1[0], r), cross(&b1[1], r), cross(&b1[2], r)];
+    let cols = [
+        cross(r, &[c1[0][0], c1[1][0], c1[2][0]]),
+        cross(r, &[c1[0][1], c1[1][1], c1[2][1]]),
+        cross(r, &[c1[0][2], c1[1][2], c1[2][2]]),
+    ];
+    let rxc1 = [
+        [cols[0][0], cols[1][0], cols[2][0]],
+        [cols[0][1], cols[1][1], cols[2][1]],
+        [cols[0][2], cols[1][2], cols[2][2]],
+    ];
+    let rxc1rx = [cross(&rxc1[0], r), cross(&rxc1[1], r), cross(&rxc1[2], r)];
+    let mut out = [[T::zero(); 6]; 6];
+    for r in 0..3 {
+        for s in 0..3 {
+            // r× B'ᵀ = −(B' r×)ᵀ because (r×)ᵀ = −r×
+            let a2 = a1[r][s] - b1rx[r][s] - b1rx[s][r] - rxc1rx[r][s];
+            let b2 = b1[r][s] + rxc1[r][s];
+            out[r][s] = a2;
+            out[r][s + 3] = b2;
+            out[s + 3][r] = b2;
+            out[r + 3][s + 3] = c1[r][s];
+        }
+    }
+    out
+}
