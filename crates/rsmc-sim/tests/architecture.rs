@@ -211,6 +211,19 @@ fn only_the_scenario_model_and_the_study_files_know_toml() {
 }
 
 #[test]
+fn only_the_scenario_model_reads_urdf() {
+    let mut readers = Vec::new();
+    for (m, code) in files() {
+        if code.contains("roxmltree::") {
+            assert_eq!(layer(&m), "scenario", "{m} parses XML");
+            readers.push(m);
+        }
+    }
+    // the check can fail: the URDF reader is found where it is
+    assert_eq!(readers, ["scenario::urdf"]);
+}
+
+#[test]
 fn no_global_flag_is_read_by_the_runtime() {
     for (m, code) in files() {
         for line in code.lines() {
