@@ -8,6 +8,10 @@
 //! indexed by constant loops, no allocation, no unwrap, no division that is not guarded (ĝ is
 //! floored at g_min > 0; the tanh width and dt are positive constants).
 #![no_std]
+// Index loops over several equal-length arrays read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+pub mod arm;
 
 use rsmc_core::controller::{ControlOutput, Measurement};
 use rsmc_core::ode::rk4_step;

@@ -3,19 +3,53 @@
 //!
 //! Output, one line per item: `case PRESET NAME STEPS fnv=HEX q_end=BITS u_max=BITS` (the
 //! FNV-1a of the bits of every q and u, so two runs match only if every value does), then on
-//! the target `stack_used=BYTES` (painted stack read back over the closed-loop cases) and per
-//! preset `control_stack PRESET BYTES` (the update loop alone) and
+//! the target `stack_used=BYTES` (painted stack read back over the closed-loop cases, from the
+//! top) and per preset `control_stack PRESET BYTES` and `arm_control_stack PRESET BYTES` (the
+//! timed workload's own frames, below the stack pointer at its call) and
 //! `ticks PRESET N empty=N updates=M` (SysTick at 25 MHz around M controller updates; under
 //! `-icount shift=0` one tick is 40 instructions). The host adds `tracking` lines (max |e| over
 //! the last second, max |u|) and the f32-against-f64 differences.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
+use rsmc_firmware::arm::{self, ArmController, JOINTS};
 use rsmc_firmware::{run_with, Case, Controller, Fnv, Preset, Sample};
 
 /// Control periods per case: 5 s at 1 kHz.
 const STEPS: u32 = 5000;
 /// Updates timed for the instruction count.
 const TIMED: u32 = 2000;
+/// Control periods of the 6-joint arm's move: 1.5 s at 1 kHz.
+const ARM_STEPS: u32 = 1500;
+/// 6-joint updates timed (on the target).
+#[cfg_attr(not(target_os = "none"), allow(dead_code))]
+const ARM_TIMED: u32 = 500;
+
+fn arm_line(
+    model: &rsmc_core::arm::Arm<f32>,
+    ctl: &mut ArmController<f32>,
+    preset: Preset,
+    mut out: impl FnMut(core::fmt::Arguments<'_>),
+) {
+    let mut h = Fnv::default();
+    let mut e_tail = 0.0f32;
+    arm::run_arm(model, ctl, ARM_STEPS, |k, q, u| {
+        let r = arm::references::<f32>(k as f32 * 1e-3);
+        for i in 0..JOINTS {
+            h.push(q[i]);
+            h.push(u[i]);
+            if k >= ARM_STEPS - 300 {
+                e_tail = e_tail.max((r[i].r - q[i]).abs());
+            }
+        }
+    });
+    out(format_args!(
+        "arm {} {} fnv={:08x} e_tail={:08x}",
+        preset.name(),
+        ARM_STEPS,
+        h.0,
+        e_tail.to_bits()
+    ));
+}
 
 fn case_line(
     ctl: &mut Controller<f32>,
@@ -45,9 +79,13 @@ fn case_line(
 
 #[cfg(not(target_os = "none"))]
 fn main() {
-    // `workload PRESET N`: only N updates of the timed workload (for callgrind's count)
+    // `workload PRESET N`: only N updates of the timed workload (for callgrind's count);
+    // `arm-workload PRESET N` the same for the 6-joint update
     let args: Vec<String> = std::env::args().collect();
-    if args.get(1).map(String::as_str) == Some("workload") {
+    if matches!(
+        args.get(1).map(String::as_str),
+        Some("workload" | "arm-workload")
+    ) {
         let preset = match args.get(2).map(String::as_str) {
             Some("paper") => Preset::Paper,
             Some("robust") => Preset::Robust,
@@ -64,7 +102,11 @@ fn main() {
                 std::process::exit(2);
             }
         };
-        println!("{}", rsmc_firmware::tick_workload(preset, n));
+        if args[1] == "arm-workload" {
+            println!("{}", arm::arm_workload(preset, n));
+        } else {
+            println!("{}", rsmc_firmware::tick_workload(preset, n));
+        }
         return;
     }
     for preset in Preset::ALL {
@@ -72,6 +114,11 @@ fn main() {
         for case in Case::ALL {
             case_line(&mut ctl, preset, case, |a| println!("{a}"));
         }
+    }
+    let model = arm::ur5::<f32>().expect("the built-in UR5");
+    for preset in Preset::ALL {
+        let mut ctl = arm::arm_controller(&model, preset);
+        arm_line(&model, &mut ctl, preset, |a| println!("{a}"));
     }
     // what the loops did: max |e| over the last second, max |u|
     let tail = STEPS - 1000;
@@ -149,14 +196,19 @@ mod target {
 
     /// Bytes of stack ever used: from the top down to the lowest word no longer painted.
     fn stack_used() -> usize {
+        stack_used_below(core::ptr::addr_of!(_stack_start) as usize)
+    }
+
+    /// Bytes of stack used below `base` (a stack pointer read before a call): the call's own
+    /// frames, not its caller's.
+    fn stack_used_below(base: usize) -> usize {
         // SAFETY: reads the RAM painted above
         unsafe {
-            let top = core::ptr::addr_of!(_stack_start) as usize;
             let mut p = core::ptr::addr_of_mut!(__sheap) as usize;
-            while p < top && core::ptr::read_volatile(p as *const u32) == PAINT {
+            while p < base && core::ptr::read_volatile(p as *const u32) == PAINT {
                 p += 4;
             }
-            top - p
+            base - p
         }
     }
 
@@ -186,16 +238,34 @@ mod target {
                 case_line(ctl, preset, case, &mut say);
             }
         }
+        // the 6-joint arm: its controllers in a second static
+        let Some(model) = arm::ur5::<f32>() else {
+            debug::exit(debug::EXIT_FAILURE);
+            #[allow(clippy::empty_loop)]
+            loop {}
+        };
+        let Some(actl) = cortex_m::singleton!(
+            : ArmController<f32> = arm::arm_controller(&model, Preset::Paper)
+        ) else {
+            debug::exit(debug::EXIT_FAILURE);
+            #[allow(clippy::empty_loop)]
+            loop {}
+        };
+        for preset in Preset::ALL {
+            *actl = arm::arm_controller(&model, preset);
+            arm_line(&model, actl, preset, &mut say);
+        }
         say(format_args!("stack_used={}", stack_used()));
         let mut p = cortex_m::Peripherals::take();
         for preset in Preset::ALL {
             // the update loop alone: paint again, run it, read back
             paint_stack();
+            let sp0 = cortex_m::register::msp::read() as usize;
             let v0 = core::hint::black_box(rsmc_firmware::tick_workload(preset, 100));
             say(format_args!(
                 "control_stack {} {} ({:08x})",
                 preset.name(),
-                stack_used(),
+                stack_used_below(sp0),
                 v0.to_bits()
             ));
             // SysTick at the core clock (25 MHz on mps2), free-running from its 24-bit maximum
@@ -216,6 +286,34 @@ mod target {
                     t0.wrapping_sub(t1) & 0x00FF_FFFF,
                     t2.wrapping_sub(t3) & 0x00FF_FFFF,
                     TIMED,
+                    (v + empty).to_bits()
+                ));
+            }
+        }
+        for preset in Preset::ALL {
+            paint_stack();
+            let sp0 = cortex_m::register::msp::read() as usize;
+            let v0 = core::hint::black_box(arm::arm_workload(preset, 20));
+            say(format_args!(
+                "arm_control_stack {} {} ({:08x})",
+                preset.name(),
+                stack_used_below(sp0),
+                v0.to_bits()
+            ));
+            if let Some(p) = p.as_mut() {
+                p.SYST.clear_current();
+                let t0 = cortex_m::peripheral::SYST::get_current();
+                let v = arm::arm_workload(preset, ARM_TIMED);
+                let t1 = cortex_m::peripheral::SYST::get_current();
+                let t2 = cortex_m::peripheral::SYST::get_current();
+                let empty = arm::arm_workload(preset, 0);
+                let t3 = cortex_m::peripheral::SYST::get_current();
+                say(format_args!(
+                    "arm_ticks {} {} empty={} updates={} checksum={:08x}",
+                    preset.name(),
+                    t0.wrapping_sub(t1) & 0x00FF_FFFF,
+                    t2.wrapping_sub(t3) & 0x00FF_FFFF,
+                    ARM_TIMED,
                     (v + empty).to_bits()
                 ));
             }

@@ -37,7 +37,13 @@ diff <(grep '^case ' <<<"$on_target") <(grep '^case ' <<<"$on_host") >/dev/null 
 for preset in paper robust; do
   [ "$(grep -c "^case $preset " <<<"$on_target")" = 4 ] || { echo "FAIL: the firmware did not report the four cases of the $preset preset"; fail=1; }
 done
-[ "$fail" = 0 ] && echo "ok: the Cortex-M4F under QEMU and the host give bit-identical f32 loops (2 presets x 4 cases x 5000 steps)"
+diff <(grep '^arm ' <<<"$on_target") <(grep '^arm ' <<<"$on_host") >/dev/null || {
+  echo "FAIL: the 6-joint arm loops differ between the Cortex-M4F and the host:"
+  diff <(grep '^arm ' <<<"$on_target") <(grep '^arm ' <<<"$on_host") || true
+  fail=1
+}
+[ "$(grep -c '^arm ' <<<"$on_target")" = 2 ] || { echo "FAIL: the firmware did not report the 6-joint arm for both presets"; fail=1; }
+[ "$fail" = 0 ] && echo "ok: the Cortex-M4F under QEMU and the host give bit-identical f32 loops (2 presets x 4 cases x 5000 steps, and the 6-joint arm 2 x 1500 steps)"
 if nm -C "$elf" | grep -q 'core::panicking'; then
   echo "FAIL: a panic path is linked into the firmware:"; nm -C "$elf" | grep 'core::panicking'; fail=1
 else
@@ -63,6 +69,18 @@ for preset in paper robust; do
     count() { valgrind --tool=callgrind --callgrind-out-file=/dev/null "$host" workload "$preset" "$1" 2>&1 | awk '/Collected/ {print $4}'; }
     a=$(count 0); b=$(count "$updates")
     echo "  $preset, x86-64 host (callgrind):   $(( (b - a) / updates ))"
+  fi
+done
+echo "== the 6-joint arm (UR5, RSMC-NQ on every joint, f32)"
+for preset in paper robust; do
+  read -r ticks empty updates < <(sed -n "s/^arm_ticks $preset \([0-9]*\) empty=\([0-9]*\) updates=\([0-9]*\).*/\1 \2 \3/p" <<<"$on_target")
+  if [ -z "${ticks:-}" ]; then echo "FAIL: no 6-joint instruction count for the $preset preset"; fail=1; continue; fi
+  ctl_stack=$(sed -n "s/^arm_control_stack $preset \([0-9]*\).*/\1/p" <<<"$on_target")
+  echo "  $preset: $(( (ticks - empty) * 40 / updates )) instructions per 6-joint update (Cortex-M4F, QEMU -icount), stack ${ctl_stack} bytes"
+  if command -v valgrind >/dev/null; then
+    count() { valgrind --tool=callgrind --callgrind-out-file=/dev/null "$host" arm-workload "$preset" "$1" 2>&1 | awk '/Collected/ {print $4}'; }
+    a=$(count 0); b=$(count "$updates")
+    echo "  $preset, x86-64 host (callgrind): $(( (b - a) / updates ))"
   fi
 done
 echo "== tracking (the host's f32 loop)"

@@ -102,6 +102,43 @@ impl<T: Real> RsmcNq<T, 7> {
     }
 }
 
+impl<T: Real> RsmcNq<T, 7> {
+    /// The paper's controller on one joint of an arm (docs/arms.md §4): ĝ(0) = 1/`j` (the
+    /// joint's nominal inertia, M_ii at the start), the floor g_min = 0.025 ĝ(0) (the paper's
+    /// 0.05 under ĝ(0) = 2), x̂(0) = (`q0`, 0).
+    pub fn paper_joint(j: T, q0: T) -> Self {
+        let mut c = Self::paper(j);
+        let g0 = T::one() / j;
+        c.observer.params.g_min = T::lit(0.025) * g0;
+        c.start_at(q0, g0);
+        c
+    }
+
+    /// The robust preset on one joint of an arm: as [`Self::paper_joint`], with the smooth
+    /// projection onto [ĝ(0)/2, 2 ĝ(0)] (the preset's [1, 4] under ĝ(0) = 2).
+    pub fn robust_joint(j: T, q0: T) -> Self {
+        let mut c = Self::robust(j);
+        let g0 = T::one() / j;
+        c.observer.params.g_min = T::lit(0.5) * g0;
+        c.observer.params.projection = crate::observer::Projection::Smooth {
+            g_max: T::lit(2.0) * g0,
+            band: T::lit(0.025) * g0,
+        };
+        c.start_at(q0, g0);
+        c
+    }
+
+    /// x̂(0) = (q0, 0), Ŵ2(0) uniform with ĝ(x̂(0)) = g0, the leakages' priors = the initial
+    /// weights.
+    fn start_at(&mut self, q0: T, g0: T) {
+        let eta = self.initial.eta_hat;
+        self.initial = ObserverState::with_g0(&self.observer.rbf, [q0, T::zero()], g0);
+        self.initial.eta_hat = eta;
+        self.observer.params.w1_prior = self.initial.w1;
+        self.observer.params.w2_prior = self.initial.w2;
+    }
+}
+
 impl<T: Real, const N: usize, const M: usize> RsmcNq<T, N, M> {
     /// The sliding variable `s = λ(x̂1 − x1d) + (x̂2 − ẋ1d)` (eqs. 25–28).
     #[inline]

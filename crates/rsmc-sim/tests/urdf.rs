@@ -183,3 +183,46 @@ fn malformed_urdfs_name_the_element_field_value_and_range() {
     let e = load_urdf(std::path::Path::new("/nonexistent/arm.urdf")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/arm.urdf"), "{e}");
 }
+
+#[test]
+fn the_built_in_arms_are_the_shipped_urdfs() {
+    use rsmc_core::arm::models;
+    for (file, built) in [
+        ("robots/ur5.urdf", models::ur5::<f64>().unwrap()),
+        (
+            "robots/planar-2link.urdf",
+            models::planar_2link::<f64>().unwrap(),
+        ),
+    ] {
+        let parsed = load_urdf(&root().join(file)).unwrap().arm;
+        assert_eq!(parsed.n(), built.n(), "{file}");
+        let close = |a: f64, b: f64, what: &str| {
+            // the generator's Python maths and Rust's sin/cos may differ in the last bit
+            assert!(
+                (a - b).abs() <= 1e-15 * (1.0 + a.abs()),
+                "{file}: {what}: {a} vs {b}"
+            );
+        };
+        for i in 0..parsed.n() {
+            let (jp, jb) = (parsed.joint(i).unwrap(), built.joint(i).unwrap());
+            assert_eq!(jp.kind, jb.kind);
+            for k in 0..3 {
+                close(jp.axis[k], jb.axis[k], "axis");
+                close(jp.origin.r[k], jb.origin.r[k], "origin");
+                for l in 0..3 {
+                    close(jp.origin.e[k][l], jb.origin.e[k][l], "rotation");
+                }
+            }
+            let (bp, bb) = (parsed.body(i).unwrap(), built.body(i).unwrap());
+            close(bp.m, bb.m, "mass");
+            for k in 0..3 {
+                close(bp.c[k], bb.c[k], "centre of mass");
+                for l in 0..3 {
+                    close(bp.ic[k][l], bb.ic[k][l], "inertia");
+                }
+            }
+            assert_eq!(parsed.friction(i), built.friction(i));
+        }
+        assert_eq!(parsed.gravity, built.gravity);
+    }
+}

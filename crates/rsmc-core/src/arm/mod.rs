@@ -20,6 +20,7 @@
 
 pub mod aba;
 pub mod crba;
+pub mod models;
 pub mod rnea;
 pub mod spatial;
 

@@ -115,28 +115,11 @@ impl ArmLaw {
         let m = nominal.crba(&q);
         let laws = (0..nominal.n())
             .map(|i| {
-                let j = m[i][i];
-                let mut c = match preset {
-                    RsmcPreset::Paper => RsmcNq::<f64, 7>::paper(j),
-                    RsmcPreset::Robust => RsmcNq::<f64, 7>::robust(j),
+                let (j, q) = (m[i][i], q0[i]);
+                let c = match preset {
+                    RsmcPreset::Paper => RsmcNq::<f64, 7>::paper_joint(j, q),
+                    RsmcPreset::Robust => RsmcNq::<f64, 7>::robust_joint(j, q),
                 };
-                let g0 = 1.0 / j;
-                match preset {
-                    // the paper's floor is 0.05 under ĝ(0) = 2: the same ratio
-                    RsmcPreset::Paper => c.observer.params.g_min = 0.025 * g0,
-                    RsmcPreset::Robust => {
-                        c.observer.params.g_min = 0.5 * g0;
-                        c.observer.params.projection = rsmc_core::Projection::Smooth {
-                            g_max: 2.0 * g0,
-                            band: 0.025 * g0,
-                        };
-                    }
-                }
-                let eta = c.initial.eta_hat;
-                c.initial = rsmc_core::ObserverState::with_g0(&c.observer.rbf, [q0[i], 0.0], g0);
-                c.initial.eta_hat = eta;
-                c.observer.params.w1_prior = c.initial.w1;
-                c.observer.params.w2_prior = c.initial.w2;
                 JointLaw::Rsmc(Box::new(Sampled::new(c, dt)))
             })
             .collect();
