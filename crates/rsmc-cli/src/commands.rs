@@ -35,6 +35,8 @@ pub fn write_run(r: &RunResult, dir: &Path, plots: bool) -> Result<Vec<String>, 
 pub struct Outcome {
     /// The runs, in order (failed and interrupted ones included).
     pub runs: Vec<RunResult>,
+    /// Arm runs (`rsmc run ARM.toml`), which print their own per-joint table.
+    pub arms: Vec<crate::arm::ArmOutcome>,
     /// The command stopped on Ctrl-C before finishing.
     pub interrupted: bool,
 }
@@ -43,6 +45,16 @@ impl Outcome {
     /// Runs that did not complete (failed or interrupted).
     pub fn failed(&self) -> usize {
         self.runs.iter().filter(|r| !r.completed()).count()
+            + self
+                .arms
+                .iter()
+                .filter(|a| a.diverged || a.interrupted)
+                .count()
+    }
+
+    /// Runs of either kind.
+    pub fn count(&self) -> usize {
+        self.runs.len() + self.arms.len()
     }
 
     /// The exit code: 0, 3 when a run failed, 130 when interrupted.
@@ -69,6 +81,18 @@ pub fn run(
     plots: bool,
     format: Option<TraceFormatKind>,
 ) -> Result<Outcome, Error> {
+    // an arm scenario (a top-level [arm] table) takes the arm loop
+    if let Ok(src) = std::fs::read_to_string(path) {
+        if rsmc_sim::scenario::arm::ArmScenario::is_arm(&src) {
+            let a = crate::arm::run(path, sets, out, force, plots)?;
+            let interrupted = a.interrupted;
+            return Ok(Outcome {
+                runs: vec![],
+                arms: vec![a],
+                interrupted,
+            });
+        }
+    }
     let mut sc = Scenario::from_file(path)?;
     apply_sets(&mut sc, sets, path)?;
     if let Some(f) = format {
@@ -89,6 +113,7 @@ pub fn run(
     dir.finish(interrupted)?;
     Ok(Outcome {
         runs: vec![r],
+        arms: vec![],
         interrupted,
     })
 }
@@ -206,6 +231,7 @@ pub fn compare(paths: &[PathBuf], out: &Path, force: bool) -> Result<Outcome, Er
     dir.finish(interrupted)?;
     Ok(Outcome {
         runs: results,
+        arms: vec![],
         interrupted,
     })
 }
@@ -213,6 +239,30 @@ pub fn compare(paths: &[PathBuf], out: &Path, force: bool) -> Result<Outcome, Er
 /// `rsmc params [SCENARIO]`: every parameter path of the scenario (the paper's step case by
 /// default) with its type, value, default, range, unit and source; JSON with `json`.
 pub fn params(scenario: Option<&Path>, json: bool) -> Result<String, Error> {
+    if let Some(p) = scenario {
+        if std::fs::read_to_string(p)
+            .is_ok_and(|s| rsmc_sim::scenario::arm::ArmScenario::is_arm(&s))
+        {
+            let rows = rsmc_sim::scenario::arm::ArmScenario::from_file(p)?.params();
+            if json {
+                let v: Vec<serde_json::Value> = rows
+                    .iter()
+                    .map(|(p, v, r)| serde_json::json!({"path": p, "value": v, "range": r}))
+                    .collect();
+                return serde_json::to_string_pretty(&v)
+                    .map(|s| s + "\n")
+                    .map_err(|e| Error::internal("the parameter listing", e));
+            }
+            let table = rsmc_sim::io::report::Table {
+                header: ["path", "value", "range"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect(),
+                rows: rows.into_iter().map(|(p, v, r)| vec![p, v, r]).collect(),
+            };
+            return Ok(crate::render::plain_table(&table));
+        }
+    }
     let sc = match scenario {
         Some(p) => Scenario::from_file(p)?,
         None => rsmc_sim::scenario::builtin::scenario("paper-step")?,

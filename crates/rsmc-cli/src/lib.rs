@@ -31,6 +31,7 @@ macro_rules! warn {
     }};
 }
 
+pub mod arm;
 pub mod commands;
 pub mod figures;
 pub mod interrupt;

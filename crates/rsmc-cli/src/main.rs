@@ -185,7 +185,7 @@ fn report_outcome(o: &commands::Outcome, out: &std::path::Path) -> ExitCode {
     } else {
         rsmc_cli::say!(
             "{} run(s), {} failed; wrote {}",
-            o.runs.len(),
+            o.count(),
             o.failed(),
             out.display()
         );

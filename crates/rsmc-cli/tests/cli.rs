@@ -431,3 +431,85 @@ fn a_trace_that_cannot_be_written_is_named_and_leaves_nothing() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn run_on_an_arm_scenario_writes_its_files_and_refuses_bad_sets() {
+    let out = tmp("arm");
+    let file = scenario("arms/planar-quintic.toml");
+    let o = rsmc(&[
+        "run",
+        &file,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "joints[1].controller.f1=5e4",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(
+        t.contains("planar-quintic (2 joints, planar-2link)") && t.contains("joint2"),
+        "{t}"
+    );
+    for f in [
+        "trace.csv",
+        "metrics.json",
+        "scenario.toml",
+        "arm.png",
+        "arm.svg",
+        "manifest.json",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["status"], "completed");
+    assert_eq!(m["joints"].as_array().unwrap().len(), 2);
+    let header = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert!(header.starts_with(
+        "t,q_joint1,q_joint2,q_d_joint1,q_d_joint2,u_joint1,u_joint2,g_hat_joint1,g_hat_joint2\n"
+    ));
+    assert!(std::fs::read_to_string(out.join("scenario.toml"))
+        .unwrap()
+        .contains("f1 = 50000.0"));
+    // the resolved scenario reruns to the same numbers
+    let again = tmp("arm-again");
+    let o = rsmc(&[
+        "run",
+        out.join("scenario.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("trace.csv")).unwrap(),
+        std::fs::read_to_string(again.join("trace.csv")).unwrap()
+    );
+    // a bad --set: exit 2, the file, the path, the value, the range; nothing written
+    let bad = tmp("arm-bad");
+    let o = rsmc(&[
+        "run",
+        &file,
+        "--out",
+        bad.to_str().unwrap(),
+        "--set",
+        "plant.payload.mass=-1",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("planar-quintic.toml (--set): plant.payload.mass: -1; allowed: >= 0 kg"),
+        "{}",
+        text(&o)
+    );
+    assert!(!bad.exists());
+    // its parameters
+    let o = rsmc(&["params", &file]);
+    assert!(o.status.success());
+    assert!(
+        text(&o).contains("joints[1].controller.lambda"),
+        "{}",
+        text(&o)
+    );
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&again);
+}

@@ -362,3 +362,12 @@ pub(crate) fn failed_output(reason: String) -> RunOutput {
         counters: Default::default(),
     }
 }
+
+/// Runs an arm scenario (docs/arms.md): the closed loop of `sim::arm` it describes, every
+/// control sample recorded.
+pub fn run_arm(
+    sc: &crate::scenario::arm::ArmScenario,
+    cancel: &Cancel,
+) -> Result<crate::sim::arm::ArmRun, crate::error::Error> {
+    sc.to_loop().run(sc.metrics_tail, cancel)
+}

@@ -121,7 +121,7 @@ fn every_per_joint_law_holds_the_planar_arm() {
 }
 
 #[test]
-fn a_loop_that_does_not_fit_its_arm_is_refused_and_cancel_stops_it() {
+fn a_loop_that_does_not_fit_its_arm_is_refused_and_cancel_stops_it_keeping_its_samples() {
     let arm = planar();
     let mut lp = base(ArmLaw::pid(&arm.arm, &[0.2, -0.5], 1e-3), &arm);
     lp.q0 = vec![0.0; 3];
@@ -130,5 +130,9 @@ fn a_loop_that_does_not_fit_its_arm_is_refused_and_cancel_stops_it() {
     let lp = base(ArmLaw::pid(&arm.arm, &[0.2, -0.5], 1e-3), &arm);
     let c = Cancel::new();
     c.cancel();
-    assert!(matches!(lp.run(1.0, &c), Err(rsmc_sim::Error::Interrupted)));
+    let r = lp.run(1.0, &c).unwrap();
+    assert!(
+        r.interrupted && r.t.is_empty(),
+        "stopped at its first check"
+    );
 }

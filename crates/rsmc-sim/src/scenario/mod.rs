@@ -16,12 +16,15 @@
 //! * [`load`]: scenarios from text and files and back, with located messages;
 //! * [`builtin`]: the scenarios compiled into every build (`builtin:paper-step`, …);
 //! * [`urdf`]: serial arms from URDF files (roxmltree), with located messages;
+//! * [`arm`]: arm scenarios (a URDF, the move, the controller with per-joint gains, the
+//!   payload), every field a dotted path;
 //! * [`setup`]: the only bridge to the runtime — builds the plant, controller, sensor,
 //!   disturbance and loop configuration of `sim/` from a [`Scenario`].
 //!
 //! Only this folder knows TOML and URDF (and the studies' own file schemas, which embed parameter
 //! paths); the runtime in `sim/` receives plain values.
 
+pub mod arm;
 pub mod builtin;
 pub mod kinds;
 pub mod load;

@@ -221,6 +221,8 @@ pub struct ArmRun {
     pub metrics: Vec<JointMetrics>,
     /// The run diverged (a non-finite state) and stopped at the last sample.
     pub diverged: bool,
+    /// The run was cancelled and stopped at the last sample (what it did is kept).
+    pub interrupted: bool,
 }
 
 fn vector(x: &[f64]) -> JointVector<f64> {
@@ -347,7 +349,8 @@ impl ArmLoop {
         let mut g_hat = vec![f64::NAN; n];
         for k in 0..steps {
             if k % 1024 == 0 && cancel.is_cancelled() {
-                return Err(Error::Interrupted);
+                run.interrupted = true;
+                break;
             }
             let t = k as f64 * self.dt;
             if let Some((tp, p)) = self.payload_change {

@@ -1,0 +1,144 @@
+//! Arm scenarios: the shipped files load and run, every path is settable from the file and
+//! from code with the same check, the resolved TOML reruns the scenario exactly, and bad
+//! values name the path, the value and what is allowed.
+
+use std::path::Path;
+
+use rsmc_sim::scenario::arm::{ArmControllerKind, ArmScenario};
+use rsmc_sim::sim::cancel::Cancel;
+
+fn root() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn planar() -> ArmScenario {
+    ArmScenario::from_file(&root().join("scenarios/arms/planar-quintic.toml")).unwrap()
+}
+
+fn v(s: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {s}")).unwrap()["v"].clone()
+}
+
+#[test]
+fn the_shipped_arm_scenarios_load_and_run() {
+    for f in ["planar-quintic", "ur5-quintic"] {
+        let sc = ArmScenario::from_file(&root().join(format!("scenarios/arms/{f}.toml"))).unwrap();
+        assert_eq!(sc.name, f);
+        let r = rsmc_sim::run::run_arm(&sc, &Cancel::never()).unwrap();
+        assert_eq!(r.t.len(), 4000);
+        assert_eq!(r.metrics.len(), sc.n());
+    }
+    // the planar case is the one where the adaptive law holds the payload (docs/arms.md §7)
+    let r = rsmc_sim::run::run_arm(&planar(), &Cancel::never()).unwrap();
+    assert!(!r.diverged);
+    assert!(
+        r.metrics.iter().all(|m| m.max_e_tail < 5e-3),
+        "{:?}",
+        r.metrics
+    );
+}
+
+#[test]
+fn the_resolved_toml_reruns_the_same_loop() {
+    let mut sc = planar();
+    sc.set("joints[1].controller.lambda", &v("10")).unwrap();
+    sc.set("disturbance.torque", &v("[1.0, -0.5]")).unwrap();
+    sc.set("disturbance.t", &v("2.0")).unwrap();
+    let text = sc.to_toml();
+    let back = ArmScenario::from_toml(&text, "resolved.toml", &root()).unwrap();
+    assert_eq!(back.to_toml(), text);
+    let (a, b) = (
+        rsmc_sim::run::run_arm(&sc, &Cancel::never()).unwrap(),
+        rsmc_sim::run::run_arm(&back, &Cancel::never()).unwrap(),
+    );
+    assert_eq!(a.q, b.q);
+    assert_eq!(a.u, b.u);
+    // and the override reached the law: it changes the run
+    let plain = rsmc_sim::run::run_arm(&planar(), &Cancel::never()).unwrap();
+    assert_ne!(plain.u, a.u);
+}
+
+#[test]
+fn per_joint_gains_are_checked_against_the_controller_kind() {
+    let mut sc = planar();
+    sc.set("joints[0].controller.f1", &v("5000")).unwrap();
+    assert_eq!(sc.joint_gains[0]["f1"], 5000.0);
+    let e = sc
+        .set("joints[0].controller.kp", &v("5"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("joints[0].controller.kp: \"kp\" is not a per-joint gain of controller.kind = Rsmc; allowed: lambda, eta, mu, alpha, k1, k2, f1, f2"), "{e}");
+    let e = sc
+        .set("joints[2].controller.lambda", &v("5"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("joints[2].controller.lambda: joint 2; allowed: 0..2"),
+        "{e}"
+    );
+    let e = sc
+        .set("joints[0].controller.lambda", &v("-1"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("joints[0].controller.lambda: -1; allowed: > 0"),
+        "{e}"
+    );
+    sc.set("controller.kind", &v("\"pid\"")).unwrap();
+    assert_eq!(sc.controller, ArmControllerKind::Pid);
+    assert!(
+        sc.joint_gains[0].is_empty(),
+        "another law's gains do not carry over"
+    );
+    sc.set("joints[1].controller.kp", &v("300")).unwrap();
+    let rows = sc.params();
+    assert!(rows
+        .iter()
+        .any(|(p, val, _)| p == "joints[1].controller.kp" && val == "300"));
+}
+
+#[test]
+fn bad_arm_scenarios_name_the_path_the_value_and_the_range() {
+    let mut sc = planar();
+    for (path, value, want) in [
+        ("arm.q0", "[0.1]", "arm.q0: 1 values; allowed: exactly n = 2 (one per moving joint)"),
+        ("reference.q1", "[0.1, nan]", "reference.q1[1]: NaN; allowed: finite"),
+        ("duration", "0", "duration: 0; allowed: in (0, 3600] s"),
+        ("simulation.substeps", "2.5", "simulation.substeps: 2.5; allowed: in 1..=1000"),
+        ("plant.payload.mass", "-2", "plant.payload.mass: -2; allowed: >= 0 kg"),
+        ("controller.kind", "\"lqr\"", "controller.kind: \"lqr\"; allowed: \"rsmc\", \"smc\", \"pid\" or \"computed_torque\""),
+        ("reference.omega", "[1, 1]", "reference.omega: applies to reference.kind = \"sine\"; set that first"),
+        ("plant.mass", "1", "plant.mass: unknown parameter path of an arm scenario; the paths: name, description, arm.urdf"),
+        ("arm.urdf", "\"x.urdf\"", "arm.urdf: is read with the file"),
+    ] {
+        let before = sc.to_toml();
+        let e = sc.set(path, &v(value)).unwrap_err().to_string();
+        assert!(e.contains(want), "{path} = {value}:\n got {e}\nwant {want}");
+        assert_eq!(sc.to_toml(), before, "{path}: a refused value changes nothing");
+    }
+    // in a file: located at its line
+    let text = std::fs::read_to_string(root().join("scenarios/arms/planar-quintic.toml"))
+        .unwrap()
+        .replace("t0 = 0.5", "t0 = -1");
+    let dir = root().join("scenarios/arms");
+    let e = ArmScenario::from_toml(&text, "bad.toml", &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("bad.toml:15: reference.t0: -1; allowed: >= 0 s"),
+        "{e}"
+    );
+    let e = ArmScenario::from_toml("name = \"x\"\n[arm]\nq0 = [0]\n", "nourdf.toml", &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("arm.urdf: missing: an arm scenario names its URDF file"),
+        "{e}"
+    );
+    let e = ArmScenario::from_toml("[arm]\nurdf = \"nope.urdf\"\n", "x.toml", &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nope.urdf"), "{e}");
+    assert!(ArmScenario::is_arm("[arm]\nurdf = \"a\"\n"));
+    assert!(!ArmScenario::is_arm("[plant]\nm = 1\n"));
+}
