@@ -428,3 +428,76 @@ impl ArmController {
         self.n
     }
 }
+
+/// Runs an arm scenario file (docs/arms.md §8) with `overrides` set by path first; returns
+/// its samples and metrics as a dict of numpy arrays: `t`, `q`, `q_d`, `u`, `g_hat` (samples ×
+/// joints), `joints` (names), `metrics` (per joint: iae, max_e, max_e_tail, rms_e, max_u,
+/// tv_u), `status`. The GIL is released while it runs; Ctrl-C stops it.
+#[pyfunction]
+#[pyo3(signature = (path, overrides = None))]
+pub fn run_arm<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    overrides: Option<std::collections::BTreeMap<String, Bound<'py, PyAny>>>,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    use pyo3::types::{PyDict, PyList};
+    let mut sc = rsmc_sim::scenario::arm::ArmScenario::from_file(&path).map_err(to_py)?;
+    for (p, v) in overrides.unwrap_or_default() {
+        let value = if let Ok(b) = v.extract::<bool>() {
+            toml::Value::Boolean(b)
+        } else if let Ok(x) = v.extract::<f64>() {
+            toml::Value::Float(x)
+        } else if let Ok(s) = v.extract::<String>() {
+            toml::Value::String(s)
+        } else if let Ok(xs) = v.extract::<Vec<f64>>() {
+            toml::Value::Array(xs.into_iter().map(toml::Value::Float).collect())
+        } else {
+            return Err(ScenarioError::new_err(format!(
+                "{p}: {v}; allowed: a number, a list of numbers or text"
+            )));
+        };
+        sc.set(&p, &value)
+            .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+    }
+    sc.check()
+        .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+    let names: Vec<String> = sc.urdf.joints.iter().map(|j| j.name.clone()).collect();
+    let run = crate::interruptible(py, move |cancel| rsmc_sim::run::run_arm(&sc, cancel))?
+        .map_err(to_py)?;
+    let d = PyDict::new(py);
+    let mat = |rows: &Vec<Vec<f64>>| PyArray2::from_vec2(py, rows);
+    d.set_item("t", PyArray1::from_slice(py, &run.t))?;
+    for (k, rows) in [
+        ("q", &run.q),
+        ("q_d", &run.q_d),
+        ("u", &run.u),
+        ("g_hat", &run.g_hat),
+    ] {
+        d.set_item(
+            k,
+            mat(rows).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?,
+        )?;
+    }
+    d.set_item("joints", names)?;
+    let ms = PyList::empty(py);
+    for m in &run.metrics {
+        let md = PyDict::new(py);
+        md.set_item("iae", m.iae)?;
+        md.set_item("max_e", m.max_e)?;
+        md.set_item("max_e_tail", m.max_e_tail)?;
+        md.set_item("rms_e", m.rms_e)?;
+        md.set_item("max_u", m.max_u)?;
+        md.set_item("tv_u", m.tv_u)?;
+        ms.append(md)?;
+    }
+    d.set_item("metrics", ms)?;
+    let status = if run.interrupted {
+        "interrupted"
+    } else if run.diverged {
+        "diverged"
+    } else {
+        "completed"
+    };
+    d.set_item("status", status)?;
+    Ok(d)
+}

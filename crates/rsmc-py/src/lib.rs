@@ -745,6 +745,7 @@ fn _rsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RunOut>()?;
     m.add_class::<arm::Arm>()?;
     m.add_class::<arm::ArmController>()?;
+    m.add_function(wrap_pyfunction!(arm::run_arm, m)?)?;
     m.add_function(wrap_pyfunction!(run_many, m)?)?;
     m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(metrics, m)?)?;

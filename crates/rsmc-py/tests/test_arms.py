@@ -152,3 +152,23 @@ def test_bad_arguments_name_the_argument_and_the_allowed_range():
     arm.set_payload(2.0, com=[0.0, 0.0, 0.0])
     g1 = arm.gravity(np.zeros(2))
     np.testing.assert_allclose(g1 - g0, [2.0 * 9.81 * 1.0, 0.0], atol=1e-12)
+
+
+def test_an_arm_scenario_runs_from_python_as_from_the_cli(tmp_path):
+    path = ROOT / "scenarios/arms/planar-quintic.toml"
+    bin_ = os.environ.get("RSMC_BIN", str(ROOT / "target/debug/rsmc"))
+    out = tmp_path / "cli"
+    subprocess.run(
+        [bin_, "run", str(path), "--out", str(out), "--no-plots", "--set", "joints[1].controller.f1=5e4"],
+        check=True,
+        capture_output=True,
+    )
+    cli = json.loads((out / "metrics.json").read_text())
+    r = rsmc.run_arm(str(path), {"joints[1].controller.f1": 5e4})
+    assert r["status"] == "completed" and r["joints"] == ["joint1", "joint2"]
+    assert r["q"].shape == (4000, 2) and r["u"].dtype == np.float64
+    for ours, theirs in zip(r["metrics"], cli["joints"]):
+        for k in ["iae", "max_e", "max_e_tail", "max_u", "tv_u"]:
+            assert ours[k] == theirs[k], k  # metrics.json keeps every bit
+    with pytest.raises(rsmc.ScenarioError, match=r"plant.payload.mass: -1; allowed: >= 0 kg"):
+        rsmc.run_arm(str(path), {"plant.payload.mass": -1})

@@ -23,11 +23,12 @@ import os as _os
 from typing import Any, Mapping, Sequence
 
 from . import _rsmc
-from ._rsmc import Arm, ArmController, Result, Scenario, ScenarioError
+from ._rsmc import Arm, ArmController, Result, Scenario, ScenarioError, run_arm
 
 __all__ = [
     "Arm",
     "ArmController",
+    "run_arm",
     "Scenario",
     "Result",
     "ScenarioError",
