@@ -63,11 +63,24 @@ fn per_joint_gains_are_checked_against_the_controller_kind() {
     let mut sc = planar();
     sc.set("joints[0].controller.f1", &v("5000")).unwrap();
     assert_eq!(sc.joint_gains[0]["f1"], 5000.0);
+    // the robust preset's switching-σ bound and ĝ bounds, per joint, reach the law
+    for (g, x) in [("m0", "50"), ("g_min_ratio", "0.05"), ("g_max_ratio", "5")] {
+        sc.set(&format!("joints[1].controller.{g}"), &v(x)).unwrap();
+        let rows = sc.params();
+        let got = &rows
+            .iter()
+            .find(|r| r.0 == format!("joints[1].controller.{g}"))
+            .unwrap()
+            .1;
+        let got: f64 = got.parse().unwrap();
+        let want: f64 = x.parse().unwrap();
+        assert!((got - want).abs() < 1e-12 * want, "{g}: {got}");
+    }
     let e = sc
         .set("joints[0].controller.kp", &v("5"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("joints[0].controller.kp: \"kp\" is not a per-joint gain of controller.kind = Rsmc; allowed: lambda, eta, mu, alpha, k1, k2, f1, f2"), "{e}");
+    assert!(e.contains("joints[0].controller.kp: \"kp\" is not a per-joint gain of controller.kind = Rsmc; allowed: lambda, eta, mu, alpha, k1, k2, f1, f2, m0, g_min_ratio, g_max_ratio"), "{e}");
     let e = sc
         .set("joints[2].controller.lambda", &v("5"))
         .unwrap_err()
@@ -84,6 +97,15 @@ fn per_joint_gains_are_checked_against_the_controller_kind() {
         e.contains("joints[0].controller.lambda: -1; allowed: > 0"),
         "{e}"
     );
+    sc.set("joints[0].controller.g_max_ratio", &v("0.55"))
+        .unwrap();
+    let e = sc.check().unwrap_err().to_string();
+    assert!(
+        e.contains("joints[0].controller.g_max_ratio: ĝ's ceiling"),
+        "{e}"
+    );
+    sc.set("joints[0].controller.g_max_ratio", &v("2")).unwrap();
+    sc.check().unwrap();
     sc.set("controller.kind", &v("\"pid\"")).unwrap();
     assert_eq!(sc.controller, ArmControllerKind::Pid);
     assert!(

@@ -101,7 +101,19 @@ pub struct ArmScenario {
 }
 
 /// The per-joint gains a path may set, per controller kind.
-const RSMC_GAINS: &[&str] = &["lambda", "eta", "mu", "alpha", "k1", "k2", "f1", "f2"];
+const RSMC_GAINS: &[&str] = &[
+    "lambda",
+    "eta",
+    "mu",
+    "alpha",
+    "k1",
+    "k2",
+    "f1",
+    "f2",
+    "m0",
+    "g_min_ratio",
+    "g_max_ratio",
+];
 const SMC_GAINS: &[&str] = &["lambda", "k"];
 const PID_GAINS: &[&str] = &["kp", "ki", "kd"];
 
@@ -126,7 +138,7 @@ pub const ARM_PATHS: &[(&str, &str)] = &[
     ("controller.omega", "> 0 rad/s (computed_torque)"),
     ("controller.zeta", "> 0 (computed_torque)"),
     ("controller.model_scale", "> 0 (computed_torque: the model's masses and inertias × this)"),
-    ("joints[i].controller.GAIN", "rsmc: lambda, eta, mu, alpha, k1, k2, f1, f2 (> 0; eta >= 0); smc: lambda, k; pid: kp, ki, kd (>= 0)"),
+    ("joints[i].controller.GAIN", "rsmc: lambda, eta, mu, alpha, k1, k2, f1, f2, m0, g_min_ratio, g_max_ratio (> 0; eta >= 0; m0: the switching-σ bound on ‖Ŵ1 − W⁰‖ (switching σ on if it was off); the ratios: ĝ's floor and ceiling over ĝ(0), a ceiling switching the smooth projection on); smc: lambda, k; pid: kp, ki, kd (>= 0)"),
     ("plant.payload.mass", ">= 0 kg"),
     ("plant.payload.com", "3 finite numbers (m, the last body's frame)"),
     ("plant.payload.inertia", "3 numbers >= 0 (kg·m², principal moments about the centre of mass)"),
@@ -533,6 +545,23 @@ impl ArmScenario {
 
     /// Cross-field rules.
     pub fn check(&self) -> Result<(), ScenarioError> {
+        if let ArmLaw::PerJoint(laws) = &self.to_loop().law {
+            for (i, l) in laws.iter().enumerate() {
+                let JointLaw::Rsmc(c) = l else { continue };
+                let p = &c.controller.observer.params;
+                if let rsmc_core::Projection::Smooth { g_max, band } = p.projection {
+                    if g_max <= p.g_min + 2.0 * band {
+                        return Err(bad(
+                            &format!("joints[{i}].controller.g_max_ratio"),
+                            format!(
+                                "ĝ's ceiling {g_max:.4e} is not above its floor {:.4e} plus twice the projection band {band:.4e}; allowed: g_max_ratio > g_min_ratio + 0.05",
+                                p.g_min
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
         if self.dt > self.duration {
             return Err(bad(
                 "simulation.dt",
@@ -684,16 +713,32 @@ impl ArmScenario {
                                 rsmc_core::Switching::Tanh { width } => width,
                                 _ => f64::NAN,
                             };
-                            vec![
-                                ("lambda", c.lambda),
-                                ("eta", eta),
-                                ("mu", mu),
-                                ("alpha", alpha),
-                                ("k1", p.k1),
-                                ("k2", p.k2),
-                                ("f1", p.f1[0]),
-                                ("f2", p.f2[0]),
-                            ]
+                            {
+                                let m0 = match p.leak1 {
+                                    rsmc_core::Leakage::SwitchingSigma { m0, .. } => m0,
+                                    _ => f64::NAN,
+                                };
+                                let h0 = c.observer.rbf.h(c.initial.x_hat);
+                                let g0: f64 =
+                                    c.initial.w2.iter().zip(&h0).map(|(w, h)| w * h).sum();
+                                let g_max = match p.projection {
+                                    rsmc_core::Projection::Smooth { g_max, .. } => g_max,
+                                    rsmc_core::Projection::Hard => f64::INFINITY,
+                                };
+                                vec![
+                                    ("lambda", c.lambda),
+                                    ("eta", eta),
+                                    ("mu", mu),
+                                    ("alpha", alpha),
+                                    ("k1", p.k1),
+                                    ("k2", p.k2),
+                                    ("f1", p.f1[0]),
+                                    ("f2", p.f2[0]),
+                                    ("m0", m0),
+                                    ("g_min_ratio", p.g_min / g0),
+                                    ("g_max_ratio", g_max / g0),
+                                ]
+                            }
                         }
                         JointLaw::Smc(c) => vec![
                             ("lambda", c.controller.lambda),
@@ -828,6 +873,9 @@ fn apply_gain(l: &mut JointLaw, g: &str, x: f64) {
     match l {
         JointLaw::Rsmc(c) => {
             let law = &mut c.controller;
+            // ĝ(0) = Σ Ŵ2(0)ᵢ hᵢ(x̂(0))
+            let h0 = law.observer.rbf.h(law.initial.x_hat);
+            let g0: f64 = law.initial.w2.iter().zip(&h0).map(|(w, h)| w * h).sum();
             let p = &mut law.observer.params;
             match g {
                 "lambda" => law.lambda = x,
@@ -847,6 +895,29 @@ fn apply_gain(l: &mut JointLaw, g: &str, x: f64) {
                 "k2" => p.k2 = x,
                 "f1" => p.f1 = [x; 7],
                 "f2" => p.f2 = [x; 7],
+                // the ĝ bounds as multiples of ĝ(0) = 1/M_ii(q0)
+                "g_min_ratio" => p.g_min = x * g0,
+                // a bound above switches the hard floor to the smooth projection onto
+                // [g_min, g_max] (its band 2.5 % of ĝ(0), as the robust preset's)
+                "g_max_ratio" => {
+                    let band = match p.projection {
+                        rsmc_core::Projection::Smooth { band, .. } => band,
+                        rsmc_core::Projection::Hard => 0.025 * g0,
+                    };
+                    p.projection = rsmc_core::Projection::Smooth {
+                        g_max: x * g0,
+                        band,
+                    };
+                }
+                // a bound on ‖Ŵ1 − W⁰‖ switches Ŵ1's leakage to switching σ (σ₀ = 0.1, the
+                // robust preset's) where it was another
+                "m0" => {
+                    let sigma0 = match p.leak1 {
+                        rsmc_core::Leakage::SwitchingSigma { sigma0, .. } => sigma0,
+                        _ => 0.1,
+                    };
+                    p.leak1 = rsmc_core::Leakage::SwitchingSigma { sigma0, m0: x };
+                }
                 _ => {}
             }
             c.reset();
