@@ -84,6 +84,154 @@ pub fn run(
     })
 }
 
+fn status(run: &ArmRun) -> &'static str {
+    if run.interrupted {
+        "interrupted"
+    } else if run.diverged {
+        "diverged"
+    } else {
+        "completed"
+    }
+}
+
+/// trace.csv, metrics.json, scenario.toml and (unless stopped) arm.png/svg into `dir`.
+fn write_run(sc: &ArmScenario, run: &ArmRun, dir: &Path, plots: bool) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    write_atomic(&dir.join("trace.csv"), trace_csv(sc, run).as_bytes())?;
+    write_atomic(&dir.join("metrics.json"), metrics_json(sc, run)?.as_bytes())?;
+    write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
+    if plots && !crate::interrupt::stopped() {
+        figures(sc, run, dir)?;
+    }
+    Ok(())
+}
+
+/// `rsmc compare A.toml B.toml …` on arm scenarios: every file parsed first, each run into
+/// `runs/NN-NAME/` (stopping between runs on Ctrl-C), then `metrics.csv` / `metrics.md` (one row
+/// per scenario: the worst joint's max |e| and tail, Σ IAE, max |τ|, Σ TV(τ)) and
+/// `compare.png`/`svg` (the worst joint's |e| and ‖τ‖∞ over time, per scenario).
+pub fn compare(
+    paths: &[std::path::PathBuf],
+    out: &Path,
+    force: bool,
+) -> Result<Vec<ArmOutcome>, Error> {
+    let scenarios = paths
+        .iter()
+        .map(|p| ArmScenario::from_file(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut dir = ResultDir::create(out, force, "compare")?;
+    let mut outcomes = Vec::new();
+    let mut rows = Vec::new();
+    let mut err = Vec::new();
+    let mut tau = Vec::new();
+    let mut stopped = false;
+    for (i, sc) in scenarios.iter().enumerate() {
+        if crate::interrupt::stopped() {
+            stopped = true;
+            break;
+        }
+        let run = rsmc_sim::run::run_arm(sc, crate::interrupt::token())?;
+        let sub = dir
+            .root()
+            .join("runs")
+            .join(format!("{:02}-{}", i + 1, sc.name));
+        write_run(sc, &run, &sub, false)?;
+        dir.record(&sc.name, status(&run))?;
+        let m = &run.metrics;
+        let worst =
+            |f: fn(&rsmc_sim::sim::arm::JointMetrics) -> f64| m.iter().map(f).fold(0.0, f64::max);
+        let sum = |f: fn(&rsmc_sim::sim::arm::JointMetrics) -> f64| m.iter().map(f).sum::<f64>();
+        rows.push(vec![
+            sc.name.clone(),
+            sc.controller.name().to_string(),
+            status(&run).to_string(),
+            format!("{:.4e}", worst(|j| j.max_e)),
+            format!("{:.4e}", worst(|j| j.max_e_tail)),
+            format!("{:.4e}", sum(|j| j.iae)),
+            format!("{:.3}", worst(|j| j.max_u)),
+            format!("{:.1}", sum(|j| j.tv_u)),
+        ]);
+        let c = i % (REF + 1);
+        let e: Vec<f64> = run
+            .q
+            .iter()
+            .zip(&run.q_d)
+            .map(|(q, d)| {
+                q.iter()
+                    .zip(d)
+                    .map(|(a, b)| (b - a).abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let u: Vec<f64> = run
+            .u
+            .iter()
+            .map(|u| u.iter().map(|x| x.abs()).fold(0.0, f64::max))
+            .collect();
+        err.push(Series::new(&sc.name, &run.t, &e, c, Style::Solid));
+        tau.push(Series::new(&sc.name, &run.t, &u, c, Style::Solid));
+        let interrupted = run.interrupted;
+        outcomes.push(ArmOutcome {
+            name: sc.name.clone(),
+            diverged: run.diverged,
+            interrupted,
+        });
+        if interrupted {
+            stopped = true;
+            break;
+        }
+    }
+    let header = [
+        "scenario",
+        "controller",
+        "status",
+        "max|e| (rad)",
+        "max|e| tail (rad)",
+        "sum IAE (rad s)",
+        "max|tau| (N m)",
+        "sum TV(tau) (N m/s)",
+    ];
+    let csv = rsmc_sim::io::report::csv_text(&header, &rows);
+    write_atomic(&dir.root().join("metrics.csv"), csv.as_bytes())?;
+    let table = rsmc_sim::io::report::Table {
+        header: header.iter().map(|s| s.to_string()).collect(),
+        rows,
+    };
+    let mut md = String::from("# Arm scenarios compared\n\nWorst joint (max |e|, tail) and sums over the joints (IAE, TV(τ)).\n\n");
+    md += &format!(
+        "| {} |\n|{}\n",
+        table.header.join(" | "),
+        "---|".repeat(table.header.len())
+    );
+    for r in &table.rows {
+        md += &format!("| {} |\n", r.join(" | "));
+    }
+    write_atomic(&dir.root().join("metrics.md"), md.as_bytes())?;
+    crate::say_raw!("{}", crate::render::plain_table(&table));
+    if !stopped && !crate::interrupt::stopped() {
+        let panels = [
+            Panel {
+                title: "Worst joint's tracking error".into(),
+                y_label: "max_i |e_i| (rad)".into(),
+                series: err,
+            },
+            Panel {
+                title: "Largest joint torque".into(),
+                y_label: "max_i |τ_i| (N·m)".into(),
+                series: tau,
+            },
+        ];
+        figure(
+            &dir.root().join("compare"),
+            "Arm scenarios compared",
+            Axis::Time,
+            &panels,
+        )?;
+    }
+    dir.finish(stopped || crate::interrupt::stopped())?;
+    Ok(outcomes)
+}
+
 fn names(sc: &ArmScenario) -> Vec<String> {
     sc.urdf.joints.iter().map(|j| j.name.clone()).collect()
 }

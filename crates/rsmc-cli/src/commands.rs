@@ -200,6 +200,31 @@ pub fn run_all(
 /// the others go on), overlaid in `compare.png/svg`, tabulated in `metrics.csv` and
 /// `metrics.md`, and written in full under `runs/NN-NAME/`.
 pub fn compare(paths: &[PathBuf], out: &Path, force: bool) -> Result<Outcome, Error> {
+    // arm scenarios compare among themselves
+    let is_arm = |p: &PathBuf| {
+        std::fs::read_to_string(p).is_ok_and(|s| rsmc_sim::scenario::arm::ArmScenario::is_arm(&s))
+    };
+    let arms = paths.iter().filter(|p| is_arm(p)).count();
+    if arms > 0 {
+        if arms < paths.len() {
+            return Err(rsmc_sim::ScenarioError::whole_file(
+                &paths
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                "mixes arm scenarios and single-link scenarios; compare either kind among itself",
+            )
+            .into());
+        }
+        let a = crate::arm::compare(paths, out, force)?;
+        let interrupted = a.iter().any(|o| o.interrupted) || crate::interrupt::stopped();
+        return Ok(Outcome {
+            runs: vec![],
+            arms: a,
+            interrupted,
+        });
+    }
     // Parse everything first: a typo in the fifth file should not cost four runs.
     let scenarios = paths
         .iter()

@@ -513,3 +513,43 @@ fn run_on_an_arm_scenario_writes_its_files_and_refuses_bad_sets() {
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&again);
 }
+
+#[test]
+fn compare_on_arm_scenarios_tabulates_them_and_refuses_a_mix() {
+    let out = tmp("arm-compare");
+    let (a, b) = (
+        scenario("arms/planar-quintic.toml"),
+        scenario("arms/ur5-quintic-computed-torque.toml"),
+    );
+    let o = rsmc(&["compare", &a, &b, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(
+        csv.contains("planar-quintic,rsmc,completed") && csv.contains(",computed_torque,completed"),
+        "{csv}"
+    );
+    for f in [
+        "metrics.md",
+        "compare.png",
+        "compare.svg",
+        "runs/01-planar-quintic/trace.csv",
+        "runs/02-ur5-quintic-computed-torque/metrics.json",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let o = rsmc(&[
+        "compare",
+        &a,
+        &scenario("paper-step.toml"),
+        "--out",
+        tmp("arm-mix").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("mixes arm scenarios and single-link scenarios"),
+        "{}",
+        text(&o)
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -21,9 +21,17 @@ fn v(s: &str) -> toml::Value {
 
 #[test]
 fn the_shipped_arm_scenarios_load_and_run() {
-    for f in ["planar-quintic", "ur5-quintic"] {
-        let sc = ArmScenario::from_file(&root().join(format!("scenarios/arms/{f}.toml"))).unwrap();
-        assert_eq!(sc.name, f);
+    let mut files: Vec<_> = std::fs::read_dir(root().join("scenarios/arms"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 5, "{files:?}");
+    for path in files {
+        let f = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let sc = ArmScenario::from_file(&path).unwrap();
+        assert_eq!(sc.name, f, "a file's name is its scenario's");
         let r = rsmc_sim::run::run_arm(&sc, &Cancel::never()).unwrap();
         assert_eq!(r.t.len(), 4000);
         assert_eq!(r.metrics.len(), sc.n());

@@ -54,6 +54,18 @@ pub enum ArmControllerKind {
     ComputedTorque,
 }
 
+impl ArmControllerKind {
+    /// The name in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArmControllerKind::Rsmc => "rsmc",
+            ArmControllerKind::Smc => "smc",
+            ArmControllerKind::Pid => "pid",
+            ArmControllerKind::ComputedTorque => "computed_torque",
+        }
+    }
+}
+
 /// A resolved arm scenario: nothing left to default.
 #[derive(Clone, Debug)]
 pub struct ArmScenario {
@@ -690,10 +702,7 @@ impl ArmScenario {
         let law = self.to_loop().law;
         match &law {
             ArmLaw::PerJoint(laws) => {
-                rows.push((
-                    "controller.kind".into(),
-                    format!("{:?}", self.controller).to_lowercase(),
-                ));
+                rows.push(("controller.kind".into(), self.controller.name().to_string()));
                 if self.controller == ArmControllerKind::Rsmc {
                     rows.push((
                         "controller.preset".into(),
