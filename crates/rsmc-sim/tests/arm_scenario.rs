@@ -172,3 +172,127 @@ fn bad_arm_scenarios_name_the_path_the_value_and_the_range() {
     assert!(ArmScenario::is_arm("[arm]\nurdf = \"a\"\n"));
     assert!(!ArmScenario::is_arm("[plant]\nm = 1\n"));
 }
+
+/// Every leaf of every shipped arm scenario, mutated to each of a set of bad or extreme values
+/// in the file: the scenario either loads (and then runs for 50 ms without a panic, its every
+/// output finite or the run marked diverged) or is refused with a message naming the path.
+#[test]
+fn every_path_of_every_arm_file_survives_mutation_or_names_itself() {
+    fn leaves(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, x) in t {
+                    let p = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    leaves(&p, x, out);
+                }
+            }
+            toml::Value::Array(a) if a.iter().all(|x| x.is_table()) => {
+                for (i, x) in a.iter().enumerate() {
+                    leaves(&format!("{prefix}#{i}"), x, out);
+                }
+            }
+            _ => out.push(prefix.to_string()),
+        }
+    }
+    fn slot<'a>(t: &'a mut toml::Value, path: &str) -> &'a mut toml::Value {
+        let mut cur = t;
+        for part in path.split('.') {
+            let (key, idx) = match part.split_once('#') {
+                Some((k, i)) => (k, Some(i.parse::<usize>().unwrap())),
+                None => (part, None),
+            };
+            cur = cur.get_mut(key).unwrap();
+            if let Some(i) = idx {
+                cur = cur.get_mut(i).unwrap();
+            }
+        }
+        cur
+    }
+    let dir = root().join("scenarios/arms");
+    let mut cases = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let base: toml::Value = toml::from_str(&text).unwrap();
+        let mut ls = Vec::new();
+        leaves("", &base, &mut ls);
+        for leaf in ls {
+            if leaf == "arm.urdf" || leaf == "name" || leaf == "description" {
+                continue;
+            }
+            // the path as an error names it: [[joints]] #i is joints[i]
+            let named = {
+                let mut s = leaf.clone();
+                if let Some((head, rest)) = s.clone().split_once('#') {
+                    let (i, tail) = rest.split_once('.').unwrap();
+                    s = format!("{head}[{i}].{tail}");
+                }
+                s
+            };
+            let bad: Vec<toml::Value> = vec![
+                toml::Value::Float(-1.0),
+                toml::Value::Float(0.0),
+                toml::Value::Float(1e300),
+                toml::Value::Float(f64::NAN),
+                toml::Value::String("x".into()),
+                toml::Value::Array(vec![]),
+                toml::Value::Array(vec![toml::Value::Float(f64::INFINITY); 6]),
+            ];
+            for v in bad {
+                let mut t = base.clone();
+                *slot(&mut t, &leaf) = v.clone();
+                // short runs: 50 ms, the metrics' tail inside them (unless that is the leaf)
+                if leaf != "duration" {
+                    *t.get_mut("duration").unwrap() = toml::Value::Float(0.05);
+                }
+                if leaf != "simulation.metrics_tail" {
+                    let sim = t
+                        .as_table_mut()
+                        .unwrap()
+                        .entry("simulation")
+                        .or_insert(toml::Value::Table(Default::default()));
+                    sim.as_table_mut()
+                        .unwrap()
+                        .insert("metrics_tail".into(), toml::Value::Float(0.01));
+                }
+                let src = toml::to_string(&t).unwrap();
+                cases += 1;
+                match ArmScenario::from_toml(&src, "m.toml", &dir) {
+                    Err(e) => {
+                        let e = e.to_string();
+                        assert!(
+                            e.contains(&named),
+                            "{}: {leaf} = {v}: the message does not name {named}: {e}",
+                            path.display()
+                        );
+                    }
+                    Ok(mut sc) => {
+                        sc.duration = sc.duration.min(0.05);
+                        if sc.check().is_err() {
+                            continue;
+                        }
+                        let r = rsmc_sim::run::run_arm(&sc, &Cancel::never()).unwrap();
+                        let finite =
+                            r.u.iter()
+                                .flatten()
+                                .chain(r.q.iter().flatten())
+                                .all(|x| x.is_finite());
+                        assert!(
+                            finite || r.diverged,
+                            "{}: {leaf} = {v}: non-finite samples not marked diverged",
+                            path.display()
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(cases > 300, "{cases}");
+}
