@@ -122,26 +122,21 @@ pub fn run(
 /// and the allowed range.
 pub fn apply_sets(sc: &mut Scenario, sets: &[String], file: &Path) -> Result<(), Error> {
     for s in sets {
-        let (path, value) = split_set(s, "controller.observer.k1=300")?;
+        let Some((path, value)) = s.split_once('=') else {
+            return Err(rsmc_sim::ScenarioError {
+                file: format!("--set {s}"),
+                line: None,
+                field: String::new(),
+                message: "expected PATH=VALUE, e.g. --set controller.observer.k1=300".into(),
+            }
+            .into());
+        };
         sc.set_text(path.trim(), value).map_err(|mut e| {
             e.file = format!("{} (--set)", file.display());
             Error::from(e)
         })?;
     }
     Ok(())
-}
-
-/// Splits one `--set PATH=VALUE`; the message for a malformed one shows `example`.
-pub fn split_set<'a>(s: &'a str, example: &str) -> Result<(&'a str, &'a str), Error> {
-    s.split_once('=').ok_or_else(|| {
-        rsmc_sim::ScenarioError {
-            file: format!("--set {s}"),
-            line: None,
-            field: String::new(),
-            message: format!("expected PATH=VALUE, e.g. --set {example}"),
-        }
-        .into()
-    })
 }
 
 /// How [`run_all`] keeps the runs' traces.

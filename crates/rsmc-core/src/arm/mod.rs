@@ -7,8 +7,7 @@
 //! with Featherstone's algorithms (*Rigid Body Dynamics Algorithms*, 2008): inverse dynamics by
 //! the recursive Newton–Euler algorithm ([`rnea`], Table 5.1), the joint-space inertia matrix by
 //! the composite-rigid-body algorithm ([`crba`], Table 6.2), forward dynamics by the
-//! articulated-body algorithm ([`aba`], Table 7.1), in the spatial algebra of [`spatial`]; one
-//! RK4 step of the motion ([`step`]); the shipped arms built in code ([`models`]).
+//! articulated-body algorithm ([`aba`], Table 7.1), in the spatial algebra of [`spatial`].
 //!
 //! The joint count is a run-time `n ≤` [`MAX_JOINTS`] inside fixed-capacity arrays: no
 //! allocation, `Copy`, the same code on a PC and on a controller board. Vectors over the joints
@@ -24,7 +23,6 @@ pub mod crba;
 pub mod models;
 pub mod rnea;
 pub mod spatial;
-pub mod step;
 
 use crate::Real;
 use spatial::{axis_angle, dot, scale, Motion, RigidInertia, Transform, V3};
