@@ -109,40 +109,9 @@ pub fn run_arm<T: Real>(
         let mut tau: JointVector<T> = [T::zero(); MAX_JOINTS];
         tau[..JOINTS].copy_from_slice(&u);
         for _ in 0..ARM_SUBSTEPS {
-            rk4(arm, &mut q, &mut v, &tau, h);
+            // The UR5 has no friction: ε only smooths a zero Coulomb term.
+            arm.rk4_step(&mut q, &mut v, &tau, h, T::lit(1e-3));
         }
-    }
-}
-
-/// One RK4 step of (q, q̇) under the held τ (no friction on the UR5).
-fn rk4<T: Real>(
-    arm: &Arm<T>,
-    q: &mut JointVector<T>,
-    v: &mut JointVector<T>,
-    tau: &JointVector<T>,
-    h: T,
-) {
-    let two = T::lit(2.0);
-    let half = h / two;
-    let add = |a: &JointVector<T>, k: T, b: &JointVector<T>| {
-        let mut o = *a;
-        for i in 0..JOINTS {
-            o[i] = o[i] + k * b[i];
-        }
-        o
-    };
-    let (q0, v0) = (*q, *v);
-    let a1 = arm.aba(&q0, &v0, tau);
-    let (q2, v2) = (add(&q0, half, &v0), add(&v0, half, &a1));
-    let a2 = arm.aba(&q2, &v2, tau);
-    let (q3, v3) = (add(&q0, half, &v2), add(&v0, half, &a2));
-    let a3 = arm.aba(&q3, &v3, tau);
-    let (q4, v4) = (add(&q0, h, &v3), add(&v0, h, &a3));
-    let a4 = arm.aba(&q4, &v4, tau);
-    let sixth = h / T::lit(6.0);
-    for i in 0..JOINTS {
-        q[i] = q0[i] + sixth * (v0[i] + two * v2[i] + two * v3[i] + v4[i]);
-        v[i] = v0[i] + sixth * (a1[i] + two * a2[i] + two * a3[i] + a4[i]);
     }
 }
 

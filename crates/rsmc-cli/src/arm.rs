@@ -8,7 +8,7 @@ use std::path::Path;
 use rsmc_sim::io::output::{write_atomic, ResultDir};
 use rsmc_sim::scenario::arm::ArmScenario;
 use rsmc_sim::sim::arm::ArmRun;
-use rsmc_sim::{Error, ScenarioError};
+use rsmc_sim::Error;
 
 use crate::plot::{figure, Axis, Panel, Series, Style, REF};
 
@@ -40,16 +40,8 @@ pub fn run(
 ) -> Result<ArmOutcome, Error> {
     let mut sc = ArmScenario::from_file(path)?;
     for s in sets {
-        let Some((p, v)) = s.split_once('=') else {
-            return Err(ScenarioError {
-                file: format!("--set {s}"),
-                line: None,
-                field: String::new(),
-                message: "expected PATH=VALUE, e.g. --set joints[2].controller.lambda=10".into(),
-            }
-            .into());
-        };
-        sc.set(p.trim(), &value_of(v)).map_err(|mut e| {
+        let (p, v) = crate::commands::split_set(s, "joints[2].controller.lambda=10")?;
+        sc.set(p, &value_of(v)).map_err(|mut e| {
             e.file = format!("{} (--set)", path.display());
             Error::from(e)
         })?;

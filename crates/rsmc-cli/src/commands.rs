@@ -122,21 +122,28 @@ pub fn run(
 /// and the allowed range.
 pub fn apply_sets(sc: &mut Scenario, sets: &[String], file: &Path) -> Result<(), Error> {
     for s in sets {
-        let Some((path, value)) = s.split_once('=') else {
-            return Err(rsmc_sim::ScenarioError {
-                file: format!("--set {s}"),
-                line: None,
-                field: String::new(),
-                message: "expected PATH=VALUE, e.g. --set controller.observer.k1=300".into(),
-            }
-            .into());
-        };
-        sc.set_text(path.trim(), value).map_err(|mut e| {
+        let (path, value) = split_set(s, "controller.observer.k1=300")?;
+        sc.set_text(path, value).map_err(|mut e| {
             e.file = format!("{} (--set)", file.display());
             Error::from(e)
         })?;
     }
     Ok(())
+}
+
+/// Splits one `--set PATH=VALUE` into its trimmed path and its value text, or says what was
+/// expected, with `example` (a PATH=VALUE of the file's kind) as the example.
+pub fn split_set<'a>(s: &'a str, example: &str) -> Result<(&'a str, &'a str), Error> {
+    match s.split_once('=') {
+        Some((path, value)) => Ok((path.trim(), value)),
+        None => Err(rsmc_sim::ScenarioError {
+            file: format!("--set {s}"),
+            line: None,
+            field: String::new(),
+            message: format!("expected PATH=VALUE, e.g. --set {example}"),
+        }
+        .into()),
+    }
 }
 
 /// How [`run_all`] keeps the runs' traces.

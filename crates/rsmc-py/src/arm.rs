@@ -262,7 +262,7 @@ impl Arm {
             joint_vector("tau", &tau, n)?,
         );
         for _ in 0..substeps {
-            simarm::plant_step(&arm, &mut q, &mut v, &t, h, simarm::FRICTION_EPS);
+            arm.rk4_step(&mut q, &mut v, &t, h, simarm::FRICTION_EPS);
         }
         Ok((
             PyArray1::from_slice(py, &q[..n]),

@@ -7,7 +7,8 @@
 //! with Featherstone's algorithms (*Rigid Body Dynamics Algorithms*, 2008): inverse dynamics by
 //! the recursive Newton–Euler algorithm ([`rnea`], Table 5.1), the joint-space inertia matrix by
 //! the composite-rigid-body algorithm ([`crba`], Table 6.2), forward dynamics by the
-//! articulated-body algorithm ([`aba`], Table 7.1), in the spatial algebra of [`spatial`].
+//! articulated-body algorithm ([`aba`], Table 7.1), in the spatial algebra of [`spatial`]; the
+//! plant is stepped by RK4 ([`step`], [`Arm::rk4_step`]).
 //!
 //! The joint count is a run-time `n ≤` [`MAX_JOINTS`] inside fixed-capacity arrays: no
 //! allocation, `Copy`, the same code on a PC and on a controller board. Vectors over the joints
@@ -23,6 +24,7 @@ pub mod crba;
 pub mod models;
 pub mod rnea;
 pub mod spatial;
+pub mod step;
 
 use crate::Real;
 use spatial::{axis_angle, dot, scale, Motion, RigidInertia, Transform, V3};
@@ -237,8 +239,10 @@ impl<T: Real> Arm<T> {
 
     /// The friction torques F(q̇) of every joint.
     pub fn friction_torques(&self, qd: &JointVector<T>, eps: T) -> JointVector<T> {
+        // Over all MAX_JOINTS entries (no bounds check): past n the friction is none and
+        // q̇ is zero, so the torque there is zero.
         let mut f = [T::zero(); MAX_JOINTS];
-        for i in 0..self.n() {
+        for i in 0..MAX_JOINTS {
             f[i] = self.friction[i].torque(qd[i], eps);
         }
         f

@@ -233,45 +233,6 @@ fn vector(x: &[f64]) -> JointVector<f64> {
     v
 }
 
-/// One plant step of `h` under torque `tau` (RK4 on (q, q̇); q̈ = ABA(q, q̇, τ − F(q̇))).
-pub fn plant_step(
-    plant: &Arm<f64>,
-    q: &mut JointVector<f64>,
-    qd: &mut JointVector<f64>,
-    tau: &JointVector<f64>,
-    h: f64,
-    eps: f64,
-) {
-    let n = plant.n();
-    let f = |q: &JointVector<f64>, v: &JointVector<f64>| {
-        let fr = plant.friction_torques(v, eps);
-        let mut t = *tau;
-        for i in 0..n {
-            t[i] -= fr[i];
-        }
-        plant.aba(q, v, &t)
-    };
-    let add = |a: &JointVector<f64>, k: f64, b: &JointVector<f64>| {
-        let mut o = *a;
-        for i in 0..n {
-            o[i] += k * b[i];
-        }
-        o
-    };
-    let (q0, v0) = (*q, *qd);
-    let a1 = f(&q0, &v0);
-    let (q2, v2) = (add(&q0, h / 2.0, &v0), add(&v0, h / 2.0, &a1));
-    let a2 = f(&q2, &v2);
-    let (q3, v3) = (add(&q0, h / 2.0, &v2), add(&v0, h / 2.0, &a2));
-    let a3 = f(&q3, &v3);
-    let (q4, v4) = (add(&q0, h, &v3), add(&v0, h, &a3));
-    let a4 = f(&q4, &v4);
-    for i in 0..n {
-        q[i] = q0[i] + h / 6.0 * (v0[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
-        qd[i] = v0[i] + h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
-    }
-}
-
 /// The controller's torques at one sample from the measured q (and q̇, for the laws that
 /// use it) and the references at `t`: what a simulator stepping the arm itself calls.
 pub fn control(
@@ -391,7 +352,7 @@ impl ArmLoop {
                 }
             }
             for _ in 0..self.substeps.max(1) {
-                plant_step(&plant, &mut q, &mut qd, &tau, h, FRICTION_EPS);
+                plant.rk4_step(&mut q, &mut qd, &tau, h, FRICTION_EPS);
             }
             last_u = Some(u);
             if q[..n]
