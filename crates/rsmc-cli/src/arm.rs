@@ -1,5 +1,6 @@
 //! `rsmc run ARM.toml`: an arm scenario (docs/arms.md §8) — the loop of rsmc-sim's
-//! `sim::arm`, written as trace.csv (every control sample: q, q_d, τ, ĝ per joint),
+//! `sim::arm`, written as trace.csv (every control sample: q, q_d, τ, ĝ per joint, streamed to
+//! disk as the run goes; the figures from an envelope in bounded memory),
 //! metrics.json (per joint and combined), scenario.toml (resolved: reruns it) and arm.png/svg.
 
 use std::fmt::Write as _;
@@ -49,18 +50,9 @@ pub fn run(
     sc.check()?;
     let mut dir = ResultDir::create(out, force, "run")?;
     // an interrupted run keeps what it did: its trace and metrics up to the stop are written
-    let run = rsmc_sim::run::run_arm(&sc, crate::interrupt::token())?;
-    let interrupted = run.interrupted;
     let root = dir.root().to_path_buf();
-    write_atomic(&root.join("trace.csv"), trace_csv(&sc, &run).as_bytes())?;
-    write_atomic(
-        &root.join("metrics.json"),
-        metrics_json(&sc, &run)?.as_bytes(),
-    )?;
-    write_atomic(&root.join("scenario.toml"), sc.to_toml().as_bytes())?;
-    if plots && !crate::interrupt::stopped() {
-        figures(&sc, &run, &root)?;
-    }
+    let run = write_run(&sc, &root, plots)?;
+    let interrupted = run.interrupted;
     crate::say_raw!("{}", table(&sc, &run));
     let status = if run.diverged {
         "diverged"
@@ -86,16 +78,19 @@ fn status(run: &ArmRun) -> &'static str {
     }
 }
 
-/// trace.csv, metrics.json, scenario.toml and (unless stopped) arm.png/svg into `dir`.
-fn write_run(sc: &ArmScenario, run: &ArmRun, dir: &Path, plots: bool) -> Result<(), Error> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    write_atomic(&dir.join("trace.csv"), trace_csv(sc, run).as_bytes())?;
-    write_atomic(&dir.join("metrics.json"), metrics_json(sc, run)?.as_bytes())?;
+/// Runs `sc` into `dir`: trace.csv (streamed), metrics.json, scenario.toml and (unless stopped)
+/// arm.png/svg; the run (metrics and the figures' envelope) is returned.
+fn write_run(sc: &ArmScenario, dir: &Path, plots: bool) -> Result<ArmRun, Error> {
+    let run = run_streamed(sc, dir)?;
+    write_atomic(
+        &dir.join("metrics.json"),
+        metrics_json(sc, &run)?.as_bytes(),
+    )?;
     write_atomic(&dir.join("scenario.toml"), sc.to_toml().as_bytes())?;
     if plots && !crate::interrupt::stopped() {
-        figures(sc, run, dir)?;
+        figures(sc, &run, dir)?;
     }
-    Ok(())
+    Ok(run)
 }
 
 /// `rsmc compare A.toml B.toml …` on arm scenarios: every file parsed first, each run into
@@ -122,12 +117,11 @@ pub fn compare(
             stopped = true;
             break;
         }
-        let run = rsmc_sim::run::run_arm(sc, crate::interrupt::token())?;
         let sub = dir
             .root()
             .join("runs")
             .join(format!("{:02}-{}", i + 1, sc.name));
-        write_run(sc, &run, &sub, false)?;
+        let run = write_run(sc, &sub, false)?;
         dir.record(&sc.name, status(&run))?;
         let m = &run.metrics;
         let worst =
@@ -228,25 +222,77 @@ fn names(sc: &ArmScenario) -> Vec<String> {
     sc.urdf.joints.iter().map(|j| j.name.clone()).collect()
 }
 
-fn trace_csv(sc: &ArmScenario, r: &ArmRun) -> String {
-    let n = sc.n();
-    let mut s = String::from("t");
-    for what in ["q", "q_d", "u", "g_hat"] {
-        for j in names(sc) {
-            let _ = write!(s, ",{what}_{j}");
-        }
-    }
-    s.push('\n');
-    for k in 0..r.t.len() {
-        let _ = write!(s, "{:.10e}", r.t[k]);
-        for row in [&r.q[k], &r.q_d[k], &r.u[k], &r.g_hat[k]] {
-            for x in row.iter().take(n) {
-                let _ = write!(s, ",{x:.10e}");
+/// Bins of the figures' envelope over the run: each keeps its first, lowest, highest and last
+/// sample per signal, so memory stays under 1 000 × 4 × 32 samples whatever the duration
+/// (measured: 21 MB resident for 30 s of the UR5, 28 MB for 360 s).
+const FIGURE_BINS: usize = 1000;
+
+/// Runs `sc`, streaming every control sample to `dir/trace.csv` as it is made (a temporary
+/// renamed when the run ends, also on Ctrl-C: what it did is kept) and keeping only the
+/// figures' envelope: memory that does not grow with the duration. The run returned holds the
+/// metrics and the envelope's samples (real ones, in time order).
+fn run_streamed(sc: &ArmScenario, dir: &Path) -> Result<ArmRun, Error> {
+    use rsmc_sim::io::envelope::Envelope;
+    use rsmc_sim::io::output::{finish_temporary, temporary_for};
+    use rsmc_sim::sim::arm::ArmSample;
+    use std::io::Write as _;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = dir.join("trace.csv");
+    let tmp = temporary_for(&path);
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
+        let n = sc.n();
+        let mut header = String::from("t");
+        for what in ["q", "q_d", "u", "g_hat"] {
+            for j in names(sc) {
+                let _ = write!(header, ",{what}_{j}");
             }
         }
-        s.push('\n');
+        writeln!(w, "{header}").map_err(|e| Error::io(&tmp, e))?;
+        let mut envelope = Envelope::<ArmSample, { 4 * rsmc_core::arm::MAX_JOINTS }>::fixed(
+            0.0,
+            sc.duration,
+            FIGURE_BINS,
+        );
+        let mut failed: Option<std::io::Error> = None;
+        let mut line = String::new();
+        let mut run = sc.to_loop().run_each(
+            sc.metrics_tail,
+            crate::interrupt::token(),
+            &mut |s: &ArmSample| {
+                line.clear();
+                let _ = write!(line, "{:.10e}", s.t);
+                for row in [&s.q, &s.q_d, &s.u, &s.g_hat] {
+                    for x in row.iter().take(n) {
+                        let _ = write!(line, ",{x:.10e}");
+                    }
+                }
+                line.push('\n');
+                if let Err(e) = w.write_all(line.as_bytes()) {
+                    failed = Some(e);
+                    return false;
+                }
+                envelope.push(*s);
+                true
+            },
+        )?;
+        if let Some(e) = failed {
+            return Err(Error::io(&tmp, e));
+        }
+        w.flush().map_err(|e| Error::io(&tmp, e))?;
+        drop(w);
+        std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+        for s in envelope.samples() {
+            run.push(&s);
+        }
+        Ok(run)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
     }
-    s
+    finish_temporary(&tmp);
+    result
 }
 
 fn metrics_json(sc: &ArmScenario, r: &ArmRun) -> Result<String, Error> {
@@ -260,24 +306,15 @@ fn metrics_json(sc: &ArmScenario, r: &ArmRun) -> Result<String, Error> {
             })
         })
         .collect();
-    let fold = |f: fn(&rsmc_sim::sim::arm::JointMetrics) -> f64, sum: bool| {
-        r.metrics
-            .iter()
-            .map(f)
-            .fold(0.0, |a, b| if sum { a + b } else { a.max(b) })
-    };
     let v = serde_json::json!({
         "scenario": sc.name,
         "status": if r.interrupted { "interrupted" } else if r.diverged { "diverged" } else { "completed" },
         "metrics_tail_s": sc.metrics_tail,
         "joints": joints,
-        "combined": {
-            "iae_sum": fold(|m| m.iae, true),
-            "max_e": fold(|m| m.max_e, false),
-            "max_e_tail": fold(|m| m.max_e_tail, false),
-            "max_u": fold(|m| m.max_u, false),
-            "tv_u_sum": fold(|m| m.tv_u, true),
-        },
+        "combined": rsmc_sim::sim::arm::COMBINED_METRICS
+            .iter()
+            .map(|m| (m.to_string(), serde_json::json!(r.metric(m))))
+            .collect::<serde_json::Map<_, _>>(),
     });
     serde_json::to_string_pretty(&v).map_err(|e| Error::Internal {
         what: "arm metrics.json".into(),

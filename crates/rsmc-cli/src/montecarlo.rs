@@ -13,9 +13,7 @@ use std::path::{Path, PathBuf};
 
 use rsmc_sim::io::output::ResultDir;
 use rsmc_sim::io::report::{sig, Table};
-use rsmc_sim::studies::montecarlo::{
-    merge_dirs, run_in_dir, summarize, Sample, Study, Summary, METRICS,
-};
+use rsmc_sim::studies::montecarlo::{merge_dirs, run_in_dir, summarize, Sample, Study, Summary};
 use rsmc_sim::Error;
 
 use crate::plot::{figure, Axis, Panel, Series, Style};
@@ -228,7 +226,7 @@ fn write_figures(
             .map(|s| s.metrics[k])
             .filter(|x| x.is_finite())
             .collect();
-        let stem = format!("hist-{name}");
+        let stem = format!("hist-{}", crate::render::stem_of(&name));
         let svg = figure(
             &dir.path(&stem),
             &format!("{}: {name} over {} samples", study.file.name, values.len()),
@@ -270,7 +268,7 @@ fn write_figures(
 
     let ctx = minijinja::context! {
         study => minijinja::value::Serde(&study.file),
-        base => &study.base.name,
+        base => study.base.name(),
         summary => minijinja::value::Serde(summary),
         metrics => minijinja::value::Serde(summary_table(summary)),
         sensitivity => minijinja::value::Serde(sensitivity_table(summary)),
@@ -347,10 +345,15 @@ pub fn compare_studies(dirs: &[PathBuf], out: &Path, force: bool) -> Result<usiz
     let panels: Vec<Panel> = names
         .iter()
         .filter_map(|name| {
-            let k = METRICS.iter().position(|(m, _)| m == name)?;
             let mut series = Vec::new();
             for (i, (s, sum)) in studies.iter().enumerate() {
-                series.extend(box_series(&sum.metrics[k], 2.0 * i as f64, &s.file.name, i));
+                // studies of one kind share the metrics; an arm's and a link's do not
+                if let Some(k) = s.metric_names.iter().position(|m| m == name) {
+                    series.extend(box_series(&sum.metrics[k], 2.0 * i as f64, &s.file.name, i));
+                }
+            }
+            if series.is_empty() {
+                return None;
             }
             Some(Panel {
                 title: format!("{name}: box p25–p75 with the median, whiskers p5–p95"),

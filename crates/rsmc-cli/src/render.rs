@@ -34,6 +34,18 @@ impl Figure {
     }
 }
 
+/// A metric's name as part of a file name: `joints[1].max_e_tail` → `joints1-max_e_tail`
+/// (a `.` would read as the extension, brackets are awkward in shells and URLs).
+pub fn stem_of(name: &str) -> String {
+    name.chars()
+        .filter_map(|c| match c {
+            '.' => Some('-'),
+            c if c.is_ascii_alphanumeric() || c == '_' || c == '-' => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
 /// Escapes text for HTML.
 pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;")

@@ -174,9 +174,13 @@ pub fn sweep(path: &Path, out: &Path, force: bool) -> Result<StudyOutcome, Error
                     })
                     .collect();
                 let stem = if sw.cases.len() == 1 {
-                    format!("heat-{metric}")
+                    format!("heat-{}", crate::render::stem_of(metric))
                 } else {
-                    format!("heat-{metric}-{cname}")
+                    format!(
+                        "heat-{}-{}",
+                        crate::render::stem_of(metric),
+                        crate::render::stem_of(cname)
+                    )
                 };
                 heatmap(
                     &dir.path(&stem),

@@ -468,6 +468,15 @@ fn run_on_an_arm_scenario_writes_its_files_and_refuses_bad_sets() {
     assert!(header.starts_with(
         "t,q_joint1,q_joint2,q_d_joint1,q_d_joint2,u_joint1,u_joint2,g_hat_joint1,g_hat_joint2\n"
     ));
+    // streamed: every control sample of the 4 s at 1 kHz, in order, and no temporary left
+    let rows: Vec<&str> = header.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4000);
+    let t_of = |r: &str| r.split(',').next().unwrap().parse::<f64>().unwrap();
+    assert_eq!(t_of(rows[0]), 0.0);
+    assert!((t_of(rows[3999]) - 3.999).abs() < 1e-9);
+    assert!(std::fs::read_dir(&out)
+        .unwrap()
+        .all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp-")));
     assert!(std::fs::read_to_string(out.join("scenario.toml"))
         .unwrap()
         .contains("f1 = 50000.0"));

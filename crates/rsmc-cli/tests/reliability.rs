@@ -334,6 +334,27 @@ fn sigterm_and_sigint_stop_every_phase_within_a_second() {
             "duration=200".into(),
         ],
     ];
+    // the arm loop (the UR5, 30 s) and a Monte Carlo study of the planar arm (200 samples)
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let commands: Vec<Vec<String>> = commands
+        .into_iter()
+        .chain([
+            vec![
+                "run".into(),
+                repo.join("scenarios/arms/ur5-quintic.toml")
+                    .display()
+                    .to_string(),
+                "--set".into(),
+                "duration=30".into(),
+            ],
+            vec![
+                "montecarlo".into(),
+                repo.join("studies/arms/mc-planar-rsmc.toml")
+                    .display()
+                    .to_string(),
+            ],
+        ])
+        .collect();
     let mut worst = Duration::ZERO;
     let mut interrupted = 0;
     for (ci, args) in commands.iter().enumerate() {

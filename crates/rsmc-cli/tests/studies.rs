@@ -295,3 +295,69 @@ fn ctrl_c_keeps_a_sweep_s_points_and_the_same_command_resumes() {
     assert!(text(&o).contains("--force"), "{}", text(&o));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Studies on an arm scenario through the binary: a Monte Carlo study's files with the arm's
+/// metrics (a per-joint one as a file name without brackets or dots), and a sweep's heat-map.
+#[test]
+fn arm_studies_write_their_files() {
+    let d = tmp("arm");
+    let base = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/arms/planar-quintic.toml")
+        .canonicalize()
+        .unwrap();
+    let set = "[set]\nduration = 1.0\n\"simulation.substeps\" = 2\n\"simulation.metrics_tail\" = 0.5\n\"reference.t0\" = 0.1\n\"reference.duration\" = 0.6\n";
+    let mc = d.join("mc.toml");
+    std::fs::write(
+        &mc,
+        format!(
+            "name = \"amc\"\nscenario = \"{}\"\nsamples = 8\nseed = 1\n{set}[vary.\"disturbance.torque[1]\"]\ndist = \"uniform\"\nlow = -2.0\nhigh = 2.0\n[pass]\n\"joints[1].max_e_tail\" = {{ max = 5e-3 }}\n",
+            base.display()
+        ),
+    )
+    .unwrap();
+    let out = d.join("mc-out");
+    let o = rsmc(&[
+        "montecarlo",
+        mc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let samples = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    let header = samples.lines().next().unwrap();
+    assert!(header.contains("disturbance.torque[1]") && header.contains("joints[1].max_e_tail"));
+    assert_eq!(samples.lines().count(), 1 + 8);
+    assert!(out.join("hist-joints1-max_e_tail.png").exists());
+    assert!(out.join("hist-iae_sum.svg").exists() && out.join("report.html").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["samples"], 8);
+    assert_eq!(summary["completed"], 8);
+    // base.toml beside the results is the arm scenario as run: the directory reads back
+    assert!(std::fs::read_to_string(out.join("base.toml"))
+        .unwrap()
+        .contains("[arm]"));
+    let sw = d.join("sw.toml");
+    std::fs::write(
+        &sw,
+        format!(
+            "name = \"asw\"\nscenario = \"{}\"\nmetrics = [\"joints[0].iae\"]\n{set}[[axis]]\npath = \"joints[1].controller.m0\"\nvalues = [3.0, 50.0]\n[[axis]]\npath = \"plant.payload.mass\"\nvalues = [0.0, 2.0]\n",
+            base.display()
+        ),
+    )
+    .unwrap();
+    let out = d.join("sw-out");
+    let o = rsmc(&[
+        "sweep",
+        sw.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.join("heat-joints0-iae.png").exists());
+    assert!(
+        !out.join("parts").exists(),
+        "parts/ is removed once points.csv holds them all"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

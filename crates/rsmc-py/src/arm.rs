@@ -429,6 +429,10 @@ impl ArmController {
     }
 }
 
+/// The most control samples `run_arm` returns (4 × n float64 arrays of this length: ~2 GB for
+/// six joints).
+const MAX_SAMPLES: f64 = 1e7;
+
 /// Runs an arm scenario file (docs/arms.md §8) with `overrides` set by path first; returns
 /// its samples and metrics as a dict of numpy arrays: `t`, `q`, `q_d`, `u`, `g_hat` (samples ×
 /// joints), `joints` (names), `metrics` (per joint: iae, max_e, max_e_tail, rms_e, max_u,
@@ -461,6 +465,16 @@ pub fn run_arm<'py>(
     }
     sc.check()
         .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+    // every sample comes back as arrays: bound them (`rsmc run` streams any length to disk)
+    let samples = sc.duration / sc.dt;
+    if samples > MAX_SAMPLES {
+        return Err(ScenarioError::new_err(format!(
+            "duration: {}; allowed: at most {MAX_SAMPLES:e} control samples (duration / \
+             simulation.dt = {samples:e}) in run_arm, which returns every one; `rsmc run` \
+             streams a run of any length to disk",
+            sc.duration
+        )));
+    }
     let names: Vec<String> = sc.urdf.joints.iter().map(|j| j.name.clone()).collect();
     let run = crate::interruptible(py, move |cancel| rsmc_sim::run::run_arm(&sc, cancel))?
         .map_err(to_py)?;

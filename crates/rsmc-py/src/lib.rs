@@ -573,9 +573,9 @@ fn samples_dict<'py>(
     }
     d.set_item("values", vals)?;
     let ms = PyDict::new(py);
-    for (k, (name, _)) in rsmc_sim::studies::montecarlo::METRICS.iter().enumerate() {
+    for (k, name) in study.metric_names.iter().enumerate() {
         ms.set_item(
-            *name,
+            name,
             PyArray1::from_vec(py, all.iter().map(|s| s.metrics[k]).collect()),
         )?;
     }
@@ -672,7 +672,15 @@ fn tune<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     }
     d.set_item("x", xs)?;
     let sc = rsmc_sim::studies::tune::best_scenario(&t, &o).map_err(to_py)?;
-    d.set_item("best_scenario", Scenario { inner: sc })?;
+    // the best parameters as a scenario file's text (a single link's or an arm's), and a
+    // single link's as a Scenario object to run
+    d.set_item("best_toml", sc.to_toml())?;
+    match sc {
+        rsmc_sim::studies::subject::Subject::Link(l) => {
+            d.set_item("best_scenario", Scenario { inner: *l })?
+        }
+        rsmc_sim::studies::subject::Subject::Arm(_) => d.set_item("best_scenario", py.None())?,
+    }
     // the tuned against the initial parameters: the tuning plants, the compared scenarios,
     // the held-out plants
     let (t3, o3) = (t.clone(), o.clone());

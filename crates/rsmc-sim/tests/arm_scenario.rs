@@ -133,7 +133,7 @@ fn bad_arm_scenarios_name_the_path_the_value_and_the_range() {
     for (path, value, want) in [
         ("arm.q0", "[0.1]", "arm.q0: 1 values; allowed: exactly n = 2 (one per moving joint)"),
         ("reference.q1", "[0.1, nan]", "reference.q1[1]: NaN; allowed: finite"),
-        ("duration", "0", "duration: 0; allowed: in (0, 3600] s"),
+        ("duration", "0", "duration: 0; allowed: in (0, 1e7] s"),
         ("simulation.substeps", "2.5", "simulation.substeps: 2.5; allowed: in 1..=1000"),
         ("plant.payload.mass", "-2", "plant.payload.mass: -2; allowed: >= 0 kg"),
         ("controller.kind", "\"lqr\"", "controller.kind: \"lqr\"; allowed: \"rsmc\", \"smc\", \"pid\" or \"computed_torque\""),

@@ -53,7 +53,8 @@ values = [0.1, 1]
         "{r:?}"
     );
     // each point is the scenario with its values set: λ = 25 (the middle) on the m2 case
-    let sc = s.scenario(6 + 2 + 1).unwrap();
+    let subject = s.scenario(6 + 2 + 1).unwrap();
+    let sc = subject.link().unwrap();
     assert_eq!(
         sc.get("controller.lambda").unwrap(),
         rsmc_sim::Value::Float(25.0)
@@ -64,7 +65,7 @@ values = [0.1, 1]
     );
     assert_eq!(sc.get("plant.m").unwrap(), rsmc_sim::Value::Float(2.0));
     // and the batched point equals a scalar run of that scenario to 1e-9
-    let scalar = rsmc_sim::run(&sc);
+    let scalar = rsmc_sim::run(sc);
     let iae = r[9].metrics[0];
     assert!(
         (iae - scalar.output.metrics.iae).abs() <= 1e-9 * iae.abs(),
@@ -87,8 +88,8 @@ values = [true, false]
     ))
     .unwrap();
     assert!(s.trace, "estimation metrics run with a trace");
-    let adapting = rsmc_sim::run(&s.scenario(0).unwrap());
-    let frozen = rsmc_sim::run(&s.scenario(1).unwrap());
+    let adapting = rsmc_sim::run(s.scenario(0).unwrap().link().unwrap());
+    let frozen = rsmc_sim::run(s.scenario(1).unwrap().link().unwrap());
     // Ŵ1(0) = 0, so a frozen f̂ is 0 at every sample; an adapting one is not
     assert!(frozen.output.trace.rows.iter().all(|r| r.f_hat == 0.0));
     assert!(adapting
@@ -215,7 +216,7 @@ seed = 5
     );
     assert_eq!(t.plants.len(), 16);
     assert_eq!(t.holdout.len(), 4);
-    let m = |s: &rsmc_sim::Scenario| s.plant.model.m;
+    let m = |s: &rsmc_sim::studies::subject::Subject| s.link().unwrap().plant.model.m;
     assert!(t.plants.iter().all(|p| (0.8..=2.0).contains(&m(p))));
     assert!(t
         .holdout
@@ -229,7 +230,11 @@ seed = 5
     let mean: f64 = t
         .plants
         .iter()
-        .map(|p| t.run_cost(&rsmc_sim::run(&t.with_x(p, &x).unwrap())))
+        .map(|p| {
+            let sc = t.with_x(p, &x).unwrap();
+            let r = rsmc_sim::run(sc.link().unwrap());
+            t.run_cost(&rsmc_sim::studies::subject::SubjectRun::Link(Box::new(r)))
+        })
         .sum::<f64>()
         / 16.0;
     assert!(

@@ -162,7 +162,9 @@ def sweep(path: str) -> dict:
 
 def tune(path: str) -> dict:
     """A tuning file: the ``best`` and ``initial`` parameters by path, their costs, the history
-    as arrays (``cost``, ``generation``, ``x[path]``), ``best_scenario``, and ``comparison``:
+    as arrays (``cost``, ``generation``, ``x[path]``), ``best_toml`` (the tuned scenario file's
+    text, single link or arm), ``best_scenario`` (a single link's as a ``Scenario``; ``None``
+    for an arm: run ``best_toml`` with ``run_arm``), and ``comparison``:
     the tuned against the initial parameters on the tuning plants, on each scenario of the
     file's ``compare`` list and on the held-out plants — rows of ``plants``,
     ``initial_cost``, ``tuned_cost``, ``initial_metrics``, ``tuned_metrics`` (the numbers of

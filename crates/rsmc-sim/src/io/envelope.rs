@@ -56,6 +56,20 @@ impl Sample<15> for TraceRow {
     }
 }
 
+/// An arm's control sample: q, q_d, τ and ĝ of every joint slot (4 × MAX_JOINTS signals;
+/// slots past the arm's n are zero).
+impl Sample<{ 4 * rsmc_core::arm::MAX_JOINTS }> for crate::sim::arm::ArmSample {
+    #[inline]
+    fn x(&self) -> f64 {
+        self.t
+    }
+    #[inline]
+    fn ys(&self) -> [f64; 4 * rsmc_core::arm::MAX_JOINTS] {
+        const J: usize = rsmc_core::arm::MAX_JOINTS;
+        std::array::from_fn(|k| [&self.q, &self.q_d, &self.u, &self.g_hat][k / J][k % J])
+    }
+}
+
 const NONE: u8 = u8::MAX;
 const FIRST: usize = 0;
 const LO: usize = 1;

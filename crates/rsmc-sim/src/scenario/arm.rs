@@ -135,7 +135,7 @@ pub const ARM_PATHS: &[(&str, &str)] = &[
     ("description", "text"),
     ("arm.urdf", "a URDF file, relative to the scenario's folder"),
     ("arm.q0", "n finite numbers (rad or m)"),
-    ("duration", "in (0, 3600] s"),
+    ("duration", "in (0, 1e7] s"),
     ("simulation.dt", "in (0, 0.1] s, at most duration"),
     ("simulation.substeps", "in 1..=1000"),
     ("simulation.metrics_tail", "in (0, duration] s"),
@@ -157,6 +157,18 @@ pub const ARM_PATHS: &[(&str, &str)] = &[
     ("plant.payload.t", ">= 0 s (when it is picked up)"),
     ("disturbance.torque", "n finite numbers (N·m)"),
     ("disturbance.t", ">= 0 s"),
+    ("VECTOR[i]", "one entry of a vector path above (arm.q0[2], disturbance.torque[0], plant.payload.com[2], …): what a study varies"),
+];
+
+/// The paths whose value is a vector, and so have entries `PATH[i]`.
+const VECTOR_PATHS: &[&str] = &[
+    "arm.q0",
+    "reference.q1",
+    "reference.amplitude",
+    "reference.omega",
+    "plant.payload.com",
+    "plant.payload.inertia",
+    "disturbance.torque",
 ];
 
 fn bad(path: &str, message: impl Into<String>) -> ScenarioError {
@@ -226,6 +238,13 @@ fn vector(
         .collect()
 }
 
+/// `PATH[i]` of a vector path: the path and i.
+fn entry_of(path: &str) -> Option<(&str, usize)> {
+    let (head, idx) = path.strip_suffix(']')?.rsplit_once('[')?;
+    let i = idx.parse().ok()?;
+    VECTOR_PATHS.contains(&head).then_some((head, i))
+}
+
 impl ArmScenario {
     /// The defaults around an arm: hold q0 = 0 for 4 s, RSMC-NQ with the paper's gains at
     /// 1 kHz, 10 RK4 substeps, no payload, no disturbance.
@@ -263,6 +282,9 @@ impl ArmScenario {
     /// Sets the parameter at `path` (any path of [`ARM_PATHS`] but `arm.urdf`); the message of
     /// a refusal names the path, the value and the allowed range, and nothing changes.
     pub fn set(&mut self, path: &str, v: &toml::Value) -> Result<(), ScenarioError> {
+        if let Some((vector_path, i)) = entry_of(path) {
+            return self.set_entry(path, vector_path, i, v);
+        }
         let n = self.n();
         let pos = (">= 0", (|x: f64| x >= 0.0) as fn(f64) -> bool);
         let finite = ("finite", (|_: f64| true) as fn(f64) -> bool);
@@ -285,7 +307,7 @@ impl ArmScenario {
             "arm.q0" => self.q0 = vector(path, v, n, finite)?,
             "duration" => {
                 let x = num(path, v)?;
-                self.duration = in_range(path, x, x > 0.0 && x <= 3600.0, range(path))?;
+                self.duration = in_range(path, x, x > 0.0 && x <= 1e7, range(path))?;
             }
             "simulation.dt" => {
                 let x = num(path, v)?;
@@ -413,6 +435,69 @@ impl ArmScenario {
             }
         }
         Ok(())
+    }
+
+    /// The current value of a number at `path` (a per-joint gain: its effective value, from
+    /// the preset where the file sets none; `VECTOR[i]`: that entry), if the path has one.
+    pub fn get_float(&self, path: &str) -> Option<f64> {
+        if let Some((vector_path, i)) = entry_of(path) {
+            return self.vector_value(vector_path)?.get(i).copied();
+        }
+        // params() writes every scalar with `{}`, which reads back to the same bits
+        self.params()
+            .into_iter()
+            .find(|(p, _, _)| p == path)
+            .and_then(|(_, v, _)| v.parse::<f64>().ok())
+    }
+
+    /// The current value of vector path `path` (one of [`VECTOR_PATHS`]), if it applies.
+    fn vector_value(&self, path: &str) -> Option<Vec<f64>> {
+        let c = &self.payload;
+        Some(match (path, &self.reference) {
+            ("arm.q0", _) => self.q0.clone(),
+            ("reference.q1", ArmReference::Quintic { q1, .. }) => q1.clone(),
+            ("reference.amplitude", ArmReference::Sine { amplitude, .. }) => amplitude.clone(),
+            ("reference.omega", ArmReference::Sine { omega, .. }) => omega.clone(),
+            ("plant.payload.com", _) => c.c.to_vec(),
+            ("plant.payload.inertia", _) => vec![c.ic[0][0], c.ic[1][1], c.ic[2][2]],
+            ("disturbance.torque", _) => self.disturbance.clone(),
+            _ => return None,
+        })
+    }
+
+    /// Sets entry `i` of vector path `vector_path` (written `path`): the vector with that entry
+    /// replaced goes through the vector's own check, so the message names `path`.
+    fn set_entry(
+        &mut self,
+        path: &str,
+        vector_path: &str,
+        i: usize,
+        v: &toml::Value,
+    ) -> Result<(), ScenarioError> {
+        let Some(mut current) = self.vector_value(vector_path) else {
+            let kind = if vector_path.starts_with("reference.q1") {
+                "quintic"
+            } else {
+                "sine"
+            };
+            return Err(bad(
+                path,
+                format!("applies to reference.kind = \"{kind}\"; set that first"),
+            ));
+        };
+        if i >= current.len() {
+            return Err(bad(
+                path,
+                format!(
+                    "entry {i}; allowed: 0..{} ({vector_path} has {} entries)",
+                    current.len(),
+                    current.len()
+                ),
+            ));
+        }
+        current[i] = num(path, v)?;
+        let array = toml::Value::Array(current.into_iter().map(toml::Value::Float).collect());
+        self.set(vector_path, &array)
     }
 
     fn set_joint(&mut self, path: &str, v: &toml::Value) -> Result<(), ScenarioError> {

@@ -204,6 +204,96 @@ pub struct JointMetrics {
     pub tv_u: f64,
 }
 
+/// The metrics of an arm run over all joints, by name: Σ IAE, max |e|, max |e| over the tail,
+/// RMS e over all joints, max |τ|, Σ TV(τ)/s. Then each joint's, `joints[i].NAME`, NAME one of
+/// [`JOINT_METRICS`].
+pub const COMBINED_METRICS: [&str; 6] = [
+    "iae_sum",
+    "max_e",
+    "max_e_tail",
+    "rms_e",
+    "max_u",
+    "tv_u_sum",
+];
+
+/// The metrics of one joint (as in [`JointMetrics`]).
+pub const JOINT_METRICS: [&str; 6] = ["iae", "max_e", "max_e_tail", "rms_e", "max_u", "tv_u"];
+
+impl JointMetrics {
+    /// Metric `name` of [`JOINT_METRICS`].
+    pub fn get(&self, name: &str) -> Option<f64> {
+        Some(match name {
+            "iae" => self.iae,
+            "max_e" => self.max_e,
+            "max_e_tail" => self.max_e_tail,
+            "rms_e" => self.rms_e,
+            "max_u" => self.max_u,
+            "tv_u" => self.tv_u,
+            _ => return None,
+        })
+    }
+}
+
+impl ArmRun {
+    /// Every metric name of an `n`-joint run: [`COMBINED_METRICS`], then each joint's.
+    pub fn metric_names(n: usize) -> Vec<String> {
+        let mut v: Vec<String> = COMBINED_METRICS.iter().map(|s| s.to_string()).collect();
+        for i in 0..n {
+            v.extend(JOINT_METRICS.iter().map(|m| format!("joints[{i}].{m}")));
+        }
+        v
+    }
+
+    /// Metric `name` (one of [`ArmRun::metric_names`]); `None` for an unknown name.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        let m = &self.metrics;
+        let sum = |f: fn(&JointMetrics) -> f64| m.iter().map(f).sum::<f64>();
+        let max = |f: fn(&JointMetrics) -> f64| m.iter().map(f).fold(0.0, f64::max);
+        match name {
+            "iae_sum" => Some(sum(|j| j.iae)),
+            "max_e" => Some(max(|j| j.max_e)),
+            "max_e_tail" => Some(max(|j| j.max_e_tail)),
+            "rms_e" => Some((sum(|j| j.rms_e * j.rms_e) / m.len().max(1) as f64).sqrt()),
+            "max_u" => Some(max(|j| j.max_u)),
+            "tv_u_sum" => Some(sum(|j| j.tv_u)),
+            _ => {
+                let rest = name.strip_prefix("joints[")?;
+                let (i, tail) = rest.split_once("].")?;
+                m.get(i.parse::<usize>().ok()?)?.get(tail)
+            }
+        }
+    }
+}
+
+/// One control sample of an arm run: t, and per joint q, q_d, τ and ĝ (entries past `n` are
+/// zero).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmSample {
+    /// Time (s).
+    pub t: f64,
+    /// Joints.
+    pub n: usize,
+    /// q.
+    pub q: JointVector<f64>,
+    /// q_d.
+    pub q_d: JointVector<f64>,
+    /// τ applied (held until the next sample).
+    pub u: JointVector<f64>,
+    /// ĝ (NaN for laws without one).
+    pub g_hat: JointVector<f64>,
+}
+
+impl ArmRun {
+    /// Appends a sample's signals (its first n entries).
+    pub fn push(&mut self, s: &ArmSample) {
+        self.t.push(s.t);
+        self.q.push(s.q[..s.n].to_vec());
+        self.q_d.push(s.q_d[..s.n].to_vec());
+        self.u.push(s.u[..s.n].to_vec());
+        self.g_hat.push(s.g_hat[..s.n].to_vec());
+    }
+}
+
 /// The recorded run of an [`ArmLoop`] (every control sample).
 #[derive(Clone, Debug, Default)]
 pub struct ArmRun {
@@ -279,6 +369,33 @@ pub fn control(
 impl ArmLoop {
     /// Runs the loop, recording every control sample; `tail` (s) for the tail metric.
     pub fn run(&self, tail: f64, cancel: &Cancel) -> Result<ArmRun, Error> {
+        self.run_with(tail, cancel, true)
+    }
+
+    /// Runs the loop; with `record` false only the metrics are kept (what a study reads), the
+    /// same numbers as a recorded run's.
+    pub fn run_with(&self, tail: f64, cancel: &Cancel, record: bool) -> Result<ArmRun, Error> {
+        let mut kept = ArmRun::default();
+        let mut run = self.run_each(tail, cancel, &mut |s: &ArmSample| {
+            if record {
+                kept.push(s);
+            }
+            true
+        })?;
+        (run.t, run.q, run.q_d, run.u, run.g_hat) = (kept.t, kept.q, kept.q_d, kept.u, kept.g_hat);
+        Ok(run)
+    }
+
+    /// Runs the loop, handing every control sample to `each` as it is made (a file writer, a
+    /// figure's envelope: memory that does not grow with the run) and keeping none; `each`
+    /// returning false stops the run there (marked interrupted). The metrics are those of
+    /// [`ArmLoop::run`].
+    pub fn run_each(
+        &self,
+        tail: f64,
+        cancel: &Cancel,
+        each: &mut dyn FnMut(&ArmSample) -> bool,
+    ) -> Result<ArmRun, Error> {
         let n = self.plant.n();
         let check = |what: &str, len: usize| {
             if len == n {
@@ -308,8 +425,9 @@ impl ArmLoop {
         let mut last_u: Option<Vec<f64>> = None;
         let mut sq = vec![0.0; n];
         let mut g_hat = vec![f64::NAN; n];
+        let mut samples = 0usize;
         for k in 0..steps {
-            if k % 1024 == 0 && cancel.is_cancelled() {
+            if k % 64 == 0 && cancel.is_cancelled() {
                 run.interrupted = true;
                 break;
             }
@@ -338,11 +456,19 @@ impl ArmLoop {
                     m.tv_u += (u[i] - l[i]).abs();
                 }
             }
-            run.t.push(t);
-            run.q.push(q[..n].to_vec());
-            run.q_d.push(refs.iter().map(|r| r.r).collect());
-            run.u.push(u.clone());
-            run.g_hat.push(g_hat.clone());
+            samples += 1;
+            let sample = ArmSample {
+                t,
+                n,
+                q,
+                q_d: vector(&refs.iter().map(|r| r.r).collect::<Vec<_>>()),
+                u: vector(&u),
+                g_hat: vector(&g_hat),
+            };
+            if !each(&sample) {
+                run.interrupted = true;
+                break;
+            }
             let mut tau = vector(&u);
             if let Some((td, d)) = &self.disturbance {
                 if t >= *td {
@@ -364,7 +490,7 @@ impl ArmLoop {
                 break;
             }
         }
-        let samples = run.t.len().max(1) as f64;
+        let samples = samples.max(1) as f64;
         for i in 0..n {
             metrics[i].rms_e = (sq[i] / samples).sqrt();
             metrics[i].tv_u /= self.duration;

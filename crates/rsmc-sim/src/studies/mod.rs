@@ -4,6 +4,8 @@
 //! * [`montecarlo`]: parameters drawn from distributions, a specification to pass, the
 //!   summary (percentiles, pass rate with its interval, what failures go with);
 //! * [`soak`]: variants held for hours, summarised per window in bounded memory;
+//! * [`subject`]: what a Monte Carlo study, sweep or tuning runs — a single-link scenario or
+//!   an arm scenario — and a run's status and metrics by name;
 //! * [`sweep`]: one or two paths over a grid, across named cases;
 //! * [`tune`]: CMA-ES, Nelder–Mead or particle swarm on a weighted objective, optionally over
 //!   sampled plants (feature `tune`).
@@ -16,6 +18,7 @@
 pub mod chunked;
 pub mod montecarlo;
 pub mod soak;
+pub mod subject;
 pub mod sweep;
 #[cfg(feature = "tune")]
 pub mod tune;

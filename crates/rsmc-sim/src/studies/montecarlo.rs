@@ -46,7 +46,8 @@ use crate::error::Error;
 use crate::io::output::ResultDir;
 use crate::studies::chunked::{run_chunks, Chunks, Shard, ShardInfo};
 
-use crate::{Cancel, RunResult, RunStatus, Scenario};
+use crate::studies::subject::{run_subjects, Subject, SubjectRun};
+use crate::{Cancel, RunStatus};
 
 /// A distribution of one parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -285,8 +286,10 @@ impl StudyFile {
 pub struct Study {
     /// The file (kept for `study.toml` beside the results and for merging shards).
     pub file: StudyFile,
-    /// The base scenario with `set` applied.
-    pub base: Scenario,
+    /// The base scenario (a single link or an arm) with `set` applied.
+    pub base: Subject,
+    /// The metrics recorded per sample, in `samples.csv` column order (the base's).
+    pub metric_names: Vec<String>,
     /// Varied paths and distributions, in path order (the order of the draws).
     pub vary: Vec<(String, Distribution)>,
     /// Draw the sensor's (and a white-noise disturbance's) seed per sample.
@@ -326,40 +329,27 @@ impl Study {
         if let Err(m) = check_samples(file.samples) {
             return Err(study_error(name, "samples", m));
         }
-        let mut base = crate::studies::load_scenario(&file.scenario, dir, name, "scenario")?;
-        crate::studies::apply_set(&mut base, &file.set, name, "set")?;
+        let mut base = Subject::load(&file.scenario, dir, name, "scenario")?;
+        base.apply_set(&file.set, name, "set")?;
         let mut vary = Vec::new();
         for (p, d) in &file.vary {
             let field = format!("vary.{p}");
-            let range = crate::studies::float_path(&base, p, name, &field)?;
+            if let Subject::Link(l) = &base {
+                // the path exists and is a float before its distribution is read
+                crate::studies::float_path(l, p, name, &field)?;
+            }
             d.check().map_err(|m| study_error(name, &field, m))?;
             let (lo, hi) = d.support();
-            if !(range.contains(lo) && range.contains(hi)) {
-                return Err(study_error(
-                    name,
-                    &field,
-                    format!(
-                        "draws values in [{lo}, {hi}], but {p} must be {}; give the distribution \
-                         low/high inside that range",
-                        range.text
-                    ),
-                ));
-            }
+            base.check_support(p, lo, hi, name, &field)?;
             vary.push((p.clone(), d.clone()));
         }
+        let metric_names = base.metric_names();
         for m in file.pass.keys() {
-            if !METRICS.iter().any(|(n, _)| n == m) {
+            if !metric_names.contains(m) {
                 return Err(study_error(
                     name,
                     &format!("pass.{m}"),
-                    format!(
-                        "unknown metric; one of {}",
-                        METRICS
-                            .iter()
-                            .map(|(n, _)| *n)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
+                    format!("unknown metric; one of {}", metric_names.join(", ")),
                 ));
             }
         }
@@ -369,6 +359,7 @@ impl Study {
             draw_seeds: !seeds_fixed,
             file,
             base,
+            metric_names,
             vary,
         })
     }
@@ -376,7 +367,7 @@ impl Study {
     /// The scenario of sample `index` with its drawn values (in [`Study::vary`] order) and
     /// its noise seed; `Err` (the message) when a drawn value breaks a rule that involves
     /// another field (a drawn g_min above ĝ(0), say): that sample is recorded as invalid.
-    pub fn sample(&self, index: u64) -> (Result<Scenario, String>, Vec<f64>, u64) {
+    pub fn sample(&self, index: u64) -> (Result<Subject, String>, Vec<f64>, u64) {
         let mut rng = Pcg64Mcg::seed_from_u64(mix(self.file.seed, index));
         let noise_seed = mix(self.file.seed ^ 0x5EED_5EED_5EED_5EED, index);
         let mut sc = self.base.clone();
@@ -387,19 +378,22 @@ impl Study {
             values.push(x);
             // the support lies in the path's range (checked at load); what is left is a rule
             // that involves another field
-            if let Err(e) = sc.set(p, x) {
-                invalid.get_or_insert(e.to_string());
+            if let Err(e) = sc.set_float(p, x) {
+                invalid.get_or_insert(e);
             }
         }
-        if self.draw_seeds {
-            sc.sensor.seed = noise_seed;
-            if let crate::sim::disturbance::Shape::WhiteNoise { seed, .. } = &mut sc.disturbance {
-                *seed = noise_seed.rotate_left(17);
+        if let Subject::Link(sc) = &mut sc {
+            if self.draw_seeds {
+                sc.sensor.seed = noise_seed;
+                if let crate::sim::disturbance::Shape::WhiteNoise { seed, .. } = &mut sc.disturbance
+                {
+                    *seed = noise_seed.rotate_left(17);
+                }
             }
+            // samples record metrics, not traces (an arm's study run keeps none either)
+            sc.simulation.output_every = usize::MAX / 2;
         }
-        sc.name = format!("{}-{index}", self.file.name);
-        // samples record metrics, not traces
-        sc.simulation.output_every = usize::MAX / 2;
+        sc.set_name(format!("{}-{index}", self.file.name));
         match invalid {
             Some(e) => (Err(e), values, noise_seed),
             None => (Ok(sc), values, noise_seed),
@@ -408,21 +402,15 @@ impl Study {
 
     /// Does `r` meet the specification? A run that did not complete fails; so does a
     /// bounded metric that does not exist (a rise time that was never reached).
-    pub fn passes(&self, r: &RunResult) -> bool {
+    pub fn passes(&self, r: &SubjectRun) -> bool {
         if !r.completed() {
             return false;
         }
-        self.file.pass.iter().all(|(name, b)| {
-            let value = METRICS
-                .iter()
-                .find(|(n, _)| n == name)
-                .and_then(|(_, f)| f(&r.output.metrics));
-            match value {
-                Some(v) if v.is_finite() => {
-                    b.max.is_none_or(|m| v <= m) && b.min.is_none_or(|m| v >= m)
-                }
-                _ => false,
+        self.file.pass.iter().all(|(name, b)| match r.metric(name) {
+            Some(v) if v.is_finite() => {
+                b.max.is_none_or(|m| v <= m) && b.min.is_none_or(|m| v >= m)
             }
+            _ => false,
         })
     }
 }
@@ -450,23 +438,24 @@ pub struct Sample {
     pub status: RunStatus,
     /// Met the specification.
     pub passed: bool,
-    /// Metric values in [`METRICS`] order (NaN where absent).
+    /// Metric values in [`Study::metric_names`] order (NaN where absent).
     pub metrics: Vec<f64>,
     /// The failure, if any.
     pub failure: String,
 }
 
 impl Sample {
-    fn of(index: u64, seed: u64, values: Vec<f64>, study: &Study, r: &RunResult) -> Self {
+    fn of(index: u64, seed: u64, values: Vec<f64>, study: &Study, r: &SubjectRun) -> Self {
         Sample {
             index,
             seed,
             values,
-            status: r.run_status(),
+            status: r.status(),
             passed: study.passes(r),
-            metrics: METRICS
+            metrics: study
+                .metric_names
                 .iter()
-                .map(|(_, f)| f(&r.output.metrics).unwrap_or(f64::NAN))
+                .map(|m| r.metric(m).unwrap_or(f64::NAN))
                 .collect(),
             failure: r.failure_note(),
         }
@@ -477,7 +466,6 @@ impl Sample {
 /// index order. Interrupted samples are returned as such.
 pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) -> Vec<Sample> {
     use rayon::prelude::*;
-    let isa = crate::batch::Isa::detect();
     let indices: Vec<u64> = range.collect();
     indices
         .par_chunks(crate::batch::LANES)
@@ -492,7 +480,7 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) ->
                         values: vec![f64::NAN; study.vary.len()],
                         status: RunStatus::Interrupted,
                         passed: false,
-                        metrics: vec![f64::NAN; METRICS.len()],
+                        metrics: vec![f64::NAN; study.metric_names.len()],
                         failure: "interrupted before it was drawn".into(),
                     })
                     .collect::<Vec<_>>();
@@ -504,7 +492,7 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) ->
                 drawn.push((i, values, seed));
                 scs.push(s);
             }
-            let results = crate::batch::run_each(scs, isa, cancel);
+            let results = run_subjects(scs, cancel);
             drawn
                 .into_iter()
                 .zip(results)
@@ -516,7 +504,7 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) ->
                         values,
                         status: RunStatus::Invalid,
                         passed: false,
-                        metrics: vec![f64::NAN; METRICS.len()],
+                        metrics: vec![f64::NAN; study.metric_names.len()],
                         failure: why,
                     },
                 })
@@ -540,7 +528,7 @@ pub(crate) fn csv_header(study: &Study) -> Vec<String> {
     let mut h = vec!["index".to_string(), "seed".to_string()];
     h.extend(study.vary.iter().map(|(p, _)| p.clone()));
     h.extend(["status".to_string(), "passed".to_string()]);
-    h.extend(METRICS.iter().map(|(n, _)| n.to_string()));
+    h.extend(study.metric_names.iter().cloned());
     h.push("failure".into());
     h
 }
@@ -574,7 +562,7 @@ pub fn read_samples_csv(study: &Study, text: &str, file: &str) -> Result<Vec<Sam
         "the columns are not those of this study (another study's samples?)",
     )?;
     let nv = study.vary.len();
-    let nm = METRICS.len();
+    let nm = study.metric_names.len();
     let mut out = Vec::new();
     for (line, rec) in records {
         let f = |k: usize| crate::studies::number_cell(&rec, k, file, line);
@@ -718,10 +706,11 @@ pub fn summarize(study: &Study, samples: &[Sample]) -> Summary {
     let n = samples.len();
     let count = |s: RunStatus| samples.iter().filter(|x| x.status == s).count();
     let passed = samples.iter().filter(|s| s.passed).count();
-    let metrics = METRICS
+    let metrics = study
+        .metric_names
         .iter()
         .enumerate()
-        .map(|(k, (name, _))| {
+        .map(|(k, name)| {
             let mut v: Vec<f64> = samples
                 .iter()
                 .filter(|s| s.status == RunStatus::Completed)
@@ -1073,17 +1062,22 @@ pub fn histogram(values: &[f64], bins: usize) -> (f64, f64, Vec<usize>) {
 
 impl Study {
     /// The metrics a report plots for this study: the bounded ones, then IAE and max |u|, as
-    /// (index into [`METRICS`], name).
+    /// (index into [`Study::metric_names`], name).
     pub fn plotted_metrics(&self) -> Vec<(usize, String)> {
         let mut names: Vec<String> = self.file.pass.keys().cloned().collect();
-        for extra in ["iae", "max_abs_u"] {
+        for extra in self.base.headline_metrics() {
             if !names.iter().any(|n| n == extra) {
                 names.push(extra.into());
             }
         }
         names
             .into_iter()
-            .filter_map(|n| METRICS.iter().position(|(m, _)| *m == n).map(|k| (k, n)))
+            .filter_map(|n| {
+                self.metric_names
+                    .iter()
+                    .position(|m| *m == n)
+                    .map(|k| (k, n))
+            })
             .collect()
     }
 

@@ -37,8 +37,9 @@ use crate::error::Error;
 use crate::io::output::ResultDir;
 use crate::io::report::exact;
 use crate::studies::chunked::{run_chunks, Chunks};
+use crate::studies::subject::{run_subjects, Subject, SubjectRun};
 use crate::studies::{self, study_error};
-use crate::{Cancel, RunResult, RunStatus, Scenario, Value};
+use crate::{Cancel, RunStatus, Value};
 
 /// Spacing of a generated axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -156,8 +157,9 @@ impl Axis {
 pub struct Sweep {
     /// The file (written beside the results).
     pub file: SweepFile,
-    /// Cases with their scenarios (base, `set`, the case's changes).
-    pub cases: Vec<(String, Scenario)>,
+    /// Cases with their scenarios (base, `set`, the case's changes): all single links or all
+    /// arms (of one joint count), so that they share the metrics.
+    pub cases: Vec<(String, Subject)>,
     /// One or two axes.
     pub axes: Vec<Axis>,
     /// The metrics reported.
@@ -173,6 +175,9 @@ pub const DEFAULT_METRICS: [&str; 4] = [
     "settling_time_s",
     "u_total_variation_per_s",
 ];
+
+/// The default metrics of an arm sweep.
+pub const DEFAULT_ARM_METRICS: [&str; 4] = ["iae_sum", "max_e_tail", "max_u", "tv_u_sum"];
 
 /// At most this many points in one sweep.
 pub const MAX_POINTS: usize = 1_000_000;
@@ -282,8 +287,9 @@ impl Sweep {
     /// Checks a parsed sweep: the base and every case load, every axis value applies to every
     /// case (so no point is invalid for a reason the file could have said), every metric exists.
     pub fn resolve(file: SweepFile, dir: &Path, name: &str) -> Result<Sweep, Error> {
-        let mut base = studies::load_scenario(&file.scenario, dir, name, "scenario")?;
-        studies::apply_set(&mut base, &file.set, name, "set")?;
+        let mut base = Subject::load(&file.scenario, dir, name, "scenario")?;
+        base.apply_set(&file.set, name, "set")?;
+        let kinds = base.metric_names();
         let mut cases = Vec::new();
         if file.case.is_empty() {
             cases.push(("base".to_string(), base.clone()));
@@ -301,14 +307,25 @@ impl Sweep {
             }
             let mut sc = match &c.scenario {
                 Some(f) => {
-                    let mut sc =
-                        studies::load_scenario(f, dir, name, &format!("case[{i}].scenario"))?;
-                    studies::apply_set(&mut sc, &file.set, name, "set")?;
+                    let field = format!("case[{i}].scenario");
+                    let mut sc = Subject::load(f, dir, name, &field)?;
+                    if sc.metric_names() != kinds {
+                        return Err(study_error(
+                            name,
+                            &field,
+                            format!(
+                                "= \"{f}\" is not of the base's kind (a single link and an arm, \
+                                 or arms of different joint counts, share no metrics); one sweep \
+                                 per kind"
+                            ),
+                        ));
+                    }
+                    sc.apply_set(&file.set, name, "set")?;
                     sc
                 }
                 None => base.clone(),
             };
-            studies::apply_set(&mut sc, &c.set, name, &format!("case[{i}].set"))?;
+            sc.apply_set(&c.set, name, &format!("case[{i}].set"))?;
             cases.push((c.name.clone(), sc));
         }
         if file.axis.is_empty() || file.axis.len() > 2 {
@@ -335,7 +352,7 @@ impl Sweep {
             for (i, v) in a.values.iter().enumerate() {
                 for (cn, sc) in &cases {
                     let mut s = sc.clone();
-                    s.set(&a.path, v.clone()).map_err(|e| {
+                    s.set_value(&a.path, v).map_err(|e| {
                         study_error(
                             name,
                             &format!("axis[{k}].values[{i}]"),
@@ -345,19 +362,25 @@ impl Sweep {
                 }
             }
         }
-        let metrics: Vec<String> = if file.metrics.is_empty() {
-            DEFAULT_METRICS.iter().map(|m| m.to_string()).collect()
-        } else {
-            file.metrics.clone()
+        let arm = matches!(base, Subject::Arm(_));
+        let metrics: Vec<String> = match (file.metrics.is_empty(), arm) {
+            (false, _) => file.metrics.clone(),
+            (true, false) => DEFAULT_METRICS.iter().map(|m| m.to_string()).collect(),
+            (true, true) => DEFAULT_ARM_METRICS.iter().map(|m| m.to_string()).collect(),
         };
-        let known = studies::metric_names();
         for (i, m) in metrics.iter().enumerate() {
-            if !known.contains(&m.as_str()) {
-                return Err(study_error(
-                    name,
-                    &format!("metrics[{i}]"),
-                    studies::unknown_metric(m),
-                ));
+            let message = if arm {
+                (!kinds.contains(m)).then(|| {
+                    format!(
+                        "unknown metric `{m}` of an arm; one of {}",
+                        kinds.join(", ")
+                    )
+                })
+            } else {
+                (!studies::metric_names().contains(&m.as_str())).then(|| studies::unknown_metric(m))
+            };
+            if let Some(message) = message {
+                return Err(study_error(name, &format!("metrics[{i}]"), message));
             }
         }
         let points = cases.len() * axes.iter().map(|a| a.values.len()).product::<usize>();
@@ -368,7 +391,7 @@ impl Sweep {
                 format!("{points} points: at most {MAX_POINTS}"),
             ));
         }
-        let trace = metrics.iter().any(|m| studies::needs_trace(m));
+        let trace = !arm && metrics.iter().any(|m| studies::needs_trace(m));
         Ok(Sweep {
             file,
             cases,
@@ -401,32 +424,32 @@ impl Sweep {
 
     /// The scenario of point `i` (checked at load, so only a rule between two fields the
     /// point sets together can reject it).
-    pub fn scenario(&self, i: usize) -> Result<Scenario, String> {
+    pub fn scenario(&self, i: usize) -> Result<Subject, String> {
         let (case, at) = self.coordinates(i);
         let (cname, base) = &self.cases[case];
         let mut sc = base.clone();
         for (a, &j) in self.axes.iter().zip(&at) {
-            sc.set(&a.path, a.values[j].clone())
+            sc.set_value(&a.path, &a.values[j])
                 .map_err(|e| e.to_string())?;
         }
-        sc.name = format!("{}-{cname}-{i}", self.file.name);
-        if !self.trace {
-            sc.simulation.output_every = usize::MAX / 2;
+        sc.set_name(format!("{}-{cname}-{i}", self.file.name));
+        if let (Subject::Link(l), false) = (&mut sc, self.trace) {
+            l.simulation.output_every = usize::MAX / 2;
         }
         Ok(sc)
     }
 
-    fn result(&self, i: usize, r: Result<RunResult, String>) -> PointResult {
+    fn result(&self, i: usize, r: Result<SubjectRun, String>) -> PointResult {
         let (case, at) = self.coordinates(i);
         match r {
             Ok(r) => PointResult {
                 case,
                 at,
-                status: r.run_status(),
+                status: r.status(),
                 metrics: self
                     .metrics
                     .iter()
-                    .map(|m| studies::metric(&r, m).unwrap_or(f64::NAN))
+                    .map(|m| r.metric(m).unwrap_or(f64::NAN))
                     .collect(),
                 failure: r.failure_note(),
             },
@@ -448,18 +471,21 @@ impl Sweep {
             return idx
                 .par_iter()
                 .map(|&i| {
-                    let r = self
-                        .scenario(i)
-                        .map(|sc| crate::run_guarded_with(&sc, cancel));
+                    // a trace is only asked of single links (resolve)
+                    let r = self.scenario(i).and_then(|sc| match sc {
+                        Subject::Link(l) => Ok(SubjectRun::Link(Box::new(
+                            crate::run_guarded_with(&l, cancel),
+                        ))),
+                        Subject::Arm(_) => Err("an arm run keeps no trace".to_string()),
+                    });
                     self.result(i, r)
                 })
                 .collect();
         }
-        let isa = crate::batch::Isa::detect();
         idx.par_chunks(crate::batch::LANES)
             .flat_map_iter(|chunk| {
                 let scs: Vec<_> = chunk.iter().map(|&i| self.scenario(i)).collect();
-                let results = crate::batch::run_each(scs, isa, cancel);
+                let results = run_subjects(scs, cancel);
                 chunk
                     .iter()
                     .zip(results)
@@ -558,7 +584,7 @@ pub struct SweepRun {
 impl Sweep {
     /// The sweep run into `out`, resumable: `sweep.toml`, the chunks of points in `parts/` as
     /// they finish (recorded in the manifest), then `points.csv` (the finished points, also
-    /// after an interruption). The directory is reused only by the same sweep on the same
+    /// after an interruption; `parts/` is removed once all are in). The directory is reused only by the same sweep on the same
     /// scenarios; `force` starts afresh. Returned open, for the caller's tables and figures.
     pub fn run_in_dir(
         &self,
@@ -589,6 +615,10 @@ impl Sweep {
         };
         let done = run_chunks(&mut dir, 0..n, &chunks, cancel, &|k| progress(k, n))?;
         dir.write("points.csv", self.points_csv(&done.results).as_bytes())?;
+        if !done.interrupted {
+            // points.csv holds them all now (as a Monte Carlo study's samples.csv)
+            let _ = std::fs::remove_dir_all(dir.path("parts"));
+        }
         Ok((
             dir,
             SweepRun {

@@ -48,9 +48,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
 use crate::studies::montecarlo::{Bound, Distribution};
+use crate::studies::subject::{run_subjects, Subject, SubjectRun};
 use crate::studies::sweep::Scale;
 use crate::studies::{self, study_error};
-use crate::{Cancel, RunResult, Scenario};
+use crate::Cancel;
 
 /// The optimisation method.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -184,14 +185,14 @@ pub const FAILED_COST: f64 = 1e6;
 pub struct Tuning {
     /// The file.
     pub file: TuneFile,
-    /// The base scenario with `set` applied.
-    pub base: Scenario,
+    /// The base scenario (a single link or an arm) with `set` applied.
+    pub base: Subject,
     /// The scenarios each candidate is scored on (the base, or K plants).
-    pub plants: Vec<Scenario>,
+    pub plants: Vec<Subject>,
     /// The held-out scenarios.
-    pub holdout: Vec<Scenario>,
+    pub holdout: Vec<Subject>,
     /// Named comparison scenarios (the base first).
-    pub compare: Vec<(String, Scenario)>,
+    pub compare: Vec<(String, Subject)>,
     /// The metrics the cost reads (objective, then constraints), deduplicated.
     pub metrics: Vec<String>,
 }
@@ -212,42 +213,33 @@ pub struct Eval {
 }
 
 fn draw_plants(
-    base: &Scenario,
+    base: &Subject,
     vary: &BTreeMap<String, Distribution>,
     samples: usize,
     seed: u64,
     name: &str,
     field: &str,
-) -> Result<Vec<Scenario>, Error> {
+) -> Result<Vec<Subject>, Error> {
     use rand::SeedableRng;
     let mut out = Vec::with_capacity(samples);
     for (p, d) in vary {
         let f = format!("{field}.vary.{p}");
-        let range = studies::float_path(base, p, name, &f)?;
         let (lo, hi) = d.support();
-        if !(range.contains(lo) && range.contains(hi)) {
-            return Err(study_error(
-                name,
-                &f,
-                format!(
-                    "draws values in [{lo}, {hi}], but {p} must be {}",
-                    range.text
-                ),
-            ));
-        }
+        base.check_support(p, lo, hi, name, &f)?;
     }
     for i in 0..samples as u64 {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(crate::studies::montecarlo::mix(seed, i));
         let mut sc = base.clone();
         for (p, d) in vary {
             let x = d.draw(&mut rng);
-            sc.set(p, x)
-                .map_err(|e| study_error(name, &format!("{field}.vary.{p}"), e.to_string()))?;
+            sc.set_float(p, x)
+                .map_err(|e| study_error(name, &format!("{field}.vary.{p}"), e))?;
         }
-        sc.sensor.seed = crate::studies::montecarlo::mix(seed ^ 0x5EED_5EED_5EED_5EED, i);
-        sc.name = format!("{}-{field}-{i}", base.name);
-        sc.simulation.output_every = usize::MAX / 2;
-        out.push(sc);
+        if let Subject::Link(l) = &mut sc {
+            l.sensor.seed = crate::studies::montecarlo::mix(seed ^ 0x5EED_5EED_5EED_5EED, i);
+        }
+        sc.set_name(format!("{}-{field}-{i}", base.name()));
+        out.push(sc.without_trace());
     }
     Ok(out)
 }
@@ -261,8 +253,8 @@ impl Tuning {
     /// Checks a parsed file: every path is a float inside its range over the whole box, the
     /// metrics exist, the budgets are sane.
     pub fn resolve(file: TuneFile, dir: &Path, name: &str) -> Result<Tuning, Error> {
-        let mut base = studies::load_scenario(&file.scenario, dir, name, "scenario")?;
-        studies::apply_set(&mut base, &file.set, name, "set")?;
+        let mut base = Subject::load(&file.scenario, dir, name, "scenario")?;
+        base.apply_set(&file.set, name, "set")?;
         if file.param.is_empty() || file.param.len() > 32 {
             return Err(study_error(
                 name,
@@ -300,7 +292,15 @@ impl Tuning {
                     format!("{} is tuned twice", p.path),
                 ));
             }
-            let range = studies::float_path(&base, &p.path, name, &format!("{field}.path"))?;
+            let range = match &base {
+                Subject::Link(l) => Some(studies::float_path(
+                    l,
+                    &p.path,
+                    name,
+                    &format!("{field}.path"),
+                )?),
+                Subject::Arm(_) => None,
+            };
             if !(p.low.is_finite() && p.high.is_finite() && p.low < p.high) {
                 return Err(study_error(
                     name,
@@ -315,15 +315,19 @@ impl Tuning {
                     format!("low = {}: a log scale needs low > 0", p.low),
                 ));
             }
-            if !(range.contains(p.low) && range.contains(p.high)) {
-                return Err(study_error(
-                    name,
-                    &field,
-                    format!(
-                        "[{}, {}] leaves the range of {}: must be {}",
-                        p.low, p.high, p.path, range.text
-                    ),
-                ));
+            match range {
+                Some(range) if !(range.contains(p.low) && range.contains(p.high)) => {
+                    return Err(study_error(
+                        name,
+                        &field,
+                        format!(
+                            "[{}, {}] leaves the range of {}: must be {}",
+                            p.low, p.high, p.path, range.text
+                        ),
+                    ));
+                }
+                Some(_) => {}
+                None => base.check_support(&p.path, p.low, p.high, name, &field)?,
             }
         }
         if file.objective.is_empty() {
@@ -333,7 +337,21 @@ impl Tuning {
                 "empty: weight at least one metric",
             ));
         }
-        let known = studies::metric_names();
+        let arm_metrics = match &base {
+            Subject::Arm(_) => Some(base.metric_names()),
+            Subject::Link(_) => None,
+        };
+        let known: Vec<&str> = match &arm_metrics {
+            Some(names) => names.iter().map(String::as_str).collect(),
+            None => studies::metric_names(),
+        };
+        let unknown = |m: &str| match &arm_metrics {
+            Some(names) => format!(
+                "unknown metric `{m}` of an arm; one of {}",
+                names.join(", ")
+            ),
+            None => studies::unknown_metric(m),
+        };
         let mut metrics: Vec<String> = Vec::new();
         for (m, w) in &file.objective {
             if !known.contains(&m.as_str()) || studies::needs_trace(m) {
@@ -343,7 +361,7 @@ impl Tuning {
                     if known.contains(&m.as_str()) {
                         format!("`{m}` needs a trace; tuning reads the run's metrics only")
                     } else {
-                        studies::unknown_metric(m)
+                        unknown(m)
                     },
                 ));
             }
@@ -358,11 +376,7 @@ impl Tuning {
         }
         for (m, b) in &file.constraints {
             if !known.contains(&m.as_str()) || studies::needs_trace(m) {
-                return Err(study_error(
-                    name,
-                    &format!("constraints.{m}"),
-                    studies::unknown_metric(m),
-                ));
+                return Err(study_error(name, &format!("constraints.{m}"), unknown(m)));
             }
             if b.max.is_none() && b.min.is_none() {
                 return Err(study_error(
@@ -376,11 +390,7 @@ impl Tuning {
             }
         }
         let plants = match &file.robust {
-            None => {
-                let mut sc = base.clone();
-                sc.simulation.output_every = usize::MAX / 2;
-                vec![sc]
-            }
+            None => vec![base.clone().without_trace()],
             Some(r) => {
                 if !(1..=4096).contains(&r.samples) {
                     return Err(study_error(
@@ -424,11 +434,23 @@ impl Tuning {
                 draw_plants(&base, &vary, h.samples, h.seed, name, "holdout")?
             }
         };
-        let mut compare = vec![(base.name.clone(), base.clone())];
+        let mut compare = vec![(base.name().to_string(), base.clone())];
+        let kinds = base.metric_names();
         for (i, c) in file.compare.iter().enumerate() {
-            let mut sc = studies::load_scenario(c, dir, name, &format!("compare[{i}]"))?;
-            studies::apply_set(&mut sc, &file.set, name, "set")?;
-            compare.push((sc.name.clone(), sc));
+            let field = format!("compare[{i}]");
+            let mut sc = Subject::load(c, dir, name, &field)?;
+            if sc.metric_names() != kinds {
+                return Err(study_error(
+                    name,
+                    &field,
+                    format!(
+                        "= \"{c}\" is not of the base's kind (a single link and an arm, or arms \
+                         of different joint counts, share no metrics)"
+                    ),
+                ));
+            }
+            sc.apply_set(&file.set, name, "set")?;
+            compare.push((sc.name().to_string(), sc));
         }
         Ok(Tuning {
             file,
@@ -483,19 +505,20 @@ impl Tuning {
         self.file
             .param
             .iter()
-            .map(|p| match self.base.get(&p.path) {
-                Ok(crate::Value::Float(x)) => x,
-                _ => 0.5 * (p.low + p.high),
+            .map(|p| {
+                self.base
+                    .get_float(&p.path)
+                    .unwrap_or(0.5 * (p.low + p.high))
             })
             .collect()
     }
 
     /// `sc` with parameter values `x` set; `Err` where a value breaks a rule with another
     /// field (scored as failed).
-    pub fn with_x(&self, sc: &Scenario, x: &[f64]) -> Result<Scenario, String> {
+    pub fn with_x(&self, sc: &Subject, x: &[f64]) -> Result<Subject, String> {
         let mut s = sc.clone();
         for (p, &v) in self.file.param.iter().zip(x) {
-            s.set(&p.path, v).map_err(|e| e.to_string())?;
+            s.set_float(&p.path, v)?;
         }
         Ok(s)
     }
@@ -503,19 +526,19 @@ impl Tuning {
     /// The cost of one run: Σ w·metric + penalty·Σ relative violations; a run that did not
     /// complete costs [`FAILED_COST`], a constrained step metric that does not exist on a step
     /// (never settled) counts as one unit of violation, and as none on a sine.
-    pub fn run_cost(&self, r: &RunResult) -> f64 {
+    pub fn run_cost(&self, r: &SubjectRun) -> f64 {
         if !r.completed() {
             return FAILED_COST;
         }
         let mut c = 0.0;
         for (m, w) in &self.file.objective {
-            match studies::metric(r, m) {
+            match r.metric(m) {
                 Some(v) if v.is_finite() => c += w * v,
                 _ => return FAILED_COST,
             }
         }
         for (m, b) in &self.file.constraints {
-            let viol = match studies::metric(r, m) {
+            let viol = match r.metric(m) {
                 Some(v) if v.is_finite() => {
                     let over = b
                         .max
@@ -527,8 +550,14 @@ impl Tuning {
                 }
                 // never settled (a step that was not met) is a violation; a sine has no step
                 // metrics to constrain
-                _ if crate::sim::metrics::StepSpec::of(&r.scenario.reference).is_some() => 1.0,
-                _ => 0.0,
+                _ => match r {
+                    SubjectRun::Link(r)
+                        if crate::sim::metrics::StepSpec::of(&r.scenario.reference).is_none() =>
+                    {
+                        0.0
+                    }
+                    _ => 1.0,
+                },
             };
             c += self.file.penalty * viol;
         }
@@ -540,21 +569,24 @@ impl Tuning {
     pub fn evaluate(&self, xs: &[Vec<f64>], generation: usize, cancel: &Cancel) -> Vec<Eval> {
         use rayon::prelude::*;
         let k = self.plants.len();
-        let per_candidate: Vec<Vec<Result<RunResult, String>>> = if k >= crate::batch::LANES / 2 {
-            let isa = crate::batch::Isa::detect();
+        let batched = k >= crate::batch::LANES / 2 && matches!(self.base, Subject::Link(_));
+        let per_candidate: Vec<Vec<Result<SubjectRun, String>>> = if batched {
             xs.par_iter()
                 .map(|x| {
-                    let scs: Vec<Result<Scenario, String>> =
+                    let scs: Vec<Result<Subject, String>> =
                         self.plants.iter().map(|p| self.with_x(p, x)).collect();
-                    crate::batch::run_each(scs, isa, cancel)
+                    run_subjects(scs, cancel)
                 })
                 .collect()
         } else {
-            let flat: Vec<Result<RunResult, String>> = (0..xs.len() * k)
+            // one run per task (an arm's, or too few plants for a batch)
+            let flat: Vec<Result<SubjectRun, String>> = (0..xs.len() * k)
                 .into_par_iter()
                 .map(|i| {
-                    self.with_x(&self.plants[i % k], &xs[i / k])
-                        .map(|sc| crate::run_guarded_with(&sc, cancel))
+                    let sc = self.with_x(&self.plants[i % k], &xs[i / k]);
+                    run_subjects(vec![sc], cancel)
+                        .pop()
+                        .unwrap_or_else(|| Err("not run".into()))
                 })
                 .collect();
             let mut it = flat.into_iter();
@@ -568,7 +600,7 @@ impl Tuning {
             .collect()
     }
 
-    fn score(&self, x: Vec<f64>, runs: &[Result<RunResult, String>], generation: usize) -> Eval {
+    fn score(&self, x: Vec<f64>, runs: &[Result<SubjectRun, String>], generation: usize) -> Eval {
         let mut cost = 0.0;
         let mut failed = 0;
         let mut sums = vec![0.0; self.metrics.len()];
@@ -579,7 +611,7 @@ impl Tuning {
                     cost += self.run_cost(r);
                     failed += !r.completed() as usize;
                     for (j, m) in self.metrics.iter().enumerate() {
-                        if let Some(v) = studies::metric(r, m).filter(|v| v.is_finite()) {
+                        if let Some(v) = r.metric(m).filter(|v| v.is_finite()) {
                             sums[j] += v;
                             counts[j] += 1;
                         }
@@ -855,7 +887,7 @@ pub fn compare(t: &Tuning, o: &Outcome, cancel: &Cancel) -> Vec<Comparison> {
         tuned: o.best.clone(),
     }];
     let both = [o.initial.x.clone(), o.best.x.clone()];
-    let mut on = |label: String, plants: Vec<Scenario>| {
+    let mut on = |label: String, plants: Vec<Subject>| {
         let tc = Tuning {
             plants,
             ..t.clone()
@@ -870,7 +902,7 @@ pub fn compare(t: &Tuning, o: &Outcome, cancel: &Cancel) -> Vec<Comparison> {
         }
     };
     for (name, sc) in &t.compare[1..] {
-        on(name.clone(), vec![sc.clone()]);
+        on(name.clone(), vec![sc.clone().without_trace()]);
     }
     if !t.holdout.is_empty() {
         on(
@@ -883,18 +915,19 @@ pub fn compare(t: &Tuning, o: &Outcome, cancel: &Cancel) -> Vec<Comparison> {
 
 /// The base scenario with the best parameters, named `NAME-best` and described by the cost
 /// it reached: what `best.toml` holds, runnable as it is.
-pub fn best_scenario(t: &Tuning, o: &Outcome) -> Result<Scenario, Error> {
+pub fn best_scenario(t: &Tuning, o: &Outcome) -> Result<Subject, Error> {
     let mut best = t
         .with_x(&t.base, &o.best.x)
         .map_err(|m| Error::Scenario(crate::ScenarioError::whole_file("best.toml", &m)))?;
-    best.name = format!("{}-best", t.file.name);
-    best.description = format!(
-        "{} tuned by `rsmc tune` ({}, cost {} against {} at the start)",
-        t.base.name,
-        t.file.method.name(),
-        crate::io::report::sig(o.best.cost),
-        crate::io::report::sig(o.initial.cost)
+    best.set_title(
+        format!("{}-best", t.file.name),
+        format!(
+            "{} tuned by `rsmc tune` ({}, cost {} against {} at the start)",
+            t.base.name(),
+            t.file.method.name(),
+            crate::io::report::sig(o.best.cost),
+            crate::io::report::sig(o.initial.cost)
+        ),
     );
-    best.simulation.output_every = t.base.simulation.output_every;
     Ok(best)
 }
