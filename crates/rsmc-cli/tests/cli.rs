@@ -474,9 +474,11 @@ fn run_on_an_arm_scenario_writes_its_files_and_refuses_bad_sets() {
     let t_of = |r: &str| r.split(',').next().unwrap().parse::<f64>().unwrap();
     assert_eq!(t_of(rows[0]), 0.0);
     assert!((t_of(rows[3999]) - 3.999).abs() < 1e-9);
-    assert!(std::fs::read_dir(&out)
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
         .unwrap()
-        .all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp-")));
+        .file_name()
+        .to_string_lossy()
+        .contains(".tmp-")));
     assert!(std::fs::read_to_string(out.join("scenario.toml"))
         .unwrap()
         .contains("f1 = 50000.0"));
