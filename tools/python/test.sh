@@ -12,7 +12,7 @@ cd "$root"
 bin=${1:-target/debug/rsmc}
 [ -x "$bin" ] || cargo build -q -p rsmc-cli
 bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
-deps=(numpy pytest control matplotlib nbclient nbformat ipykernel pin mujoco)
+deps=(numpy pytest control matplotlib nbclient nbformat ipykernel pin mujoco rtamt)
 pip_q=(-q --disable-pip-version-check)
 
 venv=target/py-venv

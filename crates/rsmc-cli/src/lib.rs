@@ -32,6 +32,7 @@ macro_rules! warn {
 }
 
 pub mod arm;
+pub mod check;
 pub mod commands;
 pub mod figures;
 pub mod interrupt;

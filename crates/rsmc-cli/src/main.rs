@@ -148,6 +148,15 @@ enum Command {
         #[arg(long, default_value_t = 8080)]
         port: u16,
     },
+    /// Check a requirement in Signal Temporal Logic against a trace (docs/requirements.md):
+    /// prints the robustness at t = 0; exit 0 when satisfied, 1 when violated.
+    Check {
+        /// The requirement, e.g. "always[2,5](abs(e) <= 2e-3) and always(abs(u) <= 20)", or a
+        /// file holding it.
+        spec: String,
+        /// The trace: CSV with a `t` column at a fixed period and one column per signal.
+        trace: PathBuf,
+    },
     /// List every parameter path of a scenario (default: the paper's step case) with its type,
     /// value, default, range, unit and source.
     Params {
@@ -325,6 +334,17 @@ fn main() -> ExitCode {
                 Ok(()) => ExitCode::SUCCESS,
             }
         }
+        Command::Check { spec, trace } => match rsmc_cli::check::check(&spec, &trace) {
+            Ok(c) => {
+                rsmc_cli::say_raw!("{}\n", c.line);
+                if c.robustness >= 0.0 {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::from(1)
+                }
+            }
+            Err(e) => fail(&e),
+        },
         Command::Params { scenario, json } => match commands::params(scenario.as_deref(), json) {
             Ok(text) => {
                 rsmc_cli::say_raw!("{text}");

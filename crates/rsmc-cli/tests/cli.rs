@@ -564,3 +564,93 @@ fn compare_on_arm_scenarios_tabulates_them_and_refuses_a_mix() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `rsmc check`: a requirement against the trace a run wrote — satisfied (exit 0) and violated
+/// (exit 1) with the robustness a hand computation from the trace gives, a requirement in a
+/// file, and bad requirements and traces named (exit 2).
+#[test]
+fn check_judges_a_requirement_on_a_trace() {
+    let out = tmp("check");
+    let o = rsmc(&[
+        "run",
+        &scenario("paper-step.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let trace = out.join("trace.csv");
+    let csv = std::fs::read_to_string(&trace).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let ku = header.iter().position(|h| *h == "u").unwrap();
+    let max_u = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(ku).unwrap().parse::<f64>().unwrap().abs())
+        .fold(0.0, f64::max);
+    // always(abs(u) <= 50): the margin is 50 − max |u|
+    let o = rsmc(&["check", "always(abs(u) <= 50)", trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.starts_with("satisfied: robustness "), "{t}");
+    let rho: f64 = t["satisfied: robustness ".len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (rho - (50.0 - max_u)).abs() <= 1e-6 * max_u,
+        "{rho} vs {}",
+        50.0 - max_u
+    );
+    // violated: exit 1
+    let o = rsmc(&["check", "always(abs(u) <= 0.1)", trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).starts_with("violated: robustness -"),
+        "{}",
+        text(&o)
+    );
+    // the requirement in a file, with a comment and a line break
+    let spec = out.join("req.stl");
+    std::fs::write(
+        &spec,
+        "# the paper's step\neventually[0,1.5](abs(e) <= 1e-3)\n and always(abs(u) <= 50)\n",
+    )
+    .unwrap();
+    let o = rsmc(&["check", spec.to_str().unwrap(), trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    // bad requirements and traces: exit 2, named
+    let o = rsmc(&["check", "always(abs(u) <= )", trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("column 18: `)`: expected a signal"),
+        "{}",
+        text(&o)
+    );
+    let o = rsmc(&[
+        "check",
+        "always[0,0.00015](u <= 1)",
+        trace.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("not a whole number of sampling periods"),
+        "{}",
+        text(&o)
+    );
+    let bad = out.join("bad.csv");
+    std::fs::write(&bad, "t,u\n0,1\n1,x\n").unwrap();
+    let o = rsmc(&["check", "u <= 1", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("bad.csv:3: column 2 (u): `x` is not a number"),
+        "{}",
+        text(&o)
+    );
+    std::fs::write(&bad, "time,u\n0,1\n").unwrap();
+    let o = rsmc(&["check", "u <= 1", bad.to_str().unwrap()]);
+    assert!(text(&o).contains("no `t` column"), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -746,6 +746,26 @@ fn supported_nodes() -> Vec<usize> {
     rsmc_sim::scenario::nodes::SUPPORTED_NODES.to_vec()
 }
 
+/// The robustness of requirement `spec` (Signal Temporal Logic, docs/requirements.md) at every
+/// sample of a trace: `t` the sample times (a fixed period), `signals` the columns by name.
+/// ScenarioError names the column and token of a requirement that does not parse, an unknown
+/// signal, a period that is not fixed, a column of another length.
+#[pyfunction]
+fn stl<'py>(
+    py: Python<'py>,
+    spec: &str,
+    t: Vec<f64>,
+    signals: std::collections::BTreeMap<String, Vec<f64>>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    use rsmc_sim::stl;
+    let f = stl::parse(spec).map_err(|e| ScenarioError::new_err(format!("spec: {e}")))?;
+    let dt = stl::period_of(&t).map_err(|e| ScenarioError::new_err(format!("t: {e}")))?;
+    let cols: Vec<(String, Vec<f64>)> = signals.into_iter().collect();
+    let rho = stl::robustness(&f, &cols, t.len(), dt)
+        .map_err(|e| ScenarioError::new_err(format!("spec: {e}")))?;
+    Ok(PyArray1::from_vec(py, rho))
+}
+
 #[pymodule]
 fn _rsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
@@ -760,6 +780,7 @@ fn _rsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(montecarlo, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(tune, m)?)?;
+    m.add_function(wrap_pyfunction!(stl, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(supported_nodes, m)?)?;
     Ok(())

@@ -15,7 +15,8 @@
 //! * [`batch`]: the batched SIMD kernel, many scenarios in lanes, falling back to [`run()`] where a scenario is
 //!   not supported;
 //! * [`io`]: result directories and atomic writes, streamed trace files, the figures'
-//!   envelope, tables and number formats;
+//!   envelope, tables and number formats, a trace file's columns read back;
+//! * [`stl`]: requirements in Signal Temporal Logic, parsed, with their robustness on a trace;
 //! * [`studies`]: Monte Carlo, sweeps and tuning over parameter paths;
 //! * [`paper`]: the paper's experiments, checks, findings and Table 1 as data.
 //!
@@ -46,6 +47,7 @@ pub mod paper;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod stl;
 pub mod studies;
 
 pub use error::{Error, ScenarioError};

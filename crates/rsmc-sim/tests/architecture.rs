@@ -120,6 +120,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("run", &["scenario", "sim", "error"]),
     ("batch", &["run", "scenario", "sim", "error"]),
     ("io", &["sim", "error"]),
+    ("stl", &[]),
     (
         "studies",
         &["batch", "run", "scenario", "sim", "io", "error"],

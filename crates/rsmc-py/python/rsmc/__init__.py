@@ -41,6 +41,7 @@ __all__ = [
     "merge",
     "sweep",
     "tune",
+    "stl",
     "SUPPORTED_NODES",
 ]
 
@@ -170,3 +171,16 @@ def tune(path: str) -> dict:
     ``initial_cost``, ``tuned_cost``, ``initial_metrics``, ``tuned_metrics`` (the numbers of
     ``rsmc tune``'s report)."""
     return _rsmc.tune(path)
+
+
+def stl(spec: str, t: Sequence[float], signals: Mapping[str, Sequence[float]]):
+    """The robustness of a requirement in Signal Temporal Logic at every sample of a trace
+    (docs/requirements.md): ``spec`` such as ``"always[2,5](abs(e) <= 2e-3)"``, ``t`` the
+    sample times (a fixed period, s), ``signals`` the columns by name. Returns a numpy array;
+    element 0 is the requirement's robustness (>= 0 satisfied). Discrete-time semantics, those
+    of rtamt's offline monitor."""
+    import numpy as _np
+
+    cols = {k: [float(x) for x in _np.asarray(v, dtype=float).ravel()] for k, v in signals.items()}
+    return _rsmc.stl(spec, [float(x) for x in t], cols)
+
