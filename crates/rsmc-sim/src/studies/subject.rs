@@ -48,6 +48,30 @@ impl Subject {
         }
     }
 
+    /// [`Subject::load`] of a scenario that must be of `self`'s kind (a sweep's case, a tuning's
+    /// comparison): a single link and an arm, or arms of different joint counts, share no
+    /// metrics, so another kind is refused naming `field`.
+    pub fn load_like(
+        &self,
+        scenario: &str,
+        dir: &Path,
+        name: &str,
+        field: &str,
+    ) -> Result<Subject, Error> {
+        let sc = Subject::load(scenario, dir, name, field)?;
+        if sc.metric_names() != self.metric_names() {
+            return Err(study_error(
+                name,
+                field,
+                format!(
+                    "= \"{scenario}\" is not of the base's kind (a single link and an arm, or \
+                     arms of different joint counts, share no metrics)"
+                ),
+            ));
+        }
+        Ok(sc)
+    }
+
     /// The single-link scenario, if that is what this is.
     pub fn link(&self) -> Option<&Scenario> {
         match self {

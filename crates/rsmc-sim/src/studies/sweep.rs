@@ -308,18 +308,7 @@ impl Sweep {
             let mut sc = match &c.scenario {
                 Some(f) => {
                     let field = format!("case[{i}].scenario");
-                    let mut sc = Subject::load(f, dir, name, &field)?;
-                    if sc.metric_names() != kinds {
-                        return Err(study_error(
-                            name,
-                            &field,
-                            format!(
-                                "= \"{f}\" is not of the base's kind (a single link and an arm, \
-                                 or arms of different joint counts, share no metrics); one sweep \
-                                 per kind"
-                            ),
-                        ));
-                    }
+                    let mut sc = base.load_like(f, dir, name, &field)?;
                     sc.apply_set(&file.set, name, "set")?;
                     sc
                 }

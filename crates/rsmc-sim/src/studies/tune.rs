@@ -435,20 +435,9 @@ impl Tuning {
             }
         };
         let mut compare = vec![(base.name().to_string(), base.clone())];
-        let kinds = base.metric_names();
         for (i, c) in file.compare.iter().enumerate() {
             let field = format!("compare[{i}]");
-            let mut sc = Subject::load(c, dir, name, &field)?;
-            if sc.metric_names() != kinds {
-                return Err(study_error(
-                    name,
-                    &field,
-                    format!(
-                        "= \"{c}\" is not of the base's kind (a single link and an arm, or arms \
-                         of different joint counts, share no metrics)"
-                    ),
-                ));
-            }
+            let mut sc = base.load_like(c, dir, name, &field)?;
             sc.apply_set(&file.set, name, "set")?;
             compare.push((sc.name().to_string(), sc));
         }
