@@ -3,7 +3,7 @@
 //! seeded random traces and formulas (every operator, every window, cut by the trace's end).
 
 use rand::{Rng, SeedableRng};
-use rsmc_sim::stl::{parse, robustness, Cmp, Formula, Interval, Term};
+use rsmc_sim::stl::{parse, robustness, Cmp, Formula, Interval, Monitor, Term};
 
 fn sig(cols: &[(&str, &[f64])]) -> Vec<(String, Vec<f64>)> {
     cols.iter()
@@ -194,6 +194,13 @@ fn naive(f: &Formula, x: &[f64], y: &[f64], dt: f64) -> Vec<f64> {
 }
 
 fn random_formula(rng: &mut rand_pcg::Pcg64Mcg, depth: u32) -> String {
+    random_formula_with(rng, depth, 0.25)
+}
+
+/// A random formula whose windows are unbounded with probability `p_unbounded`.
+fn random_formula_with(rng: &mut rand_pcg::Pcg64Mcg, depth: u32, p_unbounded: f64) -> String {
+    let random_formula =
+        |rng: &mut rand_pcg::Pcg64Mcg, d: u32| random_formula_with(rng, d, p_unbounded);
     let atom = |rng: &mut rand_pcg::Pcg64Mcg| {
         let s = if rng.random_bool(0.5) { "x" } else { "y" };
         let op = if rng.random_bool(0.5) { "<=" } else { ">=" };
@@ -203,7 +210,7 @@ fn random_formula(rng: &mut rand_pcg::Pcg64Mcg, depth: u32) -> String {
         return atom(rng);
     }
     let iv = |rng: &mut rand_pcg::Pcg64Mcg| {
-        if rng.random_bool(0.25) {
+        if rng.random_bool(p_unbounded) {
             String::new()
         } else {
             let a = rng.random_range(0..6);
@@ -255,4 +262,105 @@ fn the_windows_equal_the_definition_on_random_formulas_and_traces() {
             );
         }
     }
+}
+
+/// Feeds the columns to a monitor sample by sample.
+fn monitored(mut m: Monitor, x: &[f64], y: &[f64]) -> Vec<f64> {
+    let order: Vec<bool> = m.signals().iter().map(|s| s == "x").collect();
+    for k in 0..x.len() {
+        let sample: Vec<f64> = order
+            .iter()
+            .map(|&is_x| if is_x { x[k] } else { y[k] })
+            .collect();
+        m.push(&sample);
+    }
+    m.finish().unwrap()
+}
+
+#[test]
+fn the_online_monitor_equals_the_offline_robustness_bit_for_bit() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(29);
+    let (mut at_zero, mut every) = (0, 0);
+    for case in 0..600 {
+        let n = rng.random_range(1..60);
+        let x: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let y: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let unbounded = if case % 2 == 0 { 0.0 } else { 0.3 };
+        let spec = random_formula_with(&mut rng, 3, unbounded);
+        let f = parse(&spec).unwrap();
+        let want = robustness(&f, &sig(&[("x", &x), ("y", &y)]), n, 0.1).unwrap();
+        // rho(0): every formula whose unbounded windows sit under boolean connectives only
+        match Monitor::new(&f, 0.1) {
+            Ok(m) => {
+                let got = monitored(m, &x, &y);
+                assert_eq!(got.len(), 1);
+                assert_eq!(got[0].to_bits(), want[0].to_bits(), "case {case}: {spec}");
+                at_zero += 1;
+            }
+            Err(e) => {
+                assert!(unbounded > 0.0, "case {case}: {spec}: {e}");
+                assert!(e.to_string().contains("bounded memory"), "{e}");
+            }
+        }
+        // rho(k) at every k: bounded windows
+        if unbounded == 0.0 {
+            let got = monitored(Monitor::at_every_sample(&f, 0.1).unwrap(), &x, &y);
+            assert_eq!(got.len(), n);
+            for k in 0..n {
+                assert_eq!(
+                    got[k].to_bits(),
+                    want[k].to_bits(),
+                    "case {case}: {spec} at {k}"
+                );
+            }
+            every += 1;
+        }
+    }
+    // the unbounded half is not all refused, and the bounded half is all compared
+    assert!(at_zero > 400, "{at_zero}");
+    assert_eq!(every, 300);
+}
+
+#[test]
+fn the_online_monitor_holds_its_windows_only() {
+    let f = parse(
+        "always(x <= 2 implies eventually[0, 0.5](y >= 0)) and (x <= 1 until[0, 0.2] y >= 0.5)",
+    )
+    .unwrap();
+    let mut m = Monitor::new(&f, 0.01).unwrap();
+    let mut most = 0;
+    for k in 0..100_000 {
+        let t = k as f64 * 0.01;
+        m.push(&[t.sin(), (3.0 * t).cos()]);
+        most = most.max(m.held());
+    }
+    // the 0.5-s window: at most 51 values in its wedge, and the implication's left side
+    // waits in a queue for the window's 50-sample delay; 100 000 samples went by
+    assert!(most <= 2 * 51 + 4, "{most}");
+    let rho = m.finish().unwrap()[0];
+    let x: Vec<f64> = (0..100_000).map(|k| (k as f64 * 0.01).sin()).collect();
+    let y: Vec<f64> = (0..100_000)
+        .map(|k| (3.0 * k as f64 * 0.01).cos())
+        .collect();
+    let want = robustness(&f, &sig(&[("x", &x), ("y", &y)]), x.len(), 0.01).unwrap()[0];
+    assert_eq!(rho.to_bits(), want.to_bits());
+}
+
+#[test]
+fn the_online_monitor_refuses_an_unbounded_window_below_a_temporal_operator() {
+    let f = parse("always(eventually(x >= 0))").unwrap();
+    let e = Monitor::new(&f, 0.1).unwrap_err().to_string();
+    assert!(
+        e.contains("an unbounded `eventually` inside a temporal operator cannot be monitored in bounded memory"),
+        "{e}"
+    );
+    let f = parse("always(x >= 0)").unwrap();
+    let e = Monitor::at_every_sample(&f, 0.1).unwrap_err().to_string();
+    assert!(e.contains("unbounded `always`"), "{e}");
+    let e = Monitor::new(&parse("always[0, 0.15](x >= 0)").unwrap(), 0.1).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("not a whole number of sampling periods"),
+        "{e}"
+    );
 }

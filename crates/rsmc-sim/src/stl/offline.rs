@@ -43,7 +43,7 @@ impl Signals for Vec<(String, Vec<f64>)> {
     }
 }
 
-fn whole(err: String) -> StlError {
+pub(super) fn whole(err: String) -> StlError {
     StlError {
         column: 0,
         token: String::new(),
@@ -51,24 +51,26 @@ fn whole(err: String) -> StlError {
     }
 }
 
+/// A bound of `x` seconds in sampling periods of `dt` seconds (a whole number, to 1e-6).
+pub(super) fn periods(x: f64, dt: f64) -> Result<usize, StlError> {
+    let k = x / dt;
+    let r = k.round();
+    if (k - r).abs() > 1e-6 * r.max(1.0) {
+        return Err(whole(format!(
+            "the bound {x} s is not a whole number of sampling periods ({dt} s); \
+             allowed: multiples of the trace's period"
+        )));
+    }
+    Ok(r as usize)
+}
+
 /// Samples of an interval: [a/h, b/h] (b = ∞: the rest of the trace).
 fn samples_of(iv: &Interval, dt: f64, n: usize) -> Result<(usize, usize), StlError> {
-    let of = |x: f64| -> Result<usize, StlError> {
-        let k = x / dt;
-        let r = k.round();
-        if (k - r).abs() > 1e-6 * r.max(1.0) {
-            return Err(whole(format!(
-                "the bound {x} s is not a whole number of sampling periods ({dt} s); \
-                 allowed: multiples of the trace's period"
-            )));
-        }
-        Ok(r as usize)
-    };
-    let a = of(iv.a)?;
+    let a = periods(iv.a, dt)?;
     let b = if iv.b.is_infinite() {
         n.max(a)
     } else {
-        of(iv.b)?
+        periods(iv.b, dt)?
     };
     Ok((a, b))
 }
