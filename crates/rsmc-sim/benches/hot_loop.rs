@@ -125,8 +125,50 @@ fn whole_run(c: &mut Criterion) {
     g.finish();
 }
 
+/// The online STL monitor's cost: the 10-s paper run without rows kept, and with a requirement
+/// monitored on its rows (every step, and every 10th — the default), side by side.
+fn monitored_run(c: &mut Criterion) {
+    use rsmc_sim::sim::record::Discard;
+    use rsmc_sim::studies::requirement::Requirement;
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-step.toml");
+    let sc = Scenario::from_file(&p).unwrap();
+    let req = Requirement::parse(
+        "always[1.5,10](abs(e) <= 0.002) and always(q <= 0.102) and always(abs(u) <= 50) \
+         and always(abs(e) >= 0.002 -> eventually[0,0.5](abs(e) <= 0.002))",
+    )
+    .unwrap();
+    let cancel = rsmc_sim::Cancel::never();
+    // the monitor alone on 100 001 samples of (e, q, u)
+    let f = req.formula().clone();
+    c.bench_function("monitor_alone/100001_samples", |b| {
+        b.iter(|| {
+            let mut m = rsmc_sim::stl::Monitor::new(&f, 1e-4).unwrap();
+            for k in 0..100_001 {
+                let t = k as f64 * 1e-4;
+                let e = 0.1 * (-5.0 * t).exp();
+                m.push(black_box(&[e, 0.1 - e, 3.0 * e]));
+            }
+            m.robustness().unwrap()
+        })
+    });
+    let mut g = c.benchmark_group("monitor_10s");
+    g.sample_size(20);
+    for every in [1usize, 10] {
+        let mut s = sc.clone();
+        s.simulation.output_every = every;
+        g.bench_function(format!("discard/every={every}"), |b| {
+            b.iter(|| rsmc_sim::run_guarded_into(black_box(&s), &mut Discard, &cancel))
+        });
+        g.bench_function(format!("monitored/every={every}"), |b| {
+            b.iter(|| req.run(black_box(&s), false, &cancel).unwrap())
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    monitored_run,
     rbf,
     observer_and_law,
     closed_loop_step,

@@ -233,7 +233,10 @@ seed = 5
         .map(|p| {
             let sc = t.with_x(p, &x).unwrap();
             let r = rsmc_sim::run(sc.link().unwrap());
-            t.run_cost(&rsmc_sim::studies::subject::SubjectRun::Link(Box::new(r)))
+            t.run_cost(&rsmc_sim::studies::subject::SubjectRun::Link(
+                Box::new(r),
+                None,
+            ))
         })
         .sum::<f64>()
         / 16.0;

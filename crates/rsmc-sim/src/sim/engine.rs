@@ -258,7 +258,8 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     out
 }
 
-fn steps_of(cfg: &LoopConfig) -> u64 {
+/// The fixed-step loop's steps: `duration / dt`, rounded, at least one.
+pub fn steps_of(cfg: &LoopConfig) -> u64 {
     (cfg.duration / cfg.dt).round().max(1.0) as u64
 }
 

@@ -36,6 +36,8 @@ use super::parse::StlError;
 #[derive(Clone, Debug)]
 enum T {
     Sig(usize),
+    /// |signal| (the commonest term, kept flat).
+    AbsSig(usize),
     Const(f64),
     Neg(Box<T>),
     Abs(Box<T>),
@@ -56,7 +58,10 @@ fn term_of(t: &Term, names: &[String]) -> T {
         ),
         Term::Const(c) => T::Const(*c),
         Term::Neg(a) => T::Neg(b(a)),
-        Term::Abs(a) => T::Abs(b(a)),
+        Term::Abs(a) => match term_of(a, names) {
+            T::Sig(i) => T::AbsSig(i),
+            other => T::Abs(Box::new(other)),
+        },
         Term::Add(p, q) => T::Add(b(p), b(q)),
         Term::Sub(p, q) => T::Sub(b(p), b(q)),
         Term::Mul(p, q) => T::Mul(b(p), b(q)),
@@ -64,9 +69,11 @@ fn term_of(t: &Term, names: &[String]) -> T {
     }
 }
 
+#[inline]
 fn eval(t: &T, x: &[f64]) -> f64 {
     match t {
         T::Sig(i) => x[*i],
+        T::AbsSig(i) => x[*i].abs(),
         T::Const(c) => *c,
         T::Neg(a) => -eval(a, x),
         T::Abs(a) => eval(a, x).abs(),
@@ -93,15 +100,11 @@ enum Bool {
     Implies,
 }
 
-/// One node: its sub-formula's values ρ(k), k = `emitted`…, wait in `ready` for the parent.
+/// One node of the compiled formula. While samples stream in, a node emits at most one value
+/// per sample (its ρ(k) in order, k rising), so [`Node::push`] returns an `Option`; at the
+/// end of the trace [`Node::finish`] emits what is still owed.
 #[derive(Clone, Debug)]
-struct Node {
-    kind: Kind,
-    ready: VecDeque<f64>,
-}
-
-#[derive(Clone, Debug)]
-enum Kind {
+enum Node {
     /// A comparison; `once`: only sample 0 is wanted.
     Pred {
         op: Cmp,
@@ -111,7 +114,15 @@ enum Kind {
         seen: usize,
     },
     Not(Box<Node>),
-    Bin(Bool, Box<Node>, Box<Node>),
+    /// A connective; the queues hold the values of the operand that is ahead (the other waits
+    /// for a window's samples).
+    Bin {
+        kind: Bool,
+        p: Box<Node>,
+        q: Box<Node>,
+        qp: VecDeque<f64>,
+        qq: VecDeque<f64>,
+    },
     /// `always` (max = false) or `eventually` over [k + a, k + b], b finite, for every k.
     Window {
         max: bool,
@@ -132,12 +143,14 @@ enum Kind {
         acc: f64,
         seen: usize,
     },
-    /// `until[a,b]`, b finite, for every k: the last b + 1 (φ, ψ) pairs, from index `next`.
+    /// `until[a,b]`, b finite, for every k: the (φ, ψ) pairs from index `next` on.
     Until {
         a: usize,
         b: usize,
         p: Box<Node>,
         q: Box<Node>,
+        qp: VecDeque<f64>,
+        qq: VecDeque<f64>,
         buf: VecDeque<(f64, f64)>,
         seen: usize,
         next: usize,
@@ -148,6 +161,8 @@ enum Kind {
         b: usize,
         p: Box<Node>,
         q: Box<Node>,
+        qp: VecDeque<f64>,
+        qq: VecDeque<f64>,
         before: f64,
         best: f64,
         seen: usize,
@@ -180,13 +195,6 @@ fn bounds(iv: &Interval, dt: f64) -> Result<(usize, usize), StlError> {
     Ok((a, b))
 }
 
-fn node(kind: Kind) -> Box<Node> {
-    Box::new(Node {
-        kind,
-        ready: VecDeque::new(),
-    })
-}
-
 /// Compiles `f`; `once`: only ρ(0) is wanted of it.
 fn compile(f: &Formula, names: &[String], dt: f64, once: bool) -> Result<Box<Node>, StlError> {
     let unbounded = |op: &str| {
@@ -195,44 +203,43 @@ fn compile(f: &Formula, names: &[String], dt: f64, once: bool) -> Result<Box<Nod
              memory; give it an upper bound ({op}[a,b]) or check the trace offline"
         ))
     };
-    Ok(match f {
-        Formula::Cmp(op, a, b) => node(Kind::Pred {
+    Ok(Box::new(match f {
+        Formula::Cmp(op, a, b) => Node::Pred {
             op: *op,
             a: term_of(a, names),
             b: term_of(b, names),
             once,
             seen: 0,
-        }),
-        Formula::Not(p) => node(Kind::Not(compile(p, names, dt, once)?)),
-        Formula::And(p, q) | Formula::Or(p, q) | Formula::Implies(p, q) => {
-            let kind = match f {
+        },
+        Formula::Not(p) => Node::Not(compile(p, names, dt, once)?),
+        Formula::And(p, q) | Formula::Or(p, q) | Formula::Implies(p, q) => Node::Bin {
+            kind: match f {
                 Formula::And(..) => Bool::And,
                 Formula::Or(..) => Bool::Or,
                 _ => Bool::Implies,
-            };
-            node(Kind::Bin(
-                kind,
-                compile(p, names, dt, once)?,
-                compile(q, names, dt, once)?,
-            ))
-        }
+            },
+            p: compile(p, names, dt, once)?,
+            q: compile(q, names, dt, once)?,
+            qp: VecDeque::new(),
+            qq: VecDeque::new(),
+        },
         Formula::Always(iv, p) | Formula::Eventually(iv, p) => {
             let max = matches!(f, Formula::Eventually(..));
             let (a, b) = bounds(iv, dt)?;
             let child = compile(p, names, dt, false)?;
             if once {
-                node(Kind::Agg {
+                Node::Agg {
                     max,
                     a,
                     b,
                     child,
                     acc: pad(max),
                     seen: 0,
-                })
+                }
             } else if b == usize::MAX {
                 return Err(unbounded(if max { "eventually" } else { "always" }));
             } else {
-                node(Kind::Window {
+                Node::Window {
                     max,
                     a,
                     b,
@@ -240,37 +247,42 @@ fn compile(f: &Formula, names: &[String], dt: f64, once: bool) -> Result<Box<Nod
                     wedge: VecDeque::new(),
                     seen: 0,
                     next: 0,
-                })
+                }
             }
         }
         Formula::Until(iv, p, q) => {
             let (a, b) = bounds(iv, dt)?;
             let (p, q) = (compile(p, names, dt, false)?, compile(q, names, dt, false)?);
+            let (qp, qq) = (VecDeque::new(), VecDeque::new());
             if once {
-                node(Kind::UntilAt0 {
+                Node::UntilAt0 {
                     a,
                     b,
                     p,
                     q,
+                    qp,
+                    qq,
                     before: f64::INFINITY,
                     best: f64::NEG_INFINITY,
                     seen: 0,
-                })
+                }
             } else if b == usize::MAX {
                 return Err(unbounded("until"));
             } else {
-                node(Kind::Until {
+                Node::Until {
                     a,
                     b,
                     p,
                     q,
+                    qp,
+                    qq,
                     buf: VecDeque::new(),
                     seen: 0,
                     next: 0,
-                })
+                }
             }
         }
-    })
+    }))
 }
 
 /// ρ(k) of a bounded until from the buffered pairs of indices k… (the offline loop).
@@ -286,33 +298,139 @@ fn until_at(buf: &VecDeque<(f64, f64)>, a: usize, b: usize) -> f64 {
     best
 }
 
+fn combine(kind: Bool, x: f64, y: f64) -> f64 {
+    match kind {
+        Bool::And => x.min(y),
+        Bool::Or => x.max(y),
+        Bool::Implies => (-x).max(y),
+    }
+}
+
+/// Aligns two operands' value streams: the pair of index k once both have it. The common case
+/// (both emit now, nothing waiting) passes no queue.
+fn align(
+    x: Option<f64>,
+    y: Option<f64>,
+    qp: &mut VecDeque<f64>,
+    qq: &mut VecDeque<f64>,
+) -> Option<(f64, f64)> {
+    match (x, y) {
+        // nothing new: nothing new pairs (the operands of a ρ(0) connective, every sample)
+        (None, None) => None,
+        (Some(x), Some(y)) if qp.is_empty() && qq.is_empty() => Some((x, y)),
+        _ => {
+            if let Some(x) = x {
+                qp.push_back(x);
+            }
+            if let Some(y) = y {
+                qq.push_back(y);
+            }
+            if !qp.is_empty() && !qq.is_empty() {
+                Some((qp.pop_front().unwrap(), qq.pop_front().unwrap()))
+            } else {
+                None
+            }
+        }
+    }
+}
+
+/// Every pair both operands have, at the end.
+fn drain_pairs(qp: &mut VecDeque<f64>, qq: &mut VecDeque<f64>) -> Vec<(f64, f64)> {
+    let n = qp.len().min(qq.len());
+    qp.drain(..n).zip(qq.drain(..n)).collect()
+}
+
+/// A window's operand value j enters the wedge; ρ(j − b) is due.
+fn window_take(
+    max: bool,
+    a: usize,
+    b: usize,
+    v: f64,
+    wedge: &mut VecDeque<(usize, f64)>,
+    seen: &mut usize,
+    next: &mut usize,
+) -> Option<f64> {
+    let j = *seen;
+    *seen += 1;
+    // no better than the newcomer, and leaving first: never the answer again
+    while wedge
+        .back()
+        .is_some_and(|&(_, w)| if max { w <= v } else { w >= v })
+    {
+        wedge.pop_back();
+    }
+    wedge.push_back((j, v));
+    if j >= b {
+        let k = j - b;
+        *next = k + 1;
+        Some(wedge_at(wedge, k + a, max))
+    } else {
+        None
+    }
+}
+
+/// A bounded until's pair j enters the buffer; ρ(j − b) is due, and pair j − b leaves.
+fn until_take(
+    a: usize,
+    b: usize,
+    pair: (f64, f64),
+    buf: &mut VecDeque<(f64, f64)>,
+    seen: &mut usize,
+    next: &mut usize,
+) -> Option<f64> {
+    buf.push_back(pair);
+    let j = *seen;
+    *seen += 1;
+    if j >= b {
+        let v = until_at(buf, a, b);
+        buf.pop_front();
+        *next = j - b + 1;
+        Some(v)
+    } else {
+        None
+    }
+}
+
+/// Pair j of an until at sample 0.
+fn until0_take(
+    a: usize,
+    b: usize,
+    (phi, psi): (f64, f64),
+    before: &mut f64,
+    best: &mut f64,
+    seen: &mut usize,
+) {
+    let j = *seen;
+    *seen += 1;
+    if j <= b {
+        if j >= a {
+            *best = best.max(psi.min(*before));
+        }
+        *before = before.min(phi);
+    }
+}
+
 impl Node {
-    /// Takes sample `x` (every node sees every sample).
-    fn push(&mut self, x: &[f64]) {
-        let ready = &mut self.ready;
-        match &mut self.kind {
-            Kind::Pred {
+    /// Takes sample `x` (every node sees every sample); returns the value that became due.
+    fn push(&mut self, x: &[f64]) -> Option<f64> {
+        match self {
+            Node::Pred {
                 op,
                 a,
                 b,
                 once,
                 seen,
             } => {
-                if !*once || *seen == 0 {
-                    ready.push_back(cmp(*op, eval(a, x), eval(b, x)));
-                }
+                let due = !*once || *seen == 0;
                 *seen += 1;
+                due.then(|| cmp(*op, eval(a, x), eval(b, x)))
             }
-            Kind::Not(p) => {
-                p.push(x);
-                ready.extend(p.ready.drain(..).map(|v| -v));
+            Node::Not(p) => p.push(x).map(|v| -v),
+            Node::Bin { kind, p, q, qp, qq } => {
+                let (u, v) = (p.push(x), q.push(x));
+                align(u, v, qp, qq).map(|(u, v)| combine(*kind, u, v))
             }
-            Kind::Bin(kind, p, q) => {
-                p.push(x);
-                q.push(x);
-                pair(*kind, p, q, ready);
-            }
-            Kind::Window {
+            Node::Window {
                 max,
                 a,
                 b,
@@ -321,10 +439,10 @@ impl Node {
                 seen,
                 next,
             } => {
-                child.push(x);
-                window_take(*max, *a, *b, child, wedge, seen, next, ready);
+                let v = child.push(x)?;
+                window_take(*max, *a, *b, v, wedge, seen, next)
             }
-            Kind::Agg {
+            Node::Agg {
                 max,
                 a,
                 b,
@@ -332,68 +450,63 @@ impl Node {
                 acc,
                 seen,
             } => {
-                child.push(x);
-                while let Some(v) = child.ready.pop_front() {
+                if let Some(v) = child.push(x) {
                     if *seen >= *a && *seen <= *b {
                         *acc = better(*max, v, *acc);
                     }
                     *seen += 1;
                 }
+                None
             }
-            Kind::Until {
+            Node::Until {
                 a,
                 b,
                 p,
                 q,
+                qp,
+                qq,
                 buf,
                 seen,
                 next,
             } => {
-                p.push(x);
-                q.push(x);
-                until_take(*a, *b, p, q, buf, seen, next, ready);
+                let (u, v) = (p.push(x), q.push(x));
+                let pair = align(u, v, qp, qq)?;
+                until_take(*a, *b, pair, buf, seen, next)
             }
-            Kind::UntilAt0 {
+            Node::UntilAt0 {
                 a,
                 b,
                 p,
                 q,
+                qp,
+                qq,
                 before,
                 best,
                 seen,
             } => {
-                p.push(x);
-                q.push(x);
-                while !p.ready.is_empty() && !q.ready.is_empty() {
-                    let (phi, psi) = (p.ready.pop_front().unwrap(), q.ready.pop_front().unwrap());
-                    let j = *seen;
-                    *seen += 1;
-                    if j <= *b {
-                        if j >= *a {
-                            *best = best.max(psi.min(*before));
-                        }
-                        *before = before.min(phi);
-                    }
+                let (u, v) = (p.push(x), q.push(x));
+                if let Some(pair) = align(u, v, qp, qq) {
+                    until0_take(*a, *b, pair, before, best, seen);
                 }
+                None
             }
         }
     }
 
-    /// The trace ended after `n` samples: emits what is still owed.
-    fn finish(&mut self, n: usize) {
-        let ready = &mut self.ready;
-        match &mut self.kind {
-            Kind::Pred { .. } => {}
-            Kind::Not(p) => {
-                p.finish(n);
-                ready.extend(p.ready.drain(..).map(|v| -v));
+    /// The trace ended after `n` samples: the values still owed, in order.
+    fn finish(&mut self, n: usize) -> Vec<f64> {
+        match self {
+            Node::Pred { .. } => Vec::new(),
+            Node::Not(p) => p.finish(n).into_iter().map(|v| -v).collect(),
+            Node::Bin { kind, p, q, qp, qq } => {
+                qp.extend(p.finish(n));
+                qq.extend(q.finish(n));
+                drain_pairs(qp, qq)
+                    .into_iter()
+                    .map(|(u, v)| combine(*kind, u, v))
+                    .collect()
             }
-            Kind::Bin(kind, p, q) => {
-                p.finish(n);
-                q.finish(n);
-                pair(*kind, p, q, ready);
-            }
-            Kind::Window {
+            Node::Window {
                 max,
                 a,
                 b,
@@ -402,14 +515,18 @@ impl Node {
                 seen,
                 next,
             } => {
-                child.finish(n);
-                window_take(*max, *a, *b, child, wedge, seen, next, ready);
+                let mut out: Vec<f64> = child
+                    .finish(n)
+                    .into_iter()
+                    .filter_map(|v| window_take(*max, *a, *b, v, wedge, seen, next))
+                    .collect();
                 for k in *next..n {
-                    ready.push_back(wedge_at(wedge, k.saturating_add(*a), *max));
+                    out.push(wedge_at(wedge, k.saturating_add(*a), *max));
                 }
                 *next = n;
+                out
             }
-            Kind::Agg {
+            Node::Agg {
                 max,
                 a,
                 b,
@@ -417,128 +534,71 @@ impl Node {
                 acc,
                 seen,
             } => {
-                child.finish(n);
-                while let Some(v) = child.ready.pop_front() {
+                for v in child.finish(n) {
                     if *seen >= *a && *seen <= *b {
                         *acc = better(*max, v, *acc);
                     }
                     *seen += 1;
                 }
-                ready.push_back(*acc);
+                vec![*acc]
             }
-            Kind::Until {
+            Node::Until {
                 a,
                 b,
                 p,
                 q,
+                qp,
+                qq,
                 buf,
                 seen,
                 next,
             } => {
-                p.finish(n);
-                q.finish(n);
-                until_take(*a, *b, p, q, buf, seen, next, ready);
+                qp.extend(p.finish(n));
+                qq.extend(q.finish(n));
+                let mut out: Vec<f64> = drain_pairs(qp, qq)
+                    .into_iter()
+                    .filter_map(|pair| until_take(*a, *b, pair, buf, seen, next))
+                    .collect();
                 for _ in *next..n {
-                    ready.push_back(until_at(buf, *a, *b));
+                    out.push(until_at(buf, *a, *b));
                     buf.pop_front();
                 }
                 *next = n;
+                out
             }
-            Kind::UntilAt0 {
+            Node::UntilAt0 {
                 a,
                 b,
                 p,
                 q,
+                qp,
+                qq,
                 before,
                 best,
                 seen,
             } => {
-                p.finish(n);
-                q.finish(n);
-                while let (Some(phi), Some(psi)) = (p.ready.pop_front(), q.ready.pop_front()) {
-                    let j = *seen;
-                    *seen += 1;
-                    if j <= *b {
-                        if j >= *a {
-                            *best = best.max(psi.min(*before));
-                        }
-                        *before = before.min(phi);
-                    }
+                qp.extend(p.finish(n));
+                qq.extend(q.finish(n));
+                for pair in drain_pairs(qp, qq) {
+                    until0_take(*a, *b, pair, before, best, seen);
                 }
-                ready.push_back(*best);
+                vec![*best]
             }
         }
     }
 
-    /// Values this node and its children hold (the monitor's memory).
+    /// Values this node and its operands hold (the monitor's memory).
     fn held(&self) -> usize {
-        self.ready.len()
-            + match &self.kind {
-                Kind::Pred { .. } => 0,
-                Kind::Not(p) => p.held(),
-                Kind::Bin(_, p, q) => p.held() + q.held(),
-                Kind::Window { child, wedge, .. } => child.held() + wedge.len(),
-                Kind::Agg { child, .. } => child.held() + 1,
-                Kind::Until { p, q, buf, .. } => p.held() + q.held() + 2 * buf.len(),
-                Kind::UntilAt0 { p, q, .. } => p.held() + q.held() + 2,
-            }
-    }
-}
-
-/// A window takes its operand's new values: each enters the wedge, and output k = j − b is
-/// due when value j arrives.
-#[allow(clippy::too_many_arguments)]
-fn window_take(
-    max: bool,
-    a: usize,
-    b: usize,
-    child: &mut Node,
-    wedge: &mut VecDeque<(usize, f64)>,
-    seen: &mut usize,
-    next: &mut usize,
-    ready: &mut VecDeque<f64>,
-) {
-    while let Some(v) = child.ready.pop_front() {
-        let j = *seen;
-        *seen += 1;
-        // no better than the newcomer, and leaving first: never the answer again
-        while wedge
-            .back()
-            .is_some_and(|&(_, w)| if max { w <= v } else { w >= v })
-        {
-            wedge.pop_back();
-        }
-        wedge.push_back((j, v));
-        if j >= b {
-            let k = j - b;
-            ready.push_back(wedge_at(wedge, k + a, max));
-            *next = k + 1;
-        }
-    }
-}
-
-/// A bounded until takes the (φ, ψ) pairs both operands have; output k = j − b is due when
-/// pair j arrives, and pair k then leaves the buffer.
-#[allow(clippy::too_many_arguments)]
-fn until_take(
-    a: usize,
-    b: usize,
-    p: &mut Node,
-    q: &mut Node,
-    buf: &mut VecDeque<(f64, f64)>,
-    seen: &mut usize,
-    next: &mut usize,
-    ready: &mut VecDeque<f64>,
-) {
-    while !p.ready.is_empty() && !q.ready.is_empty() {
-        let pair = (p.ready.pop_front().unwrap(), q.ready.pop_front().unwrap());
-        buf.push_back(pair);
-        let j = *seen;
-        *seen += 1;
-        if j >= b {
-            ready.push_back(until_at(buf, a, b));
-            buf.pop_front();
-            *next = j - b + 1;
+        match self {
+            Node::Pred { .. } => 0,
+            Node::Not(p) => p.held(),
+            Node::Bin { p, q, qp, qq, .. } => p.held() + q.held() + qp.len() + qq.len(),
+            Node::Window { child, wedge, .. } => child.held() + wedge.len(),
+            Node::Agg { child, .. } => child.held() + 1,
+            Node::Until {
+                p, q, qp, qq, buf, ..
+            } => p.held() + q.held() + qp.len() + qq.len() + 2 * buf.len(),
+            Node::UntilAt0 { p, q, qp, qq, .. } => p.held() + q.held() + qp.len() + qq.len() + 2,
         }
     }
 }
@@ -549,18 +609,6 @@ fn wedge_at(wedge: &mut VecDeque<(usize, f64)>, lo: usize, max: bool) -> f64 {
         wedge.pop_front();
     }
     wedge.front().map_or(pad(max), |&(_, v)| v)
-}
-
-/// Combines the operands' values that both have.
-fn pair(kind: Bool, p: &mut Node, q: &mut Node, out: &mut VecDeque<f64>) {
-    while !p.ready.is_empty() && !q.ready.is_empty() {
-        let (x, y) = (p.ready.pop_front().unwrap(), q.ready.pop_front().unwrap());
-        out.push_back(match kind {
-            Bool::And => x.min(y),
-            Bool::Or => x.max(y),
-            Bool::Implies => (-x).max(y),
-        });
-    }
 }
 
 /// A streaming monitor of one requirement.
@@ -610,10 +658,11 @@ impl Monitor {
     /// The next sample: the value of each of [`Monitor::signals`], in that order.
     pub fn push(&mut self, x: &[f64]) {
         debug_assert_eq!(x.len(), self.signals.len());
-        self.root.push(x);
+        let v = self.root.push(x);
         self.n += 1;
-        if self.every {
-            self.out.extend(self.root.ready.drain(..));
+        // the ρ(0) monitor's root emits its one value when it is due (at once, or at the end)
+        if self.every || self.out.is_empty() {
+            self.out.extend(v);
         }
     }
 
@@ -633,8 +682,8 @@ impl Monitor {
         if self.n == 0 {
             return Err(whole("the trace has no samples".into()));
         }
-        self.root.finish(self.n);
-        self.out.extend(self.root.ready.drain(..));
+        let rest = self.root.finish(self.n);
+        self.out.extend(rest);
         if !self.every {
             self.out.truncate(1);
         }

@@ -3,6 +3,8 @@
 //! * [`chunked`]: resumable execution in chunks, and shards of a study for separate processes;
 //! * [`montecarlo`]: parameters drawn from distributions, a specification to pass, the
 //!   summary (percentiles, pass rate with its interval, what failures go with);
+//! * [`requirement`]: an STL requirement bound to single-link runs, monitored as they go
+//!   (its robustness is the study metric `rho`);
 //! * [`soak`]: variants held for hours, summarised per window in bounded memory;
 //! * [`subject`]: what a Monte Carlo study, sweep or tuning runs — a single-link scenario or
 //!   an arm scenario — and a run's status and metrics by name;
@@ -17,6 +19,7 @@
 
 pub mod chunked;
 pub mod montecarlo;
+pub mod requirement;
 pub mod soak;
 pub mod subject;
 pub mod sweep;

@@ -46,7 +46,8 @@ use crate::error::Error;
 use crate::io::output::ResultDir;
 use crate::studies::chunked::{run_chunks, Chunks, Shard, ShardInfo};
 
-use crate::studies::subject::{run_subjects, Subject, SubjectRun};
+use crate::studies::requirement::{Requirement, RHO};
+use crate::studies::subject::{read_requirement, run_subjects, Subject, SubjectRun};
 use crate::{Cancel, RunStatus};
 
 /// A distribution of one parameter.
@@ -267,6 +268,10 @@ pub struct StudyFile {
     /// The specification to pass, by metric.
     #[serde(default)]
     pub pass: BTreeMap<String, Bound>,
+    /// A requirement in STL every sample must meet (ρ ≥ 0) besides `pass`; its robustness is
+    /// the metric `rho` (docs/requirements.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub requirement: Option<String>,
 }
 
 impl StudyFile {
@@ -294,6 +299,8 @@ pub struct Study {
     pub vary: Vec<(String, Distribution)>,
     /// Draw the sensor's (and a white-noise disturbance's) seed per sample.
     pub draw_seeds: bool,
+    /// The file's requirement, parsed.
+    pub requirement: Option<Requirement>,
 }
 
 use crate::studies::study_error;
@@ -343,7 +350,11 @@ impl Study {
             base.check_support(p, lo, hi, name, &field)?;
             vary.push((p.clone(), d.clone()));
         }
-        let metric_names = base.metric_names();
+        let requirement = read_requirement(file.requirement.as_deref(), &base, name)?;
+        let mut metric_names = base.metric_names();
+        if requirement.is_some() {
+            metric_names.push(RHO.to_string());
+        }
         for m in file.pass.keys() {
             if !metric_names.contains(m) {
                 return Err(study_error(
@@ -361,6 +372,7 @@ impl Study {
             base,
             metric_names,
             vary,
+            requirement,
         })
     }
 
@@ -390,8 +402,11 @@ impl Study {
                     *seed = noise_seed.rotate_left(17);
                 }
             }
-            // samples record metrics, not traces (an arm's study run keeps none either)
-            sc.simulation.output_every = usize::MAX / 2;
+            // samples record metrics, not traces (an arm's study run keeps none either); a
+            // requirement is monitored on the base's rows
+            if self.requirement.is_none() {
+                sc.simulation.output_every = usize::MAX / 2;
+            }
         }
         sc.set_name(format!("{}-{index}", self.file.name));
         match invalid {
@@ -404,6 +419,9 @@ impl Study {
     /// bounded metric that does not exist (a rise time that was never reached).
     pub fn passes(&self, r: &SubjectRun) -> bool {
         if !r.completed() {
+            return false;
+        }
+        if self.requirement.is_some() && r.metric(RHO).is_none_or(|rho| rho.is_nan() || rho < 0.0) {
             return false;
         }
         self.file.pass.iter().all(|(name, b)| match r.metric(name) {
@@ -492,7 +510,7 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) ->
                 drawn.push((i, values, seed));
                 scs.push(s);
             }
-            let results = run_subjects(scs, cancel);
+            let results = run_subjects(scs, study.requirement.as_ref(), cancel);
             drawn
                 .into_iter()
                 .zip(results)
@@ -654,6 +672,20 @@ pub struct Summary {
     pub metrics: Vec<MetricSummary>,
     /// Which parameters the failures go with.
     pub sensitivity: Vec<Sensitivity>,
+    /// With a requirement: the sample of the lowest robustness (a failed run's is −∞).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst: Option<Worst>,
+}
+
+/// The sample of a study's lowest robustness.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Worst {
+    /// Its index (`rsmc montecarlo … --sample INDEX` reruns it… see docs/requirements.md).
+    pub index: u64,
+    /// Its robustness.
+    pub rho: f64,
+    /// Its drawn values by path.
+    pub values: BTreeMap<String, f64>,
 }
 
 /// The p-th percentile (0–100) of sorted `v` by linear interpolation between order statistics
@@ -699,6 +731,25 @@ fn pearson(x: &[f64], y: &[f64]) -> f64 {
     } else {
         sxy / (sxx * syy).sqrt()
     }
+}
+
+/// The sample of the lowest robustness, when the study has a requirement.
+fn worst_of(study: &Study, samples: &[Sample]) -> Option<Worst> {
+    let k = study.metric_names.iter().position(|m| m == RHO)?;
+    let s = samples
+        .iter()
+        .filter(|s| !s.metrics[k].is_nan())
+        .min_by(|a, b| a.metrics[k].total_cmp(&b.metrics[k]))?;
+    Some(Worst {
+        index: s.index,
+        rho: s.metrics[k],
+        values: study
+            .vary
+            .iter()
+            .map(|(p, _)| p.clone())
+            .zip(s.values.iter().copied())
+            .collect(),
+    })
 }
 
 /// The summary of `samples`.
@@ -786,9 +837,17 @@ pub fn summarize(study: &Study, samples: &[Sample]) -> Summary {
                 (Some(lo), None) => format!("{m} >= {lo}"),
                 (None, None) => format!("{m} exists"),
             })
+            .chain(
+                study
+                    .file
+                    .requirement
+                    .iter()
+                    .map(|r| format!("{r}  (rho >= 0)")),
+            )
             .collect(),
         metrics,
         sensitivity,
+        worst: worst_of(study, samples),
     }
 }
 
@@ -1065,6 +1124,9 @@ impl Study {
     /// (index into [`Study::metric_names`], name).
     pub fn plotted_metrics(&self) -> Vec<(usize, String)> {
         let mut names: Vec<String> = self.file.pass.keys().cloned().collect();
+        if self.requirement.is_some() {
+            names.insert(0, RHO.to_string());
+        }
         for extra in self.base.headline_metrics() {
             if !names.iter().any(|n| n == extra) {
                 names.push(extra.into());

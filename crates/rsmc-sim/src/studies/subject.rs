@@ -9,6 +9,7 @@ use std::path::Path;
 use crate::error::{Error, ScenarioError};
 use crate::scenario::arm::ArmScenario;
 use crate::sim::arm::ArmRun;
+use crate::studies::requirement::{Requirement, RHO};
 use crate::studies::study_error;
 use crate::{Cancel, RunResult, RunStatus, Scenario};
 
@@ -24,8 +25,8 @@ pub enum Subject {
 /// One run of a [`Subject`].
 #[derive(Clone, Debug)]
 pub enum SubjectRun {
-    /// A single-link run.
-    Link(Box<RunResult>),
+    /// A single-link run, and its requirement's robustness when the study has one.
+    Link(Box<RunResult>, Option<f64>),
     /// An arm run (metrics only: a study keeps no trace).
     Arm(Box<ArmRun>),
 }
@@ -249,7 +250,7 @@ impl SubjectRun {
     /// How the run ended, as a study records it (an arm that diverged: failed).
     pub fn status(&self) -> RunStatus {
         match self {
-            SubjectRun::Link(r) => r.run_status(),
+            SubjectRun::Link(r, _) => r.run_status(),
             SubjectRun::Arm(r) if r.interrupted => RunStatus::Interrupted,
             SubjectRun::Arm(r) if r.diverged => RunStatus::Failed,
             SubjectRun::Arm(_) => RunStatus::Completed,
@@ -264,7 +265,7 @@ impl SubjectRun {
     /// Why it failed or stopped (empty for a completed run).
     pub fn failure_note(&self) -> String {
         match self {
-            SubjectRun::Link(r) => r.failure_note(),
+            SubjectRun::Link(r, _) => r.failure_note(),
             SubjectRun::Arm(r) if r.interrupted => "interrupted".into(),
             SubjectRun::Arm(r) if r.diverged => {
                 "diverged: a joint's q or q̇ became non-finite or exceeded 1e6".into()
@@ -276,19 +277,34 @@ impl SubjectRun {
     /// Metric `name` (`None` where it does not exist).
     pub fn metric(&self, name: &str) -> Option<f64> {
         match self {
-            SubjectRun::Link(r) => crate::studies::metric(r, name),
+            SubjectRun::Link(_, Some(rho)) if name == RHO => Some(*rho),
+            SubjectRun::Link(r, _) => crate::studies::metric(r, name),
             SubjectRun::Arm(r) => r.metric(name),
         }
     }
 }
 
 /// Runs `items` (one study's, so all of one kind): single links together on the batched
-/// engine, arms one after the other on the arm loop without a trace. A refused item keeps its
-/// message.
+/// engine, arms one after the other on the arm loop without a trace. With a requirement, each
+/// single link runs on the scalar engine with the requirement's monitor as its recorder (the
+/// batched kernel records no rows) and its robustness is the metric [`RHO`]; arms take no
+/// requirement (refused when the study is read). A refused item keeps its message.
 pub fn run_subjects(
     items: Vec<Result<Subject, String>>,
+    requirement: Option<&Requirement>,
     cancel: &Cancel,
 ) -> Vec<Result<SubjectRun, String>> {
+    if let Some(req) = requirement {
+        return items
+            .into_iter()
+            .map(|s| match s? {
+                Subject::Link(l) => req
+                    .run(&l, false, cancel)
+                    .map(|(r, rho)| SubjectRun::Link(Box::new(r), Some(rho))),
+                Subject::Arm(_) => Err("a requirement is monitored on single-link runs".into()),
+            })
+            .collect();
+    }
     let links: Option<Vec<Result<Scenario, String>>> = items
         .iter()
         .map(|s| match s {
@@ -300,15 +316,16 @@ pub fn run_subjects(
     if let Some(links) = links {
         return crate::batch::run_each(links, crate::batch::Isa::detect(), cancel)
             .into_iter()
-            .map(|r| r.map(|r| SubjectRun::Link(Box::new(r))))
+            .map(|r| r.map(|r| SubjectRun::Link(Box::new(r), None)))
             .collect();
     }
     items
         .into_iter()
         .map(|s| match s? {
-            Subject::Link(l) => Ok(SubjectRun::Link(Box::new(crate::run::run_guarded_with(
-                &l, cancel,
-            )))),
+            Subject::Link(l) => Ok(SubjectRun::Link(
+                Box::new(crate::run::run_guarded_with(&l, cancel)),
+                None,
+            )),
             Subject::Arm(a) => a
                 .to_loop()
                 .run_with(a.metrics_tail, cancel, false)
@@ -316,4 +333,28 @@ pub fn run_subjects(
                 .map_err(|e| e.to_string()),
         })
         .collect()
+}
+
+/// A study file's `requirement`, read for `base`: parsed, its signals the trace's, and the
+/// base's rows monitorable; `name` names the study file in errors. Arms take none yet.
+pub fn read_requirement(
+    text: Option<&str>,
+    base: &Subject,
+    name: &str,
+) -> Result<Option<Requirement>, Error> {
+    let Some(text) = text else {
+        return Ok(None);
+    };
+    let Subject::Link(l) = base else {
+        return Err(study_error(
+            name,
+            "requirement",
+            "a requirement is monitored on single-link runs; an arm's study bounds its metrics \
+             under [pass]",
+        ));
+    };
+    let req = Requirement::parse(text).map_err(|m| study_error(name, "requirement", m))?;
+    req.monitor(l)
+        .map_err(|m| study_error(name, "requirement", m))?;
+    Ok(Some(req))
 }

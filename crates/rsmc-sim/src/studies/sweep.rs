@@ -37,7 +37,8 @@ use crate::error::Error;
 use crate::io::output::ResultDir;
 use crate::io::report::exact;
 use crate::studies::chunked::{run_chunks, Chunks};
-use crate::studies::subject::{run_subjects, Subject, SubjectRun};
+use crate::studies::requirement::{Requirement, RHO};
+use crate::studies::subject::{read_requirement, run_subjects, Subject, SubjectRun};
 use crate::studies::{self, study_error};
 use crate::{Cancel, RunStatus, Value};
 
@@ -111,6 +112,10 @@ pub struct SweepFile {
     /// Metrics to report (default: IAE, overshoot, settling time, TV(u)).
     #[serde(default)]
     pub metrics: Vec<String>,
+    /// A requirement in STL; its robustness `rho` is reported at every point
+    /// (docs/requirements.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub requirement: Option<String>,
 }
 
 /// A resolved axis.
@@ -166,6 +171,8 @@ pub struct Sweep {
     pub metrics: Vec<String>,
     /// Points run on the scalar engine with a trace (a metric needs it).
     pub trace: bool,
+    /// The file's requirement, parsed.
+    pub requirement: Option<Requirement>,
 }
 
 /// The default metrics.
@@ -352,12 +359,19 @@ impl Sweep {
             }
         }
         let arm = matches!(base, Subject::Arm(_));
-        let metrics: Vec<String> = match (file.metrics.is_empty(), arm) {
+        let requirement = read_requirement(file.requirement.as_deref(), &base, name)?;
+        let mut metrics: Vec<String> = match (file.metrics.is_empty(), arm) {
             (false, _) => file.metrics.clone(),
             (true, false) => DEFAULT_METRICS.iter().map(|m| m.to_string()).collect(),
             (true, true) => DEFAULT_ARM_METRICS.iter().map(|m| m.to_string()).collect(),
         };
+        if requirement.is_some() && !metrics.iter().any(|m| m == RHO) {
+            metrics.push(RHO.to_string());
+        }
         for (i, m) in metrics.iter().enumerate() {
+            if m == RHO && requirement.is_some() {
+                continue;
+            }
             let message = if arm {
                 (!kinds.contains(m)).then(|| {
                     format!(
@@ -387,6 +401,7 @@ impl Sweep {
             axes,
             metrics,
             trace,
+            requirement,
         })
     }
 
@@ -422,7 +437,7 @@ impl Sweep {
                 .map_err(|e| e.to_string())?;
         }
         sc.set_name(format!("{}-{cname}-{i}", self.file.name));
-        if let (Subject::Link(l), false) = (&mut sc, self.trace) {
+        if let (Subject::Link(l), false, None) = (&mut sc, self.trace, &self.requirement) {
             l.simulation.output_every = usize::MAX / 2;
         }
         Ok(sc)
@@ -462,9 +477,15 @@ impl Sweep {
                 .map(|&i| {
                     // a trace is only asked of single links (resolve)
                     let r = self.scenario(i).and_then(|sc| match sc {
-                        Subject::Link(l) => Ok(SubjectRun::Link(Box::new(
-                            crate::run_guarded_with(&l, cancel),
-                        ))),
+                        Subject::Link(l) => match &self.requirement {
+                            Some(req) => req
+                                .run(&l, true, cancel)
+                                .map(|(r, rho)| SubjectRun::Link(Box::new(r), Some(rho))),
+                            None => Ok(SubjectRun::Link(
+                                Box::new(crate::run_guarded_with(&l, cancel)),
+                                None,
+                            )),
+                        },
                         Subject::Arm(_) => Err("an arm run keeps no trace".to_string()),
                     });
                     self.result(i, r)
@@ -474,7 +495,7 @@ impl Sweep {
         idx.par_chunks(crate::batch::LANES)
             .flat_map_iter(|chunk| {
                 let scs: Vec<_> = chunk.iter().map(|&i| self.scenario(i)).collect();
-                let results = run_subjects(scs, cancel);
+                let results = run_subjects(scs, self.requirement.as_ref(), cancel);
                 chunk
                     .iter()
                     .zip(results)

@@ -48,7 +48,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
 use crate::studies::montecarlo::{Bound, Distribution};
-use crate::studies::subject::{run_subjects, Subject, SubjectRun};
+use crate::studies::requirement::{Requirement, RHO};
+use crate::studies::subject::{read_requirement, run_subjects, Subject, SubjectRun};
 use crate::studies::sweep::Scale;
 use crate::studies::{self, study_error};
 use crate::Cancel;
@@ -175,7 +176,15 @@ pub struct TuneFile {
     /// or files), with the file's `set` applied.
     #[serde(default)]
     pub compare: Vec<String>,
+    /// A requirement in STL, a constraint on every plant: a violated one (ρ < 0) costs
+    /// `penalty` per 1e-3 of violation (in the signal's units); `rho` is then a metric
+    /// (docs/requirements.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub requirement: Option<String>,
 }
+
+/// The violation of a requirement that costs one `penalty` (in the signal's units).
+pub const REQUIREMENT_UNIT: f64 = 1e-3;
 
 /// The cost of a run that did not complete (finite, so every method can rank it).
 pub const FAILED_COST: f64 = 1e6;
@@ -193,8 +202,10 @@ pub struct Tuning {
     pub holdout: Vec<Subject>,
     /// Named comparison scenarios (the base first).
     pub compare: Vec<(String, Subject)>,
-    /// The metrics the cost reads (objective, then constraints), deduplicated.
+    /// The metrics the cost reads (objective, then constraints, then `rho`), deduplicated.
     pub metrics: Vec<String>,
+    /// The file's requirement, parsed.
+    pub requirement: Option<Requirement>,
 }
 
 /// One evaluated candidate.
@@ -389,6 +400,10 @@ impl Tuning {
                 metrics.push(m.clone());
             }
         }
+        let requirement = read_requirement(file.requirement.as_deref(), &base, name)?;
+        if requirement.is_some() {
+            metrics.push(RHO.to_string());
+        }
         let plants = match &file.robust {
             None => vec![base.clone().without_trace()],
             Some(r) => {
@@ -441,6 +456,15 @@ impl Tuning {
             sc.apply_set(&file.set, name, "set")?;
             compare.push((sc.name().to_string(), sc));
         }
+        let (mut plants, mut holdout) = (plants, holdout);
+        if let (Some(_), Subject::Link(b)) = (&requirement, &base) {
+            // the requirement is monitored on the base's rows
+            for s in plants.iter_mut().chain(holdout.iter_mut()) {
+                if let Subject::Link(l) = s {
+                    l.simulation.output_every = b.simulation.output_every;
+                }
+            }
+        }
         Ok(Tuning {
             file,
             base,
@@ -448,6 +472,7 @@ impl Tuning {
             holdout,
             compare,
             metrics,
+            requirement,
         })
     }
 
@@ -540,7 +565,7 @@ impl Tuning {
                 // never settled (a step that was not met) is a violation; a sine has no step
                 // metrics to constrain
                 _ => match r {
-                    SubjectRun::Link(r)
+                    SubjectRun::Link(r, _)
                         if crate::sim::metrics::StepSpec::of(&r.scenario.reference).is_none() =>
                     {
                         0.0
@@ -549,6 +574,15 @@ impl Tuning {
                 },
             };
             c += self.file.penalty * viol;
+        }
+        if self.requirement.is_some() {
+            match r.metric(RHO) {
+                Some(rho) if rho >= 0.0 => {}
+                Some(rho) if rho.is_finite() => {
+                    c += self.file.penalty * (-rho / REQUIREMENT_UNIT);
+                }
+                _ => return FAILED_COST,
+            }
         }
         c.min(FAILED_COST)
     }
@@ -564,7 +598,7 @@ impl Tuning {
                 .map(|x| {
                     let scs: Vec<Result<Subject, String>> =
                         self.plants.iter().map(|p| self.with_x(p, x)).collect();
-                    run_subjects(scs, cancel)
+                    run_subjects(scs, self.requirement.as_ref(), cancel)
                 })
                 .collect()
         } else {
@@ -573,7 +607,7 @@ impl Tuning {
                 .into_par_iter()
                 .map(|i| {
                     let sc = self.with_x(&self.plants[i % k], &xs[i / k]);
-                    run_subjects(vec![sc], cancel)
+                    run_subjects(vec![sc], self.requirement.as_ref(), cancel)
                         .pop()
                         .unwrap_or_else(|| Err("not run".into()))
                 })
@@ -891,7 +925,12 @@ pub fn compare(t: &Tuning, o: &Outcome, cancel: &Cancel) -> Vec<Comparison> {
         }
     };
     for (name, sc) in &t.compare[1..] {
-        on(name.clone(), vec![sc.clone().without_trace()]);
+        let sc = if t.requirement.is_some() {
+            sc.clone()
+        } else {
+            sc.clone().without_trace()
+        };
+        on(name.clone(), vec![sc]);
     }
     if !t.holdout.is_empty() {
         on(
