@@ -34,6 +34,7 @@ macro_rules! warn {
 pub mod arm;
 pub mod check;
 pub mod commands;
+pub mod falsify;
 pub mod figures;
 pub mod interrupt;
 pub mod montecarlo;

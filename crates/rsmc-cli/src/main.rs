@@ -139,6 +139,15 @@ enum Command {
         #[command(flatten)]
         out: OutDir,
     },
+    /// Search the box of parameter paths for the plant, disturbance or reference that breaks an
+    /// STL requirement (CMA-ES with restarts, or uniform random): counterexample.toml with its
+    /// trace, history.csv, a convergence plot (docs/requirements.md).
+    Falsify {
+        /// The falsification file (TOML; see docs/requirements.md).
+        file: PathBuf,
+        #[command(flatten)]
+        out: OutDir,
+    },
     /// Serve the tuning page (the simulation runs in the browser, in WebAssembly) on
     /// 127.0.0.1; prints the address. Ctrl-C stops it.
     Serve {
@@ -321,6 +330,10 @@ fn main() -> ExitCode {
         Command::Tune { file, out } => {
             let (out, force) = out.or("results/tune");
             report_study_outcome(rsmc_cli::studies::tune(&file, &out, force), &out)
+        }
+        Command::Falsify { file, out } => {
+            let (out, force) = out.or("results/falsify");
+            report_study_outcome(rsmc_cli::falsify::falsify(&file, &out, force), &out)
         }
         Command::Serve { scenario, port } => {
             match rsmc_cli::serve::serve(scenario.as_deref(), port, |addr| {

@@ -18,6 +18,10 @@ fn scenario(name: &str) -> String {
         .to_string()
 }
 
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rsmc-cli-test-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -653,4 +657,90 @@ fn check_judges_a_requirement_on_a_trace() {
     let o = rsmc(&["check", "u <= 1", bad.to_str().unwrap()]);
     assert!(text(&o).contains("no `t` column"), "{}", text(&o));
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn falsify_writes_a_counterexample_that_rsmc_run_reproduces() {
+    let out = tmp("falsify");
+    let file = root().join("studies/falsify/falsify-rsmc.toml");
+    let o = rsmc(&[
+        "falsify",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("falsified after"), "{}", text(&o));
+    for f in [
+        "falsify.toml",
+        "history.csv",
+        "summary.md",
+        "summary.json",
+        "convergence.svg",
+        "convergence.png",
+        "counterexample.toml",
+        "counterexample/trace.csv",
+        "counterexample/response.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let lowest = summary["lowest_rho"].as_f64().unwrap();
+    assert!(lowest < 0.0);
+    assert_eq!(summary["reproduced_rho"].as_f64().unwrap(), lowest);
+    let evals = summary["evaluations"].as_u64().unwrap() as usize;
+    assert_eq!(
+        std::fs::read_to_string(out.join("history.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        evals + 1
+    );
+    // the counterexample, run by `rsmc run` and judged by `rsmc check`: violated
+    let rerun = tmp("falsify-rerun");
+    let o = rsmc(&[
+        "run",
+        out.join("counterexample.toml").to_str().unwrap(),
+        "--out",
+        rerun.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let req = summary["requirement"].as_str().unwrap();
+    let o = rsmc(&["check", req, rerun.join("trace.csv").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let t = text(&o);
+    let rho: f64 = t["violated: robustness ".len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    // `rsmc check` prints 7 significant digits
+    assert!(
+        (rho - lowest).abs() <= 1e-6 * lowest.abs(),
+        "{rho} vs {lowest}"
+    );
+    // a bad file: the field named, nothing written
+    let bad = tmp("falsify-bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    let f = bad.join("f.toml");
+    let text_in = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("budget = 2000", "budget = 0")
+        .replace(
+            "../../scenarios",
+            root().join("scenarios").to_str().unwrap(),
+        );
+    std::fs::write(&f, text_in).unwrap();
+    let o = rsmc(&[
+        "falsify",
+        f.to_str().unwrap(),
+        "--out",
+        bad.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("budget"), "{}", text(&o));
+    assert!(!bad.join("out").exists());
 }

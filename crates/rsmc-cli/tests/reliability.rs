@@ -355,6 +355,25 @@ fn sigterm_and_sigint_stop_every_phase_within_a_second() {
             ],
         ])
         .collect();
+    // a falsification that spends a large budget (uniform random on the robust preset)
+    let falsify = d.join("falsify.toml");
+    std::fs::write(
+        &falsify,
+        std::fs::read_to_string(repo.join("studies/falsify/falsify-robust.toml"))
+            .unwrap()
+            .replace(
+                "../../scenarios",
+                &repo.join("scenarios").display().to_string(),
+            )
+            .replace(
+                "method = \"cmaes\"",
+                "method = \"random\"\nstop_at_falsified = false",
+            )
+            .replace("budget = 2000", "budget = 100000"),
+    )
+    .unwrap();
+    let mut commands = commands;
+    commands.push(vec!["falsify".into(), falsify.display().to_string()]);
     let mut worst = Duration::ZERO;
     let mut interrupted = 0;
     for (ci, args) in commands.iter().enumerate() {

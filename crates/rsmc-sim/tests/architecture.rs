@@ -115,15 +115,15 @@ fn layer(m: &str) -> &str {
 /// ARCHITECTURE.md's "who may import whom", by layer (each may import itself).
 const ALLOWED: &[(&str, &[&str])] = &[
     ("error", &[]),
+    ("stl", &[]),
     ("sim", &["error"]),
     ("scenario", &["sim", "error"]),
     ("run", &["scenario", "sim", "error"]),
-    ("batch", &["run", "scenario", "sim", "error"]),
+    ("batch", &["run", "scenario", "sim", "stl", "error"]),
     ("io", &["sim", "error"]),
-    ("stl", &[]),
     (
         "studies",
-        &["batch", "run", "scenario", "sim", "io", "error"],
+        &["batch", "run", "scenario", "sim", "io", "stl", "error"],
     ),
     ("paper", &["run", "scenario", "sim", "io", "error"]),
 ];

@@ -153,15 +153,31 @@ fn rsmc_of(sc: &Scenario) -> &RsmcSpec {
 /// `cancel` is polled as the lanes go; a triggered token ends the remaining runs as
 /// interrupted.
 pub fn run_many(scenarios: &[Scenario], isa: Isa, cancel: &Cancel) -> Vec<RunResult> {
+    run_many_monitored(scenarios, None, isa, cancel)
+        .into_iter()
+        .map(|(r, _)| r)
+        .collect()
+}
+
+/// [`run_many`] with requirement `f` monitored on every run's rows, online (the scalar engine's
+/// rows: every `simulation.output_every` steps and the final instant): each result with ρ(0)
+/// of its rows, `None` where the formula reads a signal outside [`ROW_SIGNALS`], its bounds do
+/// not fit the rows' period, or the scenario ran on the scalar engine. A run that did not
+/// complete has the ρ of the rows it reached (the caller judges it by its status).
+pub fn run_many_monitored(
+    scenarios: &[Scenario],
+    f: Option<&crate::stl::Formula>,
+    isa: Isa,
+    cancel: &Cancel,
+) -> Vec<(RunResult, Option<f64>)> {
     let mut out = Vec::with_capacity(scenarios.len());
     let mut i = 0;
     while i < scenarios.len() {
         let sc = &scenarios[i];
         if supports(sc).is_err() {
-            out.push(crate::run_guarded_into(
-                sc,
-                &mut crate::sim::record::Discard,
-                cancel,
+            out.push((
+                crate::run_guarded_into(sc, &mut crate::sim::record::Discard, cancel),
+                None,
             ));
             i += 1;
             continue;
@@ -176,7 +192,7 @@ pub fn run_many(scenarios: &[Scenario], isa: Isa, cancel: &Cancel) -> Vec<RunRes
         {
             end += 1;
         }
-        out.extend(run_batch(&scenarios[i..end], isa, cancel));
+        out.extend(run_batch(&scenarios[i..end], f, isa, cancel));
         i = end;
     }
     out
@@ -208,10 +224,16 @@ pub fn run_each<E>(
 }
 
 /// Runs up to [`LANES`] supported scenarios of one shape together.
-fn run_batch(batch: &[Scenario], isa: Isa, cancel: &Cancel) -> Vec<RunResult> {
+fn run_batch(
+    batch: &[Scenario],
+    f: Option<&crate::stl::Formula>,
+    isa: Isa,
+    cancel: &Cancel,
+) -> Vec<(RunResult, Option<f64>)> {
     let shape = shape_of(rsmc_of(&batch[0]));
     let job = Job {
         batch,
+        f,
         isa,
         shape,
         cancel,
@@ -220,7 +242,7 @@ fn run_batch(batch: &[Scenario], isa: Isa, cancel: &Cancel) -> Vec<RunResult> {
     batch
         .iter()
         .zip(outputs)
-        .map(|(sc, output)| {
+        .map(|(sc, (output, rho))| {
             let mut notes = Vec::new();
             if shape.robust == SwitchKind::Tanh {
                 notes.push(format!(
@@ -229,27 +251,32 @@ fn run_batch(batch: &[Scenario], isa: Isa, cancel: &Cancel) -> Vec<RunResult> {
                 ));
             }
             outcome_notes(&output, &mut notes);
-            RunResult {
+            let r = RunResult {
                 scenario: sc.clone(),
                 controller: sc.controller.display_name().to_string(),
                 output,
                 notes,
-            }
+            };
+            (r, rho)
         })
         .collect()
 }
 
 struct Job<'a> {
     batch: &'a [Scenario],
+    f: Option<&'a crate::stl::Formula>,
     isa: Isa,
     shape: Shape,
     cancel: &'a Cancel,
 }
 
 impl WithNodes for Job<'_> {
-    type Output = Vec<RunOutput>;
-    fn call<const N: usize, const M: usize>(self) -> Vec<RunOutput> {
+    type Output = Vec<(RunOutput, Option<f64>)>;
+    fn call<const N: usize, const M: usize>(self) -> Self::Output {
         let mut k = Kernel::<N>::new(self.batch, self.shape, self.cancel.clone());
+        if let Some(f) = self.f {
+            k.monitor(self.batch, f);
+        }
         k.run(self.isa);
         k.outputs(self.batch.len())
     }
@@ -305,6 +332,31 @@ struct Kernel<const N: usize> {
     dts: V,
     steps: Vec<u64>,
     bounds: V,
+    // a requirement's monitor per lane, fed the lane's rows ([`ROW_SIGNALS`])
+    monitors: Vec<Option<LaneMonitor>>,
+}
+
+/// The trace columns the kernel gives a requirement's monitor: those of the state and the
+/// reference (a requirement that reads a signal of the law — u, s, the estimates — runs on
+/// the scalar engine, whose rows have the law's value at the final instant).
+pub const ROW_SIGNALS: [&str; 6] = ["t", "q", "q_d", "e", "q_dot", "q_dot_d"];
+
+/// A lane's monitor: rows every `every` steps and the final instant, as the scalar engine
+/// records them.
+struct LaneMonitor {
+    monitor: crate::stl::Monitor,
+    columns: Vec<usize>,
+    every: u64,
+    sample: Vec<f64>,
+}
+
+impl LaneMonitor {
+    fn push(&mut self, row: [f64; 6]) {
+        for (s, &c) in self.sample.iter_mut().zip(&self.columns) {
+            *s = row[c];
+        }
+        self.monitor.push(&self.sample);
+    }
 }
 
 /// Everything of the law at the sample that the stages hold.
@@ -366,6 +418,7 @@ struct LaneIo {
     r_ddot: V,
     d_stage: [V; 3],
     q_t: V,
+    qd_t: V,
     u: V,
     floor: [bool; LANES],
     saturated: [bool; LANES],
@@ -384,6 +437,7 @@ impl Default for LaneIo {
             r_ddot: splat(0.0),
             d_stage: [splat(0.0); 3],
             q_t: splat(0.0),
+            qd_t: splat(0.0),
             u: splat(0.0),
             floor: [false; LANES],
             saturated: [false; LANES],
@@ -568,6 +622,32 @@ impl<const N: usize> Kernel<N> {
                 })
                 .collect(),
             bounds: v(&|s| s.simulation.state_bound),
+            monitors: (0..LANES).map(|_| None).collect(),
+        }
+    }
+
+    /// Monitors `f` on the lanes' rows; a lane whose rows the formula's bounds do not fit
+    /// (or that reads a signal outside [`ROW_SIGNALS`]) gets none.
+    fn monitor(&mut self, batch: &[Scenario], f: &crate::stl::Formula) {
+        let columns: Option<Vec<usize>> = f
+            .signals()
+            .iter()
+            .map(|s| ROW_SIGNALS.iter().position(|c| c == s))
+            .collect();
+        let Some(columns) = columns else {
+            return;
+        };
+        for (l, sc) in batch.iter().enumerate() {
+            let every = sc.simulation.output_every.max(1) as u64;
+            let h = sc.simulation.dt * every as f64;
+            if let Ok(monitor) = crate::stl::Monitor::new(f, h) {
+                self.monitors[l] = Some(LaneMonitor {
+                    monitor,
+                    columns: columns.clone(),
+                    every,
+                    sample: vec![0.0; columns.len()],
+                });
+            }
         }
     }
 
@@ -1112,6 +1192,7 @@ impl<const N: usize> Kernel<N> {
             io.d_stage[1][l] = dist.at(t + half);
             io.d_stage[2][l] = dist.at(t + dt);
             io.q_t[l] = self.q[l];
+            io.qd_t[l] = self.qd[l];
         }
     }
 
@@ -1128,6 +1209,19 @@ impl<const N: usize> Kernel<N> {
             c.saturated_steps += io.saturated[l] as u64;
             c.nonfinite_steps += io.nonfinite[l] as u64;
             self.accs[l].push(io.t[l], io.q_t[l], io.r[l], io.u[l]);
+            if let Some(m) = &mut self.monitors[l] {
+                if k % m.every == 0 {
+                    // the row of the sample at t: the state before the step (engine::row)
+                    m.push([
+                        io.t[l],
+                        io.q_t[l],
+                        io.r[l],
+                        io.r[l] - io.q_t[l],
+                        io.qd_t[l],
+                        io.r_dot[l],
+                    ]);
+                }
+            }
             let steps = self.steps[l];
             let t_next = io.t[l] + self.dts[l];
             let full = (k + 1) % crate::sim::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
@@ -1149,6 +1243,9 @@ impl<const N: usize> Kernel<N> {
                 let tf = steps as f64 * self.dts[l];
                 let rf = self.references[l].sample(tf);
                 self.accs[l].push(tf, self.q[l], rf.r, io.u[l]);
+                if let Some(m) = &mut self.monitors[l] {
+                    m.push([tf, self.q[l], rf.r, rf.r - self.q[l], self.qd[l], rf.r_dot]);
+                }
                 done[l] = true;
             }
         }
@@ -1190,13 +1287,19 @@ impl<const N: usize> Kernel<N> {
         crate::sim::engine::check(&plant, &[self.q[l], self.qd[l]], &xc, self.bounds[l])
     }
 
-    fn outputs(self, n: usize) -> Vec<RunOutput> {
+    fn outputs(mut self, n: usize) -> Vec<(RunOutput, Option<f64>)> {
         (0..n)
-            .map(|l| RunOutput {
-                trace: Default::default(),
-                metrics: self.accs[l].finish(),
-                status: self.status[l].clone(),
-                counters: self.counters[l],
+            .map(|l| {
+                let rho = self.monitors[l]
+                    .take()
+                    .and_then(|m| m.monitor.robustness().ok());
+                let out = RunOutput {
+                    trace: Default::default(),
+                    metrics: self.accs[l].finish(),
+                    status: self.status[l].clone(),
+                    counters: self.counters[l],
+                };
+                (out, rho)
             })
             .collect()
     }

@@ -1,6 +1,10 @@
 //! Studies: many runs of one base scenario over parameter paths.
 //!
 //! * [`chunked`]: resumable execution in chunks, and shards of a study for separate processes;
+//! * [`cma`]: CMA-ES in ask-and-tell form, so a generation is scored as one batch (feature
+//!   `tune`);
+//! * [`falsify`]: a search (CMA-ES with restarts, or uniform random) for the plant and
+//!   disturbance that break a requirement (feature `tune`);
 //! * [`montecarlo`]: parameters drawn from distributions, a specification to pass, the
 //!   summary (percentiles, pass rate with its interval, what failures go with);
 //! * [`requirement`]: an STL requirement bound to single-link runs, monitored as they go
@@ -18,6 +22,10 @@
 //! the cells of the CSV files they write and read back.
 
 pub mod chunked;
+#[cfg(feature = "tune")]
+pub mod cma;
+#[cfg(feature = "tune")]
+pub mod falsify;
 pub mod montecarlo;
 pub mod requirement;
 pub mod soak;

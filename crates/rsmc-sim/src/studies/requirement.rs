@@ -103,6 +103,70 @@ impl Requirement {
     }
 }
 
+impl Requirement {
+    /// Does the batched kernel give this requirement's signals ([`crate::batch::ROW_SIGNALS`])?
+    pub fn batched(&self) -> bool {
+        self.formula
+            .signals()
+            .iter()
+            .all(|s| crate::batch::ROW_SIGNALS.contains(&s.as_str()))
+    }
+
+    /// Runs `items` with the requirement monitored, in order: on the batched kernel where it
+    /// supports the scenario and gives the requirement's signals (the same rows, the same ρ as
+    /// the scalar engine — tested), else on the scalar engine with the monitor as recorder. A
+    /// refused item keeps its message.
+    pub fn run_many(
+        &self,
+        items: Vec<Result<Scenario, String>>,
+        cancel: &Cancel,
+    ) -> Vec<Result<(RunResult, f64), String>> {
+        let items: Vec<Result<Scenario, String>> = items
+            .into_iter()
+            .map(|s| s.and_then(|sc| self.monitor(&sc).map(|_| sc)))
+            .collect();
+        if !self.batched() {
+            return items
+                .into_iter()
+                .map(|s| s.and_then(|sc| self.run(&sc, false, cancel)))
+                .collect();
+        }
+        let ok: Vec<Scenario> = items
+            .iter()
+            .filter_map(|s| s.as_ref().ok().cloned())
+            .collect();
+        let isa = crate::batch::Isa::detect();
+        let mut results =
+            crate::batch::run_many_monitored(&ok, Some(&self.formula), isa, cancel).into_iter();
+        items
+            .into_iter()
+            .map(|s| {
+                let sc = s?;
+                let (r, rho) = results
+                    .next()
+                    .expect("run_many_monitored returns one result per scenario");
+                match rho {
+                    Some(rho) => {
+                        let rho = judged(r.run_status(), rho);
+                        Ok((r, rho))
+                    }
+                    // the scalar engine ran it: run it again with the monitor
+                    None => self.run(&sc, false, cancel),
+                }
+            })
+            .collect()
+    }
+}
+
+/// ρ of a run that ended with `status`, from the ρ of its rows: −∞ failed, NaN interrupted.
+fn judged(status: RunStatus, rho: f64) -> f64 {
+    match status {
+        RunStatus::Completed => rho,
+        RunStatus::Failed => f64::NEG_INFINITY,
+        _ => f64::NAN,
+    }
+}
+
 /// The recorder that feeds a run's rows to a requirement's monitor.
 #[derive(Clone, Debug)]
 pub struct RequirementRecorder {
@@ -115,11 +179,7 @@ pub struct RequirementRecorder {
 impl RequirementRecorder {
     /// ρ of the run that ended with `status` (−∞ failed, NaN interrupted).
     pub fn robustness(self, status: RunStatus) -> f64 {
-        match status {
-            RunStatus::Completed => self.monitor.robustness().unwrap_or(f64::NAN),
-            RunStatus::Failed => f64::NEG_INFINITY,
-            _ => f64::NAN,
-        }
+        judged(status, self.monitor.robustness().unwrap_or(f64::NAN))
     }
 }
 

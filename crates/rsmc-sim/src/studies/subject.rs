@@ -285,9 +285,9 @@ impl SubjectRun {
 }
 
 /// Runs `items` (one study's, so all of one kind): single links together on the batched
-/// engine, arms one after the other on the arm loop without a trace. With a requirement, each
-/// single link runs on the scalar engine with the requirement's monitor as its recorder (the
-/// batched kernel records no rows) and its robustness is the metric [`RHO`]; arms take no
+/// engine, arms one after the other on the arm loop without a trace. With a requirement, the
+/// single links run with it monitored online ([`Requirement::run_many`]: batched where the
+/// kernel gives its signals) and its robustness is the metric [`RHO`]; arms take no
 /// requirement (refused when the study is read). A refused item keeps its message.
 pub fn run_subjects(
     items: Vec<Result<Subject, String>>,
@@ -295,14 +295,17 @@ pub fn run_subjects(
     cancel: &Cancel,
 ) -> Vec<Result<SubjectRun, String>> {
     if let Some(req) = requirement {
-        return items
+        let links: Vec<Result<Scenario, String>> = items
             .into_iter()
             .map(|s| match s? {
-                Subject::Link(l) => req
-                    .run(&l, false, cancel)
-                    .map(|(r, rho)| SubjectRun::Link(Box::new(r), Some(rho))),
+                Subject::Link(l) => Ok(*l),
                 Subject::Arm(_) => Err("a requirement is monitored on single-link runs".into()),
             })
+            .collect();
+        return req
+            .run_many(links, cancel)
+            .into_iter()
+            .map(|r| r.map(|(r, rho)| SubjectRun::Link(Box::new(r), Some(rho))))
             .collect();
     }
     let links: Option<Vec<Result<Scenario, String>>> = items

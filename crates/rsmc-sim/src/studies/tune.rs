@@ -255,6 +255,111 @@ fn draw_plants(
     Ok(out)
 }
 
+/// Checks searched parameters `params` (the file's `key` array) against `base`: no path twice,
+/// each a float path with finite low < high inside its range (low > 0 on a log scale).
+pub(crate) fn check_params(
+    params: &[TuneParam],
+    base: &Subject,
+    name: &str,
+    key: &str,
+) -> Result<(), Error> {
+    for (i, p) in params.iter().enumerate() {
+        let field = format!("{key}[{i}]");
+        if params[..i].iter().any(|q| q.path == p.path) {
+            return Err(study_error(
+                name,
+                &field,
+                format!("{} is tuned twice", p.path),
+            ));
+        }
+        let range = match &base {
+            Subject::Link(l) => Some(studies::float_path(
+                l,
+                &p.path,
+                name,
+                &format!("{field}.path"),
+            )?),
+            Subject::Arm(_) => None,
+        };
+        if !(p.low.is_finite() && p.high.is_finite() && p.low < p.high) {
+            return Err(study_error(
+                name,
+                &field,
+                format!("low = {}, high = {}: need finite low < high", p.low, p.high),
+            ));
+        }
+        if p.scale == Scale::Log && p.low <= 0.0 {
+            return Err(study_error(
+                name,
+                &field,
+                format!("low = {}: a log scale needs low > 0", p.low),
+            ));
+        }
+        match range {
+            Some(range) if !(range.contains(p.low) && range.contains(p.high)) => {
+                return Err(study_error(
+                    name,
+                    &field,
+                    format!(
+                        "[{}, {}] leaves the range of {}: must be {}",
+                        p.low, p.high, p.path, range.text
+                    ),
+                ));
+            }
+            Some(_) => {}
+            None => base.check_support(&p.path, p.low, p.high, name, &field)?,
+        }
+    }
+    Ok(())
+}
+
+/// The parameter values of unit-cube point `z` (clamped into the cube): z_i ∈ [0, 1] maps to
+/// [low, high] linearly or in log10.
+pub fn x_of(params: &[TuneParam], z: &[f64]) -> Vec<f64> {
+    params
+        .iter()
+        .zip(z)
+        .map(|(p, &zi)| {
+            let t = if zi.is_nan() { 0.5 } else { zi.clamp(0.0, 1.0) };
+            let x = match p.scale {
+                Scale::Linear => p.low + (p.high - p.low) * t,
+                Scale::Log => 10f64.powf(p.low.log10() + (p.high.log10() - p.low.log10()) * t),
+            };
+            // the power can round a bound by an ulp: stay inside [low, high]
+            x.clamp(p.low, p.high)
+        })
+        .collect()
+}
+
+/// The unit-cube point of parameter values `x` (the inverse of [`x_of`]).
+pub fn z_of(params: &[TuneParam], x: &[f64]) -> Vec<f64> {
+    params
+        .iter()
+        .zip(x)
+        .map(|(p, &xi)| {
+            let t = match p.scale {
+                Scale::Linear => (xi - p.low) / (p.high - p.low),
+                Scale::Log => (xi.log10() - p.low.log10()) / (p.high.log10() - p.low.log10()),
+            };
+            if t.is_finite() {
+                t.clamp(0.0, 1.0)
+            } else {
+                0.5
+            }
+        })
+        .collect()
+}
+
+/// The squared distance of `z` from the unit cube (the optimisers' penalty outside it).
+pub fn outside2(z: &[f64]) -> f64 {
+    z.iter()
+        .map(|&zi| {
+            let c = if zi.is_nan() { 0.5 } else { zi.clamp(0.0, 1.0) };
+            (zi - c).powi(2)
+        })
+        .sum()
+}
+
 impl Tuning {
     /// Reads and checks a tuning file.
     pub fn from_file(path: &Path) -> Result<Tuning, Error> {
@@ -294,53 +399,7 @@ impl Tuning {
                 format!("= {}: must be a finite number >= 0", file.penalty),
             ));
         }
-        for (i, p) in file.param.iter().enumerate() {
-            let field = format!("param[{i}]");
-            if file.param[..i].iter().any(|q| q.path == p.path) {
-                return Err(study_error(
-                    name,
-                    &field,
-                    format!("{} is tuned twice", p.path),
-                ));
-            }
-            let range = match &base {
-                Subject::Link(l) => Some(studies::float_path(
-                    l,
-                    &p.path,
-                    name,
-                    &format!("{field}.path"),
-                )?),
-                Subject::Arm(_) => None,
-            };
-            if !(p.low.is_finite() && p.high.is_finite() && p.low < p.high) {
-                return Err(study_error(
-                    name,
-                    &field,
-                    format!("low = {}, high = {}: need finite low < high", p.low, p.high),
-                ));
-            }
-            if p.scale == Scale::Log && p.low <= 0.0 {
-                return Err(study_error(
-                    name,
-                    &field,
-                    format!("low = {}: a log scale needs low > 0", p.low),
-                ));
-            }
-            match range {
-                Some(range) if !(range.contains(p.low) && range.contains(p.high)) => {
-                    return Err(study_error(
-                        name,
-                        &field,
-                        format!(
-                            "[{}, {}] leaves the range of {}: must be {}",
-                            p.low, p.high, p.path, range.text
-                        ),
-                    ));
-                }
-                Some(_) => {}
-                None => base.check_support(&p.path, p.low, p.high, name, &field)?,
-            }
-        }
+        check_params(&file.param, &base, name, "param")?;
         if file.objective.is_empty() {
             return Err(study_error(
                 name,
@@ -478,40 +537,12 @@ impl Tuning {
 
     /// The parameter values of unit-cube point `z` (clamped into the cube).
     pub fn x_of(&self, z: &[f64]) -> Vec<f64> {
-        self.file
-            .param
-            .iter()
-            .zip(z)
-            .map(|(p, &zi)| {
-                let t = if zi.is_nan() { 0.5 } else { zi.clamp(0.0, 1.0) };
-                let x = match p.scale {
-                    Scale::Linear => p.low + (p.high - p.low) * t,
-                    Scale::Log => 10f64.powf(p.low.log10() + (p.high.log10() - p.low.log10()) * t),
-                };
-                // the power can round a bound by an ulp: stay inside [low, high]
-                x.clamp(p.low, p.high)
-            })
-            .collect()
+        x_of(&self.file.param, z)
     }
 
     /// The unit-cube point of parameter values `x`.
     pub fn z_of(&self, x: &[f64]) -> Vec<f64> {
-        self.file
-            .param
-            .iter()
-            .zip(x)
-            .map(|(p, &xi)| {
-                let t = match p.scale {
-                    Scale::Linear => (xi - p.low) / (p.high - p.low),
-                    Scale::Log => (xi.log10() - p.low.log10()) / (p.high.log10() - p.low.log10()),
-                };
-                if t.is_finite() {
-                    t.clamp(0.0, 1.0)
-                } else {
-                    0.5
-                }
-            })
-            .collect()
+        z_of(&self.file.param, x)
     }
 
     /// The base scenario's values of the tuned paths (the starting point).
@@ -693,13 +724,7 @@ impl Recorder<'_> {
             .iter()
             .zip(zs)
             .map(|(e, z)| {
-                let d2: f64 = z
-                    .iter()
-                    .map(|&zi| {
-                        let c = if zi.is_nan() { 0.5 } else { zi.clamp(0.0, 1.0) };
-                        (zi - c).powi(2)
-                    })
-                    .sum();
+                let d2 = outside2(z);
                 let d2 = if d2.is_finite() { d2 } else { 1e6 };
                 e.cost + 1e3 * d2
             })
