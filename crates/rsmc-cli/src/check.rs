@@ -1,6 +1,6 @@
-//! `rsmc check SPEC TRACE.csv`: a requirement in STL (docs/requirements.md) against a trace —
-//! any CSV with a `t` column sampled at a fixed period and one column per signal (what `rsmc
-//! run` writes, or anyone else). Prints the robustness at t = 0 and the verdict; the exit code
+//! `rsmc check SPEC TRACE.csv|.npy`: a requirement in STL (docs/requirements.md) against a
+//! trace — any CSV with a `t` column sampled at a fixed period and one column per signal, or a
+//! `.npy` record array of f64 fields (what `rsmc run` writes, or anyone else). Prints the robustness at t = 0 and the verdict; the exit code
 //! is 0 when satisfied (ρ ≥ 0) and 1 when violated.
 
 use std::path::Path;
@@ -33,7 +33,8 @@ fn spec_text(spec: &str) -> Result<(String, String), Error> {
     }
 }
 
-/// Checks requirement `spec` (text, or a file holding it) against the CSV trace at `trace`.
+/// Checks requirement `spec` (text, or a file holding it) against the trace at `trace`: CSV,
+/// or `.npy` (a structured array of f64 fields, as `rsmc run` writes).
 pub fn check(spec: &str, trace: &Path) -> Result<Checked, Error> {
     let (text, source) = spec_text(spec)?;
     let bad = |message: String| {
@@ -46,8 +47,16 @@ pub fn check(spec: &str, trace: &Path) -> Result<Checked, Error> {
     };
     let formula = parse(&text).map_err(|e| bad(format!("{e} (in `{text}`)")))?;
     let name = trace.display().to_string();
-    let csv = std::fs::read_to_string(trace).map_err(|e| Error::io(trace, e))?;
-    let cols = rsmc_sim::io::columns::csv_columns(&csv, &name)?;
+    let npy = trace
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("npy"));
+    let cols = if npy {
+        let bytes = std::fs::read(trace).map_err(|e| Error::io(trace, e))?;
+        rsmc_sim::io::columns::npy_columns(&bytes, &name)?
+    } else {
+        let csv = std::fs::read_to_string(trace).map_err(|e| Error::io(trace, e))?;
+        rsmc_sim::io::columns::csv_columns(&csv, &name)?
+    };
     let on_trace = |message: String| {
         Error::Scenario(ScenarioError {
             file: name.clone(),

@@ -163,7 +163,8 @@ enum Command {
         /// The requirement, e.g. "always[2,5](abs(e) <= 2e-3) and always(abs(u) <= 20)", or a
         /// file holding it.
         spec: String,
-        /// The trace: CSV with a `t` column at a fixed period and one column per signal.
+        /// The trace: CSV with a `t` column at a fixed period and one column per signal, or
+        /// `.npy` (a structured array of f64 fields, as `rsmc run` writes).
         trace: PathBuf,
     },
     /// List every parameter path of a scenario (default: the paper's step case) with its type,

@@ -744,3 +744,32 @@ fn falsify_writes_a_counterexample_that_rsmc_run_reproduces() {
     assert!(text(&o).contains("budget"), "{}", text(&o));
     assert!(!bad.join("out").exists());
 }
+
+#[test]
+fn check_reads_an_npy_trace_as_its_csv() {
+    let out = tmp("check-npy");
+    let o = rsmc(&[
+        "run",
+        &scenario("paper-step.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+        "--set",
+        "simulation.trace_format=both",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let spec = "always[2,10](abs(e) <= 2e-3) and always(abs(u) <= 20)";
+    let csv = rsmc(&["check", spec, out.join("trace.csv").to_str().unwrap()]);
+    let npy = rsmc(&["check", spec, out.join("trace.npy").to_str().unwrap()]);
+    assert_eq!(csv.status.code(), Some(0), "{}", text(&csv));
+    assert_eq!(npy.status.code(), Some(0), "{}", text(&npy));
+    // the same verdict and robustness, the file named
+    let (c, n) = (text(&csv), text(&npy));
+    assert_eq!(c.replace("trace.csv", "trace.npy"), n);
+    // a file that is not numpy: exit 2, named
+    let bad = out.join("bad.npy");
+    std::fs::write(&bad, b"t,e\n0,1\n").unwrap();
+    let o = rsmc(&["check", spec, bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("not a .npy file"), "{}", text(&o));
+}

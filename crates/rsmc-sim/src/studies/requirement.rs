@@ -5,7 +5,7 @@
 //!
 //! A run's robustness ρ is ρ(0) over its recorded rows (every `simulation.output_every` steps,
 //! the final instant included — the rows `trace.csv` has, so `rsmc check` on that file gives
-//! the same number bit for bit). A run that failed (the state left its bound, a non-finite
+//! the same number: to the CSV's ten digits, or bit for bit on `trace.npy`). A run that failed (the state left its bound, a non-finite
 //! value) violated every requirement: ρ = −∞. An interrupted run has no ρ (NaN).
 
 use crate::run::run_guarded_into;
