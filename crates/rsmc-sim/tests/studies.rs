@@ -140,6 +140,11 @@ fn bad_sweeps_name_the_field() {
 }
 
 fn tuning(method: Method, extra: &str) -> Tuning {
+    tuning_with(method, "", extra)
+}
+
+/// A tuning with `top` among its top-level keys and `extra` tables at the end.
+fn tuning_with(method: Method, top: &str, extra: &str) -> Tuning {
     let text = format!(
         r#"name = "t"
 scenario = "builtin:paper-step"
@@ -147,6 +152,7 @@ method = "{}"
 population = 8
 generations = 6
 seed = 3
+{top}
 [[param]]
 path = "controller.lambda"
 low = 2.0
@@ -290,4 +296,94 @@ fn bad_tunings_name_the_field() {
         let e = mk(params, extra);
         assert!(e.contains(want), "{want}: {e}");
     }
+}
+
+#[test]
+fn a_requirement_gives_every_sweep_point_and_tuning_candidate_its_rho() {
+    use rsmc_sim::studies::requirement::Requirement;
+    let spec = "always[0.5,1](abs(e) <= 0.02)";
+    let req = Requirement::parse(spec).unwrap();
+    // a sweep: rho beside the metrics, the batched kernel's within 1e-9 of the scalar engine's
+    // (and exactly the scalar one where a trace metric sends the points to the scalar engine)
+    for (metrics, exact) in [("[\"iae\"]", false), ("[\"iae\", \"rms_f_error\"]", true)] {
+        let s = sweep(&format!(
+            r#"name = "r"
+scenario = "builtin:paper-step"
+metrics = {metrics}
+requirement = "{spec}"
+[[axis]]
+path = "controller.lambda"
+values = [3.0, 10.0, 28.0]
+{SHORT}
+"simulation.output_every" = 1
+"#
+        ))
+        .unwrap();
+        let k = s.metrics.iter().position(|m| m == "rho").unwrap();
+        let r = s.run_range(0..3, &rsmc_sim::Cancel::never());
+        let mut signs = Vec::new();
+        for (i, p) in r.iter().enumerate() {
+            let sc = s.scenario(i).unwrap().link().unwrap().clone();
+            let (_, want) = req.run(&sc, false, &rsmc_sim::Cancel::never()).unwrap();
+            let got = p.metrics[k];
+            if exact {
+                assert_eq!(got.to_bits(), want.to_bits(), "point {i}");
+            } else {
+                assert!((got - want).abs() <= 1e-9, "point {i}: {got} vs {want}");
+            }
+            signs.push(got >= 0.0);
+        }
+        // a slow surface (λ = 3) is 41 mrad off after 0.5 s; λ = 10 and the paper's 28 are within 20
+        assert_eq!(
+            signs,
+            [false, true, true],
+            "{metrics}: {:?}",
+            r.iter().map(|p| p.metrics[k]).collect::<Vec<_>>()
+        );
+    }
+    // a tuning: rho is a metric, and a violated requirement costs penalty per 1e-3 of it
+    let t = tuning_with(Method::Cmaes, &format!("requirement = \"{spec}\""), "");
+    assert!(t.metrics.iter().any(|m| m == "rho"));
+    let evals = t.evaluate(
+        &[vec![3.0, 5.0], vec![28.0, 5.0]],
+        0,
+        &rsmc_sim::Cancel::never(),
+    );
+    let plain = tuning(Method::Cmaes, "");
+    let base = plain.evaluate(
+        &[vec![3.0, 5.0], vec![28.0, 5.0]],
+        0,
+        &rsmc_sim::Cancel::never(),
+    );
+    let k = t.metrics.iter().position(|m| m == "rho").unwrap();
+    for (e, b) in evals.iter().zip(&base) {
+        let rho = e.metrics[k];
+        let extra = if rho < 0.0 {
+            100.0 * (-rho / 1e-3)
+        } else {
+            0.0
+        };
+        assert!(
+            (e.cost - (b.cost + extra)).abs() <= 1e-9 * e.cost.abs().max(1.0),
+            "{} vs {} + {extra}",
+            e.cost,
+            b.cost
+        );
+    }
+    assert!(evals[0].metrics[k] < 0.0 && evals[1].metrics[k] >= 0.0);
+    // a bad requirement is named by field
+    let f: SweepFile = rsmc_sim::studies::parse_toml(
+        &format!(
+            "name = \"r\"\nscenario = \"builtin:paper-step\"\nrequirement = \"always(abs(err) <= 1)\"\n[[axis]]\npath = \"controller.lambda\"\nvalues = [3.0]\n{SHORT}"
+        ),
+        "s.toml",
+    )
+    .unwrap();
+    let e = Sweep::resolve(f, Path::new("."), "s.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("requirement") && e.contains("unknown signal `err`"),
+        "{e}"
+    );
 }
