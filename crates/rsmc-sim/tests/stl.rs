@@ -282,7 +282,12 @@ fn the_online_monitor_equals_the_offline_robustness_bit_for_bit() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(29);
     let (mut at_zero, mut every) = (0, 0);
     for case in 0..600 {
-        let n = rng.random_range(1..60);
+        // some traces span several of the monitor's blocks of 64 samples
+        let n = if case % 3 == 0 {
+            rng.random_range(60..300)
+        } else {
+            rng.random_range(1..60)
+        };
         let x: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
         let y: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
         let unbounded = if case % 2 == 0 { 0.0 } else { 0.3 };
@@ -334,9 +339,13 @@ fn the_online_monitor_holds_its_windows_only() {
         m.push(&[t.sin(), (3.0 * t).cos()]);
         most = most.max(m.held());
     }
-    // the 0.5-s window: at most 51 values in its wedge, and the implication's left side
-    // waits in a queue for the window's 50-sample delay; 100 000 samples went by
-    assert!(most <= 2 * 51 + 4, "{most}");
+    // the 0.5-s window: at most 51 values in its wedge, the implication's left side waits in a
+    // queue for the window's 50-sample delay, and a block of samples gathers (two signals);
+    // 100 000 samples went by
+    assert!(
+        most <= 2 * 51 + 4 + 2 * rsmc_sim::stl::online::BLOCK,
+        "{most}"
+    );
     let rho = m.finish().unwrap()[0];
     let x: Vec<f64> = (0..100_000).map(|k| (k as f64 * 0.01).sin()).collect();
     let y: Vec<f64> = (0..100_000)

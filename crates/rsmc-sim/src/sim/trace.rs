@@ -90,6 +90,30 @@ impl TraceRow {
             self.y_tilde,
         ]
     }
+
+    /// The value of column `i` of [`COLUMNS`] (NaN past the end).
+    #[inline]
+    pub fn value(&self, i: usize) -> f64 {
+        match i {
+            0 => self.t,
+            1 => self.q,
+            2 => self.q_d,
+            3 => self.e,
+            4 => self.q_dot,
+            5 => self.q_dot_d,
+            6 => self.y,
+            7 => self.x_hat1,
+            8 => self.x_hat2,
+            9 => self.f,
+            10 => self.f_hat,
+            11 => self.g,
+            12 => self.g_hat,
+            13 => self.u,
+            14 => self.s,
+            15 => self.y_tilde,
+            _ => f64::NAN,
+        }
+    }
 }
 
 /// A recorded run.

@@ -2,7 +2,8 @@
 //! only what its windows need, so a run of any length is monitored in bounded memory.
 //!
 //! The formula is compiled into a tree of nodes, each producing its sub-formula's robustness
-//! ρ(k) in sample order, as soon as the samples it depends on have arrived:
+//! ρ(k) in sample order, as soon as the samples it depends on have arrived (samples are worked
+//! in blocks of [`BLOCK`], so the tree's dispatch is paid per block, not per sample):
 //!
 //! * a comparison at once; `not`, `and`, `or`, `implies` when both operands have their k-th
 //!   value (a queue holds the one that is ahead);
@@ -69,18 +70,22 @@ fn term_of(t: &Term, names: &[String]) -> T {
     }
 }
 
-#[inline]
-fn eval(t: &T, x: &[f64]) -> f64 {
+/// A term's values over a block: the first `n` values of each signal's column.
+fn eval_block(t: &T, cols: &[Vec<f64>], n: usize) -> Vec<f64> {
+    let bin = |p: &T, q: &T, f: fn(f64, f64) -> f64| -> Vec<f64> {
+        let (x, y) = (eval_block(p, cols, n), eval_block(q, cols, n));
+        x.iter().zip(&y).map(|(&a, &b)| f(a, b)).collect()
+    };
     match t {
-        T::Sig(i) => x[*i],
-        T::AbsSig(i) => x[*i].abs(),
-        T::Const(c) => *c,
-        T::Neg(a) => -eval(a, x),
-        T::Abs(a) => eval(a, x).abs(),
-        T::Add(p, q) => eval(p, x) + eval(q, x),
-        T::Sub(p, q) => eval(p, x) - eval(q, x),
-        T::Mul(p, q) => eval(p, x) * eval(q, x),
-        T::Div(p, q) => eval(p, x) / eval(q, x),
+        T::Sig(i) => cols[*i][..n].to_vec(),
+        T::AbsSig(i) => cols[*i][..n].iter().map(|x| x.abs()).collect(),
+        T::Const(c) => vec![*c; n],
+        T::Neg(a) => eval_block(a, cols, n).into_iter().map(|x| -x).collect(),
+        T::Abs(a) => eval_block(a, cols, n).into_iter().map(f64::abs).collect(),
+        T::Add(p, q) => bin(p, q, |a, b| a + b),
+        T::Sub(p, q) => bin(p, q, |a, b| a - b),
+        T::Mul(p, q) => bin(p, q, |a, b| a * b),
+        T::Div(p, q) => bin(p, q, |a, b| a / b),
     }
 }
 
@@ -306,35 +311,13 @@ fn combine(kind: Bool, x: f64, y: f64) -> f64 {
     }
 }
 
-/// Aligns two operands' value streams: the pair of index k once both have it. The common case
-/// (both emit now, nothing waiting) passes no queue.
-fn align(
-    x: Option<f64>,
-    y: Option<f64>,
-    qp: &mut VecDeque<f64>,
-    qq: &mut VecDeque<f64>,
-) -> Option<(f64, f64)> {
-    match (x, y) {
-        // nothing new: nothing new pairs (the operands of a ρ(0) connective, every sample)
-        (None, None) => None,
-        (Some(x), Some(y)) if qp.is_empty() && qq.is_empty() => Some((x, y)),
-        _ => {
-            if let Some(x) = x {
-                qp.push_back(x);
-            }
-            if let Some(y) = y {
-                qq.push_back(y);
-            }
-            if !qp.is_empty() && !qq.is_empty() {
-                Some((qp.pop_front().unwrap(), qq.pop_front().unwrap()))
-            } else {
-                None
-            }
-        }
-    }
+/// A block's buffer back to the pool (cleared, its capacity kept).
+fn give(pool: &mut Vec<Vec<f64>>, mut v: Vec<f64>) {
+    v.clear();
+    pool.push(v);
 }
 
-/// Every pair both operands have, at the end.
+/// Every pair both operands have (the rest waits in its queue).
 fn drain_pairs(qp: &mut VecDeque<f64>, qq: &mut VecDeque<f64>) -> Vec<(f64, f64)> {
     let n = qp.len().min(qq.len());
     qp.drain(..n).zip(qq.drain(..n)).collect()
@@ -411,8 +394,17 @@ fn until0_take(
 }
 
 impl Node {
-    /// Takes sample `x` (every node sees every sample); returns the value that became due.
-    fn push(&mut self, x: &[f64]) -> Option<f64> {
+    /// Takes a block of `n` samples (`cols[i]`: signal i's values; every node sees every
+    /// sample) and appends the values that became due, in order, to `out`. Working a block at
+    /// a time keeps the dispatch of the tree out of the per-sample loop; the values are those
+    /// of one sample at a time.
+    fn push_block(
+        &mut self,
+        cols: &[Vec<f64>],
+        n: usize,
+        out: &mut Vec<f64>,
+        pool: &mut Vec<Vec<f64>>,
+    ) {
         match self {
             Node::Pred {
                 op,
@@ -421,14 +413,56 @@ impl Node {
                 once,
                 seen,
             } => {
-                let due = !*once || *seen == 0;
-                *seen += 1;
-                due.then(|| cmp(*op, eval(a, x), eval(b, x)))
+                let take = if *once { n.min(1 - (*seen).min(1)) } else { n };
+                if take > 0 {
+                    match (&*a, &*b) {
+                        // the common forms, without a block of temporaries
+                        (T::Sig(i), T::Const(c)) => {
+                            out.extend(cols[*i][..take].iter().map(|&x| cmp(*op, x, *c)))
+                        }
+                        (T::AbsSig(i), T::Const(c)) => {
+                            out.extend(cols[*i][..take].iter().map(|&x| cmp(*op, x.abs(), *c)))
+                        }
+                        (T::Const(c), T::Sig(i)) => {
+                            out.extend(cols[*i][..take].iter().map(|&y| cmp(*op, *c, y)))
+                        }
+                        (T::Const(c), T::AbsSig(i)) => {
+                            out.extend(cols[*i][..take].iter().map(|&y| cmp(*op, *c, y.abs())))
+                        }
+                        _ => {
+                            let (x, y) = (eval_block(a, cols, take), eval_block(b, cols, take));
+                            out.extend(x.iter().zip(&y).map(|(&x, &y)| cmp(*op, x, y)));
+                        }
+                    }
+                }
+                *seen += n;
             }
-            Node::Not(p) => p.push(x).map(|v| -v),
+            Node::Not(p) => {
+                let start = out.len();
+                p.push_block(cols, n, out, pool);
+                for v in &mut out[start..] {
+                    *v = -*v;
+                }
+            }
             Node::Bin { kind, p, q, qp, qq } => {
-                let (u, v) = (p.push(x), q.push(x));
-                align(u, v, qp, qq).map(|(u, v)| combine(*kind, u, v))
+                let mut u = pool.pop().unwrap_or_default();
+                p.push_block(cols, n, &mut u, pool);
+                let mut v = pool.pop().unwrap_or_default();
+                q.push_block(cols, n, &mut v, pool);
+                if qp.is_empty() && qq.is_empty() && u.len() == v.len() {
+                    out.extend(u.iter().zip(&v).map(|(&x, &y)| combine(*kind, x, y)));
+                } else {
+                    qp.extend(u.iter().copied());
+                    qq.extend(v.iter().copied());
+                    let m = qp.len().min(qq.len());
+                    out.extend(
+                        qp.drain(..m)
+                            .zip(qq.drain(..m))
+                            .map(|(x, y)| combine(*kind, x, y)),
+                    );
+                }
+                give(pool, u);
+                give(pool, v);
             }
             Node::Window {
                 max,
@@ -439,8 +473,14 @@ impl Node {
                 seen,
                 next,
             } => {
-                let v = child.push(x)?;
-                window_take(*max, *a, *b, v, wedge, seen, next)
+                let mut v = pool.pop().unwrap_or_default();
+                child.push_block(cols, n, &mut v, pool);
+                for &x in &v {
+                    if let Some(r) = window_take(*max, *a, *b, x, wedge, seen, next) {
+                        out.push(r);
+                    }
+                }
+                give(pool, v);
             }
             Node::Agg {
                 max,
@@ -450,13 +490,20 @@ impl Node {
                 acc,
                 seen,
             } => {
-                if let Some(v) = child.push(x) {
-                    if *seen >= *a && *seen <= *b {
-                        *acc = better(*max, v, *acc);
-                    }
-                    *seen += 1;
+                let mut v = pool.pop().unwrap_or_default();
+                child.push_block(cols, n, &mut v, pool);
+                // the child's values j = seen, seen + 1, …: those in [a, b] count
+                let lo = (*a).saturating_sub(*seen).min(v.len());
+                let hi = if *b >= *seen {
+                    (*b - *seen).saturating_add(1).min(v.len())
+                } else {
+                    0
+                };
+                if lo < hi {
+                    *acc = v[lo..hi].iter().fold(*acc, |acc, &x| better(*max, x, acc));
                 }
-                None
+                *seen += v.len();
+                give(pool, v);
             }
             Node::Until {
                 a,
@@ -469,9 +516,19 @@ impl Node {
                 seen,
                 next,
             } => {
-                let (u, v) = (p.push(x), q.push(x));
-                let pair = align(u, v, qp, qq)?;
-                until_take(*a, *b, pair, buf, seen, next)
+                let mut u = pool.pop().unwrap_or_default();
+                p.push_block(cols, n, &mut u, pool);
+                let mut v = pool.pop().unwrap_or_default();
+                q.push_block(cols, n, &mut v, pool);
+                qp.extend(u.iter().copied());
+                qq.extend(v.iter().copied());
+                give(pool, u);
+                give(pool, v);
+                for pair in drain_pairs(qp, qq) {
+                    if let Some(r) = until_take(*a, *b, pair, buf, seen, next) {
+                        out.push(r);
+                    }
+                }
             }
             Node::UntilAt0 {
                 a,
@@ -484,11 +541,17 @@ impl Node {
                 best,
                 seen,
             } => {
-                let (u, v) = (p.push(x), q.push(x));
-                if let Some(pair) = align(u, v, qp, qq) {
+                let mut u = pool.pop().unwrap_or_default();
+                p.push_block(cols, n, &mut u, pool);
+                let mut v = pool.pop().unwrap_or_default();
+                q.push_block(cols, n, &mut v, pool);
+                qp.extend(u.iter().copied());
+                qq.extend(v.iter().copied());
+                give(pool, u);
+                give(pool, v);
+                for pair in drain_pairs(qp, qq) {
                     until0_take(*a, *b, pair, before, best, seen);
                 }
-                None
             }
         }
     }
@@ -611,6 +674,9 @@ fn wedge_at(wedge: &mut VecDeque<(usize, f64)>, lo: usize, max: bool) -> f64 {
     wedge.front().map_or(pad(max), |&(_, v)| v)
 }
 
+/// Samples gathered before the tree works them as one block.
+pub const BLOCK: usize = 64;
+
 /// A streaming monitor of one requirement.
 #[derive(Clone, Debug)]
 pub struct Monitor {
@@ -619,6 +685,12 @@ pub struct Monitor {
     n: usize,
     every: bool,
     out: Vec<f64>,
+    /// Samples not yet worked, a column per signal (at most [`BLOCK`]).
+    block: Vec<Vec<f64>>,
+    filled: usize,
+    /// Buffers of the nodes' block values, reused from block to block.
+    pool: Vec<Vec<f64>>,
+    due: Vec<f64>,
 }
 
 impl Monitor {
@@ -641,12 +713,17 @@ impl Monitor {
         }
         let signals = f.signals();
         let root = compile(f, &signals, dt, !every)?;
+        let block = vec![Vec::with_capacity(BLOCK); signals.len()];
         Ok(Monitor {
             root,
             signals,
             n: 0,
             every,
             out: Vec::new(),
+            block,
+            filled: 0,
+            pool: Vec::new(),
+            due: Vec::new(),
         })
     }
 
@@ -658,12 +735,32 @@ impl Monitor {
     /// The next sample: the value of each of [`Monitor::signals`], in that order.
     pub fn push(&mut self, x: &[f64]) {
         debug_assert_eq!(x.len(), self.signals.len());
-        let v = self.root.push(x);
+        for (col, &v) in self.block.iter_mut().zip(x) {
+            col.push(v);
+        }
         self.n += 1;
+        self.filled += 1;
+        if self.filled == BLOCK {
+            self.work();
+        }
+    }
+
+    /// Works the gathered block through the tree.
+    fn work(&mut self) {
+        if self.filled == 0 {
+            return;
+        }
+        self.due.clear();
+        self.root
+            .push_block(&self.block, self.filled, &mut self.due, &mut self.pool);
         // the ρ(0) monitor's root emits its one value when it is due (at once, or at the end)
         if self.every || self.out.is_empty() {
-            self.out.extend(v);
+            self.out.extend(self.due.iter().copied());
         }
+        for col in &mut self.block {
+            col.clear();
+        }
+        self.filled = 0;
     }
 
     /// Samples taken so far.
@@ -673,7 +770,7 @@ impl Monitor {
 
     /// Values held now (bounded by the windows, whatever the trace's length).
     pub fn held(&self) -> usize {
-        self.root.held()
+        self.root.held() + self.filled * self.signals.len()
     }
 
     /// Ends the trace: ρ at every sample ([`Monitor::at_every_sample`]) or ρ(0) alone
@@ -682,6 +779,7 @@ impl Monitor {
         if self.n == 0 {
             return Err(whole("the trace has no samples".into()));
         }
+        self.work();
         let rest = self.root.finish(self.n);
         self.out.extend(rest);
         if !self.every {

@@ -186,9 +186,8 @@ impl RequirementRecorder {
 impl Recorder for RequirementRecorder {
     #[inline]
     fn record(&mut self, row: &TraceRow) -> bool {
-        let v = row.values();
         for (s, &c) in self.sample.iter_mut().zip(&self.columns) {
-            *s = v[c];
+            *s = row.value(c);
         }
         self.monitor.push(&self.sample);
         if let Some(t) = &mut self.trace {
