@@ -311,6 +311,24 @@ fn combine(kind: Bool, x: f64, y: f64) -> f64 {
     }
 }
 
+/// Both operands of an `until` take the block; their values join their queues.
+fn queue_operands(
+    p: &mut Node,
+    q: &mut Node,
+    cols: &[Vec<f64>],
+    n: usize,
+    qp: &mut VecDeque<f64>,
+    qq: &mut VecDeque<f64>,
+    pool: &mut Vec<Vec<f64>>,
+) {
+    for (node, queue) in [(p, qp), (q, qq)] {
+        let mut v = pool.pop().unwrap_or_default();
+        node.push_block(cols, n, &mut v, pool);
+        queue.extend(v.iter().copied());
+        give(pool, v);
+    }
+}
+
 /// A block's buffer back to the pool (cleared, its capacity kept).
 fn give(pool: &mut Vec<Vec<f64>>, mut v: Vec<f64>) {
     v.clear();
@@ -516,14 +534,7 @@ impl Node {
                 seen,
                 next,
             } => {
-                let mut u = pool.pop().unwrap_or_default();
-                p.push_block(cols, n, &mut u, pool);
-                let mut v = pool.pop().unwrap_or_default();
-                q.push_block(cols, n, &mut v, pool);
-                qp.extend(u.iter().copied());
-                qq.extend(v.iter().copied());
-                give(pool, u);
-                give(pool, v);
+                queue_operands(p, q, cols, n, qp, qq, pool);
                 for pair in drain_pairs(qp, qq) {
                     if let Some(r) = until_take(*a, *b, pair, buf, seen, next) {
                         out.push(r);
@@ -541,14 +552,7 @@ impl Node {
                 best,
                 seen,
             } => {
-                let mut u = pool.pop().unwrap_or_default();
-                p.push_block(cols, n, &mut u, pool);
-                let mut v = pool.pop().unwrap_or_default();
-                q.push_block(cols, n, &mut v, pool);
-                qp.extend(u.iter().copied());
-                qq.extend(v.iter().copied());
-                give(pool, u);
-                give(pool, v);
+                queue_operands(p, q, cols, n, qp, qq, pool);
                 for pair in drain_pairs(qp, qq) {
                     until0_take(*a, *b, pair, before, best, seen);
                 }
