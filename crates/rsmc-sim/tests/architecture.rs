@@ -315,3 +315,57 @@ fn the_cli_prints_only_through_its_pipe_safe_macros() {
     }
     assert!(seen >= 10, "read the CLI's sources");
 }
+
+#[test]
+fn every_example_the_docs_and_scripts_run_exists() {
+    // a benchmark script or a doc naming `--example X` or `release/examples/X` must find X: five such
+    // programs once went missing in an unrelated commit and only a reader of the scripts
+    // would have noticed
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut texts = Vec::new();
+    let mut stack = vec![
+        root.join("docs"),
+        root.join("bench"),
+        root.join("README.md"),
+    ];
+    while let Some(p) = stack.pop() {
+        if p.is_dir() {
+            for e in std::fs::read_dir(&p).unwrap() {
+                let e = e.unwrap().path();
+                if !e.ends_with(".venv") && !e.ends_with("target") {
+                    stack.push(e);
+                }
+            }
+        } else if p
+            .extension()
+            .is_some_and(|x| ["md", "sh", "py"].contains(&x.to_str().unwrap()))
+        {
+            texts.push((p.clone(), std::fs::read_to_string(&p).unwrap()));
+        }
+    }
+    let mut named = BTreeSet::new();
+    for (p, text) in &texts {
+        for pat in ["--example ", "release/examples/"] {
+            for (k, _) in text.match_indices(pat) {
+                let name: String = text[k + pat.len()..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                if !name.is_empty() {
+                    named.insert((name, p.display().to_string()));
+                }
+            }
+        }
+    }
+    assert!(
+        named.len() >= 5,
+        "found the examples the scripts run: {named:?}"
+    );
+    for (name, file) in &named {
+        let found = std::fs::read_dir(root.join("crates")).unwrap().any(|c| {
+            let ex = c.unwrap().path().join("examples");
+            ex.join(format!("{name}.rs")).exists() || ex.join(name).join("main.rs").exists()
+        });
+        assert!(found, "{file} names example `{name}`, which no crate has");
+    }
+}

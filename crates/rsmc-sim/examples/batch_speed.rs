@@ -1,0 +1,53 @@
+//! `batch_speed [SAMPLES]`: the batched kernel against the scalar engine on the paper's step
+//! case at dt = 1e-3 for 5 s, one thread, side by side; prints ns per trajectory-step.
+use std::time::Instant;
+
+use rsmc_sim::batch::{self, Isa};
+use rsmc_sim::paper::Experiment;
+
+fn main() {
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
+    let mut sc = Experiment::Step.scenario().expect("built-in");
+    sc.set("simulation.metrics_tail", 1.0).unwrap();
+    sc.set("duration", 5.0).unwrap();
+    sc.set("simulation.dt", 1e-3).unwrap();
+    let scs: Vec<_> = (0..n)
+        .map(|i| {
+            let mut s = sc.clone();
+            s.set("plant.m", 0.8 + 1.2 * (i as f64 / n as f64)).unwrap();
+            s
+        })
+        .collect();
+    let steps = 5000.0 * n as f64;
+    let only = std::env::args().nth(2);
+    for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
+        if only.as_deref().is_some_and(|o| o != isa.name()) {
+            continue;
+        }
+        let t = Instant::now();
+        let r = batch::run_many(&scs, isa, &rsmc_sim::Cancel::never());
+        let e = t.elapsed().as_secs_f64();
+        assert!(r.iter().all(|r| r.completed()));
+        println!(
+            "batched {:>8}: {:6.1} ns per trajectory-step",
+            isa.name(),
+            e / steps * 1e9
+        );
+    }
+    if only.is_some() {
+        return;
+    }
+    let k = n.min(200);
+    let t = Instant::now();
+    for s in &scs[..k] {
+        std::hint::black_box(rsmc_sim::run(s));
+    }
+    let e = t.elapsed().as_secs_f64();
+    println!(
+        "scalar          : {:6.1} ns per trajectory-step",
+        e / (5000.0 * k as f64) * 1e9
+    );
+}
