@@ -688,7 +688,13 @@ fn falsify_writes_a_counterexample_that_rsmc_run_reproduces() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let lowest = summary["lowest_rho"].as_f64().unwrap();
     assert!(lowest < 0.0);
-    assert_eq!(summary["reproduced_rho"].as_f64().unwrap(), lowest);
+    // found on the batched kernel, reproduced on the scalar engine: equal to the kernel's
+    // rounding (1e-9 rad, rsmc-sim's tests/batch.rs)
+    let reproduced = summary["reproduced_rho"].as_f64().unwrap();
+    assert!(
+        (reproduced - lowest).abs() <= 1e-9,
+        "{reproduced} vs {lowest}"
+    );
     let evals = summary["evaluations"].as_u64().unwrap() as usize;
     assert_eq!(
         std::fs::read_to_string(out.join("history.csv"))

@@ -1,5 +1,6 @@
-//! `batch_speed [SAMPLES]`: the batched kernel against the scalar engine on the paper's step
-//! case at dt = 1e-3 for 5 s, one thread, side by side; prints ns per trajectory-step.
+//! `batch_speed [SAMPLES]`: the batched kernel (wide batches of `LANES`, and narrow ones of
+//! `NARROW_LANES`) against the scalar engine on the paper's step case at dt = 1e-3 for 5 s,
+//! one thread, side by side; prints ns per trajectory-step.
 use std::time::Instant;
 
 use rsmc_sim::batch::{self, Isa};
@@ -40,6 +41,18 @@ fn main() {
     if only.is_some() {
         return;
     }
+    let isa = Isa::detect();
+    let t = Instant::now();
+    for chunk in scs.chunks(batch::NARROW_LANES) {
+        std::hint::black_box(batch::run_many(chunk, isa, &rsmc_sim::Cancel::never()));
+    }
+    let e = t.elapsed().as_secs_f64();
+    println!(
+        "narrow  {:>8}: {:6.1} ns per trajectory-step (batches of {})",
+        isa.name(),
+        e / steps * 1e9,
+        batch::NARROW_LANES
+    );
     let k = n.min(200);
     let t = Instant::now();
     for s in &scs[..k] {

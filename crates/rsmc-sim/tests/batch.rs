@@ -134,7 +134,17 @@ fn bits(r: &RunResult) -> Vec<u64> {
 fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
     let scs: Vec<Scenario> = (0..(LANES as u64 + 3)).map(random_scenario).collect();
     let whole = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
-    // one at a time, in reverse order (other lanes, other padding)
+    // (the first LANES ran on the wide kernel, the last three on the narrow one)
+    // sixteen: a short run, in narrow batches of NARROW_LANES
+    let short_run = batch::run_many(&scs[..16], Isa::detect(), &rsmc_sim::Cancel::never());
+    for i in 0..16 {
+        assert_eq!(
+            bits(&short_run[i]),
+            bits(&whole[i]),
+            "sample {i} in a short run"
+        );
+    }
+    // one at a time (the narrow kernel, three lanes of padding), in reverse order
     for (i, sc) in scs.iter().enumerate().rev() {
         let alone = batch::run_many(
             std::slice::from_ref(sc),

@@ -127,12 +127,13 @@ fn falsification_is_deterministic_and_its_counterexample_reproduces() {
     );
     let best = a.best.unwrap();
     assert!(best.rho < 0.0);
-    // the counterexample, run on its own with its trace kept: the same ρ (CMA-ES's small
-    // generations run on the scalar engine), and the same from the trace offline
+    // the counterexample, run on its own on the scalar engine with its trace kept: the ρ the
+    // search found on the batched kernel, to the kernel's agreement with the scalar engine
+    // (its exp/sin/tanh: 1e-9 rad, tests/batch.rs), and bit for bit from the trace offline
     let sc = f.counterexample(&best).unwrap();
     let again = Scenario::from_toml(&sc.to_toml(), "counterexample.toml").unwrap();
     let (r, rho) = f.requirement.run(&again, true, &Cancel::never()).unwrap();
-    assert_eq!(rho.to_bits(), best.rho.to_bits());
+    assert!((rho - best.rho).abs() <= 1e-9, "{rho} vs {}", best.rho);
     let cols = columns(&r);
     let n = cols[0].1.len();
     let off = rsmc_sim::stl::robustness(f.requirement.formula(), &cols, n, 1e-3).unwrap()[0];

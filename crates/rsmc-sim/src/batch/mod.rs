@@ -11,6 +11,10 @@
 //!   in, its position, the instruction set or the thread — because every lane runs the same
 //!   IEEE operations (no fused multiply-add, no reductions across lanes). A short batch is
 //!   padded with copies of its last scenario.
+//! * **Two widths**: [`LANES`] = 32 for large batches, [`NARROW_LANES`] = 4 for short ones
+//!   ([`chunk_len`] shares a study out between them); the same generic code, so the same bits.
+//!   A lane that has finished (or pads a short batch) is parked: at a cheap finite state with
+//!   dt = 0, doing no bookkeeping, until its batch ends.
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
@@ -46,7 +50,27 @@ use crate::RunResult;
 /// scalar).
 pub const LANES: usize = 32;
 
-type V = [f64; LANES];
+/// The narrow batch: one AVX2 register of f64 per quantity, for batches of at most this many
+/// (a CMA-ES generation of 8 over two cores, a short study), which the wide kernel would pad to
+/// [`LANES`]. On AVX2 it costs about what the wide kernel costs per trajectory; eight lanes
+/// cost twice as much (LLVM unrolls before it vectorises, as above).
+pub const NARROW_LANES: usize = 4;
+
+/// A quantity of every lane of an `L`-lane batch.
+type V<const L: usize> = [f64; L];
+
+/// How many of `n` scenarios each of `tasks` parallel tasks should take: enough to keep every
+/// task busy; a share of at most half of [`LANES`] goes in batches of [`NARROW_LANES`], which
+/// run on the narrow kernel at about the wide one's cost per trajectory (docs/performance.md),
+/// rather than in one wide batch padded to [`LANES`].
+pub fn chunk_len(n: usize, tasks: usize) -> usize {
+    let share = n.div_ceil(tasks.max(1)).max(1);
+    if share <= LANES / 2 {
+        share.min(NARROW_LANES)
+    } else {
+        LANES
+    }
+}
 
 /// The instruction set the step runs on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -146,8 +170,8 @@ fn rsmc_of(sc: &Scenario) -> &RsmcSpec {
     }
 }
 
-/// Runs `scenarios` on the batched kernel, [`LANES`] at a time on the given instruction set,
-/// in order; a scenario it does not support runs on the scalar engine. Results carry metrics,
+/// Runs `scenarios` on the batched kernel, [`LANES`] at a time (a short run of them in
+/// batches of [`NARROW_LANES`]) on the given instruction set, in order; a scenario it does not support runs on the scalar engine. Results carry metrics,
 /// counters, status and notes, and an empty trace.
 ///
 /// `cancel` is polled as the lanes go; a triggered token ends the remaining runs as
@@ -192,7 +216,14 @@ pub fn run_many_monitored(
         {
             end += 1;
         }
-        out.extend(run_batch(&scenarios[i..end], f, isa, cancel));
+        if end - i <= LANES / 2 {
+            // a short run goes in narrow batches (chunk_len)
+            for chunk in scenarios[i..end].chunks(NARROW_LANES) {
+                out.extend(run_batch(chunk, f, isa, cancel));
+            }
+        } else {
+            out.extend(run_batch(&scenarios[i..end], f, isa, cancel));
+        }
         i = end;
     }
     out
@@ -273,52 +304,62 @@ struct Job<'a> {
 impl WithNodes for Job<'_> {
     type Output = Vec<(RunOutput, Option<f64>)>;
     fn call<const N: usize, const M: usize>(self) -> Self::Output {
-        let mut k = Kernel::<N>::new(self.batch, self.shape, self.cancel.clone());
+        if self.batch.len() <= NARROW_LANES {
+            self.run::<N, NARROW_LANES>()
+        } else {
+            self.run::<N, LANES>()
+        }
+    }
+}
+
+impl Job<'_> {
+    fn run<const N: usize, const L: usize>(self) -> Vec<(RunOutput, Option<f64>)> {
+        let mut k = Kernel::<N, L>::new(self.batch, self.shape, self.cancel.clone());
         if let Some(f) = self.f {
             k.monitor(self.batch, f);
         }
-        k.run(self.isa);
+        k.run(self.isa, self.batch.len());
         k.outputs(self.batch.len())
     }
 }
 
 /// Per-lane parameters, state and bookkeeping of one batch.
-struct Kernel<const N: usize> {
+struct Kernel<const N: usize, const L: usize> {
     // plant: J (for the checks), and f(q) = f_coef·sin q, u/J = u·inv_j with the two constants
     // formed once (a division per stage is the slowest instruction in the loop; this differs
     // from the scalar engine's −(mgl sin q)/(2J) and u/J by rounding only)
-    j: V,
-    f_coef: V,
-    inv_j: V,
-    x0: [V; 2],
-    q: V,
-    qd: V,
+    j: V<L>,
+    f_coef: V<L>,
+    inv_j: V<L>,
+    x0: [V<L>; 2],
+    q: V<L>,
+    qd: V<L>,
     // controller
-    lambda: V,
-    eta: V,
-    mu: V,
-    width: V,
-    u_max: V,
-    act_max: V,
-    k1: V,
-    k2: V,
-    dsum: V,
-    f1: V,
-    f2: V,
-    kappa1: V,
-    kappa2: V,
-    g_min: V,
-    robust_eps: V,
+    lambda: V<L>,
+    eta: V<L>,
+    mu: V<L>,
+    width: V<L>,
+    u_max: V<L>,
+    act_max: V<L>,
+    k1: V<L>,
+    k2: V<L>,
+    dsum: V<L>,
+    f1: V<L>,
+    f2: V<L>,
+    kappa1: V<L>,
+    kappa2: V<L>,
+    g_min: V<L>,
+    robust_eps: V<L>,
     // the grid RBF: k = 1/(2b²), first centre, spacing, γ_j = exp(−2k c_j²)
-    rk: V,
-    c0: V,
-    delta: V,
-    gamma: [V; N],
+    rk: V<L>,
+    c0: V<L>,
+    delta: V<L>,
+    gamma: [V<L>; N],
     rbf: Vec<Rbf<f64, N>>,
-    xh1: V,
-    xh2: V,
-    w1: [V; N],
-    w2: [V; N],
+    xh1: V<L>,
+    xh2: V<L>,
+    w1: [V<L>; N],
+    w2: [V<L>; N],
     shape: Shape,
     // per lane, the scalar engine's own types
     sensors: Vec<Sensor>,
@@ -329,9 +370,9 @@ struct Kernel<const N: usize> {
     status: Vec<Status>,
     cancel: Cancel,
     // shared run settings (equal across a batch: checked in new)
-    dts: V,
+    dts: V<L>,
     steps: Vec<u64>,
-    bounds: V,
+    bounds: V<L>,
     // a requirement's monitor per lane, fed the lane's rows ([`ROW_SIGNALS`])
     monitors: Vec<Option<LaneMonitor>>,
 }
@@ -360,20 +401,20 @@ impl LaneMonitor {
 }
 
 /// Everything of the law at the sample that the stages hold.
-struct Held {
-    u: V,
-    sigma_y: V,
+struct Held<const L: usize> {
+    u: V<L>,
+    sigma_y: V<L>,
 }
 
 /// The derivative of every lane's state: plant, x̂, Ŵ1, Ŵ2.
-struct Deriv<const N: usize> {
-    p: [V; 2],
-    o: [V; 2],
-    w1: [V; N],
-    w2: [V; N],
+struct Deriv<const N: usize, const L: usize> {
+    p: [V<L>; 2],
+    o: [V<L>; 2],
+    w1: [V<L>; N],
+    w2: [V<L>; N],
 }
 
-impl<const N: usize> Deriv<N> {
+impl<const N: usize, const L: usize> Deriv<N, L> {
     #[inline(always)]
     fn zero() -> Self {
         Deriv {
@@ -387,15 +428,15 @@ impl<const N: usize> Deriv<N> {
 
 /// Buffers the step writes in full before it reads them, kept across steps (zeroing them at
 /// every step cost an eighth of the instructions).
-struct Scratch<const N: usize> {
-    k1: Deriv<N>,
-    k2: Deriv<N>,
-    k3: Deriv<N>,
-    k4: Deriv<N>,
-    h0: [V; N],
+struct Scratch<const N: usize, const L: usize> {
+    k1: Deriv<N, L>,
+    k2: Deriv<N, L>,
+    k3: Deriv<N, L>,
+    k4: Deriv<N, L>,
+    h0: [V<L>; N],
 }
 
-impl<const N: usize> Scratch<N> {
+impl<const N: usize, const L: usize> Scratch<N, L> {
     fn new() -> Box<Self> {
         Box::new(Scratch {
             k1: Deriv::zero(),
@@ -408,30 +449,30 @@ impl<const N: usize> Scratch<N> {
 }
 
 /// The per-lane values passed between the lane bookkeeping and the vector step.
-struct LaneIo {
-    t: V,
-    y: V,
-    noise: V,
-    transparent: [bool; LANES],
-    r: V,
-    r_dot: V,
-    r_ddot: V,
-    d_stage: [V; 3],
-    q_t: V,
-    qd_t: V,
-    u: V,
-    floor: [bool; LANES],
-    saturated: [bool; LANES],
-    nonfinite: [bool; LANES],
+struct LaneIo<const L: usize> {
+    t: V<L>,
+    y: V<L>,
+    noise: V<L>,
+    transparent: [bool; L],
+    r: V<L>,
+    r_dot: V<L>,
+    r_ddot: V<L>,
+    d_stage: [V<L>; 3],
+    q_t: V<L>,
+    qd_t: V<L>,
+    u: V<L>,
+    floor: [bool; L],
+    saturated: [bool; L],
+    nonfinite: [bool; L],
 }
 
-impl Default for LaneIo {
+impl<const L: usize> Default for LaneIo<L> {
     fn default() -> Self {
         LaneIo {
             t: splat(0.0),
             y: splat(0.0),
             noise: splat(0.0),
-            transparent: [true; LANES],
+            transparent: [true; L],
             r: splat(0.0),
             r_dot: splat(0.0),
             r_ddot: splat(0.0),
@@ -439,30 +480,30 @@ impl Default for LaneIo {
             q_t: splat(0.0),
             qd_t: splat(0.0),
             u: splat(0.0),
-            floor: [false; LANES],
-            saturated: [false; LANES],
-            nonfinite: [false; LANES],
+            floor: [false; L],
+            saturated: [false; L],
+            nonfinite: [false; L],
         }
     }
 }
 
 /// What the later stages read from the sample.
-struct StageInputs<'a> {
-    y: &'a V,
-    noise: &'a V,
-    transparent: &'a [bool; LANES],
-    u_applied: &'a V,
-    held: &'a Held,
+struct StageInputs<'a, const L: usize> {
+    y: &'a V<L>,
+    noise: &'a V<L>,
+    transparent: &'a [bool; L],
+    u_applied: &'a V<L>,
+    held: &'a Held<L>,
 }
 
 #[inline(always)]
-fn splat(x: f64) -> V {
-    [x; LANES]
+fn splat<const L: usize>(x: f64) -> V<L> {
+    [x; L]
 }
 
 /// Pairwise sum over `N` lane vectors, in the order of `rsmc_core::rbf::tree_sum`.
 #[inline(always)]
-fn tree_sum<const N: usize>(mut v: [V; N]) -> V {
+fn tree_sum<const N: usize, const L: usize>(mut v: [V<L>; N]) -> V<L> {
     if N == 0 {
         return splat(0.0);
     }
@@ -470,7 +511,7 @@ fn tree_sum<const N: usize>(mut v: [V; N]) -> V {
     while len > 1 {
         let half = len / 2;
         for i in 0..half {
-            for l in 0..LANES {
+            for l in 0..L {
                 v[i][l] = v[2 * i][l] + v[2 * i + 1][l];
             }
         }
@@ -518,13 +559,13 @@ fn finite_or_zero(x: f64) -> f64 {
     }
 }
 
-impl<const N: usize> Kernel<N> {
+impl<const N: usize, const L: usize> Kernel<N, L> {
     fn new(batch: &[Scenario], shape: Shape, cancel: Cancel) -> Self {
-        // pad to LANES with copies of the last scenario
+        // pad to L with copies of the last scenario
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
-        let v = |f: &dyn Fn(&Scenario) -> f64| -> V { std::array::from_fn(|l| f(lane(l))) };
+        let v = |f: &dyn Fn(&Scenario) -> f64| -> V<L> { std::array::from_fn(|l| f(lane(l))) };
         let c = |l: usize| rsmc_of(lane(l));
-        let rbf: Vec<Rbf<f64, N>> = (0..LANES)
+        let rbf: Vec<Rbf<f64, N>> = (0..L)
             .map(|l| {
                 let b = &c(l).rbf;
                 Rbf::<f64, N>::grid(b.centre_min, b.centre_max, b.b)
@@ -534,17 +575,17 @@ impl<const N: usize> Kernel<N> {
             let b = c(l).rbf.b;
             1.0 / (2.0 * b * b)
         });
-        let delta: V = std::array::from_fn(|l| {
+        let delta: V<L> = std::array::from_fn(|l| {
             let b = &c(l).rbf;
             (b.centre_max - b.centre_min) / (N as f64 - 1.0)
         });
-        let gamma: [V; N] = std::array::from_fn(|jn| {
+        let gamma: [V<L>; N] = std::array::from_fn(|jn| {
             std::array::from_fn(|l| {
                 let cj = rbf[l].centres[jn][0];
                 (-2.0 * rk[l] * cj * cj).exp()
             })
         });
-        let initial: Vec<ObserverState<f64, N, 0>> = (0..LANES)
+        let initial: Vec<ObserverState<f64, N, 0>> = (0..L)
             .map(|l| {
                 let o = &c(l).observer;
                 let mut s = ObserverState::<f64, N, 0>::with_g0(&rbf[l], o.x_hat0, o.g_hat0);
@@ -560,7 +601,7 @@ impl<const N: usize> Kernel<N> {
             Switching::Sign => 1.0,
             Switching::Tanh { width } | Switching::Saturation { width } => width,
         };
-        let x0: [V; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
+        let x0: [V<L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
         Kernel {
             j: v(&|s| s.plant.model.j),
             f_coef: std::array::from_fn(|l| {
@@ -596,12 +637,12 @@ impl<const N: usize> Kernel<N> {
             w2: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w2[jn])),
             rbf,
             shape,
-            sensors: (0..LANES).map(|l| Sensor::new(&lane(l).sensor)).collect(),
-            disturbances: (0..LANES)
+            sensors: (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect(),
+            disturbances: (0..L)
                 .map(|l| Disturbance::new(lane(l).disturbance))
                 .collect(),
-            references: (0..LANES).map(|l| lane(l).reference).collect(),
-            accs: (0..LANES)
+            references: (0..L).map(|l| lane(l).reference).collect(),
+            accs: (0..L)
                 .map(|l| {
                     let s = lane(l);
                     MetricsAccumulator::new(
@@ -611,18 +652,18 @@ impl<const N: usize> Kernel<N> {
                     )
                 })
                 .collect(),
-            counters: vec![Counters::default(); LANES],
+            counters: vec![Counters::default(); L],
             cancel,
-            status: vec![Status::Completed; LANES],
+            status: vec![Status::Completed; L],
             dts: v(&|s| s.simulation.dt),
-            steps: (0..LANES)
+            steps: (0..L)
                 .map(|l| {
                     let s = lane(l);
                     (s.duration / s.simulation.dt).round().max(1.0) as u64
                 })
                 .collect(),
             bounds: v(&|s| s.simulation.state_bound),
-            monitors: (0..LANES).map(|_| None).collect(),
+            monitors: (0..L).map(|_| None).collect(),
         }
     }
 
@@ -654,11 +695,11 @@ impl<const N: usize> Kernel<N> {
     /// h(x̂) for every lane: the grid factorisation of `rsmc_core::rbf::Rbf::h`, with its
     /// fallback to the direct formula where the factors could overflow.
     #[inline(always)]
-    fn h(&self, x1: &V, x2: &V, out: &mut [V; N]) {
+    fn h(&self, x1: &V<L>, x2: &V<L>, out: &mut [V<L>; N]) {
         let mut direct = false;
-        let mut a = splat(0.0);
-        let mut rho = splat(0.0);
-        for l in 0..LANES {
+        let mut a: V<L> = splat(0.0);
+        let mut rho: V<L> = splat(0.0);
+        for l in 0..L {
             let k = self.rk[l];
             let s = x1[l] + x2[l];
             let two_k = k + k;
@@ -675,12 +716,12 @@ impl<const N: usize> Kernel<N> {
             out[1] = rho;
         }
         for jn in 2..N {
-            for l in 0..LANES {
+            for l in 0..L {
                 out[jn][l] = out[jn / 2][l] * out[jn - jn / 2][l];
             }
         }
         for jn in 0..N {
-            for l in 0..LANES {
+            for l in 0..L {
                 out[jn][l] *= a[l] * self.gamma[jn][l];
             }
         }
@@ -690,8 +731,8 @@ impl<const N: usize> Kernel<N> {
     }
 
     #[cold]
-    fn h_direct_where_needed(&self, x1: &V, x2: &V, out: &mut [V; N]) {
-        for l in 0..LANES {
+    fn h_direct_where_needed(&self, x1: &V<L>, x2: &V<L>, out: &mut [V<L>; N]) {
+        for l in 0..L {
             let k = self.rk[l];
             let s = x1[l] + x2[l];
             let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + (k + k) * self.c0[l] * s;
@@ -707,11 +748,11 @@ impl<const N: usize> Kernel<N> {
 
     /// f̂ and ĝ: `rsmc_core::rbf::dot2`.
     #[inline(always)]
-    fn dot2(w1: &[V; N], w2: &[V; N], h: &[V; N]) -> (V, V) {
+    fn dot2(w1: &[V<L>; N], w2: &[V<L>; N], h: &[V<L>; N]) -> (V<L>, V<L>) {
         let mut pa = [splat(0.0); N];
         let mut pb = [splat(0.0); N];
         for jn in 0..N {
-            for l in 0..LANES {
+            for l in 0..L {
                 pa[jn][l] = w1[jn][l] * h[jn][l];
                 pb[jn][l] = w2[jn][l] * h[jn][l];
             }
@@ -760,7 +801,7 @@ impl<const N: usize> Kernel<N> {
         y: f64,
         u: f64,
         sigma_y: f64,
-        out: &mut Deriv<N>,
+        out: &mut Deriv<N, L>,
     ) {
         let yt = y - x1;
         let ay = yt.abs();
@@ -797,10 +838,10 @@ impl<const N: usize> Kernel<N> {
         &self,
         l: usize,
         c: f64,
-        k: &Deriv<N>,
+        k: &Deriv<N, L>,
         d: f64,
-        inputs: &StageInputs<'_>,
-        out: &mut Deriv<N>,
+        inputs: &StageInputs<'_, L>,
+        out: &mut Deriv<N, L>,
         direct: bool,
     ) -> bool {
         let q = self.q[l] + c * k.p[0][l];
@@ -857,14 +898,14 @@ impl<const N: usize> Kernel<N> {
     #[inline(always)]
     fn stage_fused(
         &self,
-        c: &V,
-        k: &Deriv<N>,
-        d: &V,
-        inputs: &StageInputs<'_>,
-        out: &mut Deriv<N>,
+        c: &V<L>,
+        k: &Deriv<N, L>,
+        d: &V<L>,
+        inputs: &StageInputs<'_, L>,
+        out: &mut Deriv<N, L>,
     ) {
         let mut all_ok = true;
-        for l in 0..LANES {
+        for l in 0..L {
             all_ok &= self.stage_lane(l, c[l], k, d[l], inputs, out, false);
         }
         if !all_ok {
@@ -876,13 +917,13 @@ impl<const N: usize> Kernel<N> {
     #[inline(never)]
     fn stage_direct_where_needed(
         &self,
-        c: &V,
-        k: &Deriv<N>,
-        d: &V,
-        inputs: &StageInputs<'_>,
-        out: &mut Deriv<N>,
+        c: &V<L>,
+        k: &Deriv<N, L>,
+        d: &V<L>,
+        inputs: &StageInputs<'_, L>,
+        out: &mut Deriv<N, L>,
     ) {
-        for l in 0..LANES {
+        for l in 0..L {
             let x1 = self.xh1[l] + c[l] * k.o[0][l];
             let x2 = self.xh2[l] + c[l] * k.o[1][l];
             if !self.h_lane(l, x1, x2).1 {
@@ -893,8 +934,8 @@ impl<const N: usize> Kernel<N> {
 
     /// `ẋ` of the plant: `[q̇, f(q) + u/J + d]`.
     #[inline(always)]
-    fn plant_derivative(&self, q: &V, qd: &V, d: &V, u: &V, out: &mut [V; 2]) {
-        for l in 0..LANES {
+    fn plant_derivative(&self, q: &V<L>, qd: &V<L>, d: &V<L>, u: &V<L>, out: &mut [V<L>; 2]) {
+        for l in 0..L {
             let f = self.f_coef[l] * vmath::sin(q[l]);
             out[0][l] = qd[l];
             out[1][l] = f + u[l] * self.inv_j[l] + d[l];
@@ -908,15 +949,15 @@ impl<const N: usize> Kernel<N> {
     #[inline(always)]
     fn step_body(
         &mut self,
-        y: &V,
-        noise: &V,
-        transparent: &[bool; LANES],
-        r: &V,
-        r_dot: &V,
-        r_ddot: &V,
-        d_stage: &[V; 3],
-        scratch: &mut Scratch<N>,
-    ) -> (V, [bool; LANES], [bool; LANES], [bool; LANES]) {
+        y: &V<L>,
+        noise: &V<L>,
+        transparent: &[bool; L],
+        r: &V<L>,
+        r_dot: &V<L>,
+        r_ddot: &V<L>,
+        d_stage: &[V<L>; 3],
+        scratch: &mut Scratch<N, L>,
+    ) -> (V<L>, [bool; L], [bool; L], [bool; L]) {
         let dt = self.dts;
         let Scratch {
             k1,
@@ -928,15 +969,15 @@ impl<const N: usize> Kernel<N> {
         // --- the law at the sample (begin_step): estimates, discrete projection, eq. (38)
         self.h(&self.xh1, &self.xh2, h);
         let (f_hat, mut g_hat) = Self::dot2(&self.w1, &self.w2, h);
-        let mut projected = [false; LANES];
+        let mut projected = [false; L];
         {
-            let mut hfh = splat(0.0);
+            let mut hfh: V<L> = splat(0.0);
             for jn in 0..N {
-                for l in 0..LANES {
+                for l in 0..L {
                     hfh[l] += h[jn][l] * self.f2[l] * h[jn][l];
                 }
             }
-            for l in 0..LANES {
+            for l in 0..L {
                 let act = g_hat[l] < self.g_min[l]
                     && !(hfh[l].is_nan() || hfh[l] <= 0.0 || !g_hat[l].is_finite());
                 let c = if act {
@@ -952,47 +993,47 @@ impl<const N: usize> Kernel<N> {
                 projected[l] = act;
             }
         }
-        let mut u = splat(0.0);
-        let mut u_applied = splat(0.0);
-        let mut sigma_y = splat(0.0);
-        let mut floor = [false; LANES];
-        let mut saturated = [false; LANES];
-        let mut nonfinite = [false; LANES];
+        let mut u: V<L> = splat(0.0);
+        let mut u_applied: V<L> = splat(0.0);
+        let mut sigma_y: V<L> = splat(0.0);
+        let mut floor = [false; L];
+        let mut saturated = [false; L];
+        let mut nonfinite = [false; L];
         // σ(ỹ) and the switching function, each in its own loop with the shape's choice made
         // outside it, so that every loop here vectorises (a `match` inside a lane loop keeps it
         // scalar)
         let shape = self.shape;
-        let mut sy = splat(0.0);
+        let mut sy: V<L> = splat(0.0);
         match shape.robust {
             SwitchKind::Tanh => {
-                for l in 0..LANES {
+                for l in 0..L {
                     sy[l] = vmath::tanh((y[l] - self.xh1[l]) / self.robust_eps[l]);
                 }
             }
             _ => {
-                for l in 0..LANES {
+                for l in 0..L {
                     sy[l] = sign(y[l] - self.xh1[l]);
                 }
             }
         }
-        let mut s = splat(0.0);
-        for l in 0..LANES {
+        let mut s: V<L> = splat(0.0);
+        for l in 0..L {
             s[l] = self.lambda[l] * (self.xh1[l] - r[l]) + (self.xh2[l] - r_dot[l]);
         }
-        let mut sw = splat(0.0);
+        let mut sw: V<L> = splat(0.0);
         match shape.switching {
             SwitchKind::Sign => {
-                for l in 0..LANES {
+                for l in 0..L {
                     sw[l] = sign(s[l]);
                 }
             }
             SwitchKind::Tanh => {
-                for l in 0..LANES {
+                for l in 0..L {
                     sw[l] = vmath::tanh(s[l] / self.width[l]);
                 }
             }
             SwitchKind::Saturation => {
-                for l in 0..LANES {
+                for l in 0..L {
                     // max/min, not clamp: the core's NaN behaviour (NaN → −1 … 1, never a panic)
                     #[allow(clippy::manual_clamp)]
                     let v = (s[l] / self.width[l]).max(-1.0).min(1.0);
@@ -1001,7 +1042,7 @@ impl<const N: usize> Kernel<N> {
             }
         }
         let exponential = shape.exponential;
-        for l in 0..LANES {
+        for l in 0..L {
             let yt = y[l] - self.xh1[l];
             let v = -self.dsum[l] * sy[l];
             let g_floor = g_hat[l].is_nan() || g_hat[l] < self.g_min[l];
@@ -1049,7 +1090,7 @@ impl<const N: usize> Kernel<N> {
             held: &held,
         };
         self.plant_derivative(&self.q, &self.qd, &d_stage[0], &u_applied, &mut k1.p);
-        for l in 0..LANES {
+        for l in 0..L {
             let w1: [f64; N] = std::array::from_fn(|jn| self.w1[jn][l]);
             let w2: [f64; N] = std::array::from_fn(|jn| self.w2[jn][l]);
             let hl: [f64; N] = std::array::from_fn(|jn| h[jn][l]);
@@ -1068,8 +1109,8 @@ impl<const N: usize> Kernel<N> {
                 k1,
             );
         }
-        let mut half = splat(0.0);
-        for l in 0..LANES {
+        let mut half: V<L> = splat(0.0);
+        for l in 0..L {
             half[l] = dt[l] * 0.5;
         }
         self.stage_fused(&half, k1, &d_stage[1], &inputs, k2);
@@ -1077,7 +1118,7 @@ impl<const N: usize> Kernel<N> {
         self.stage_fused(&dt, k3, &d_stage[2], &inputs, k4);
 
         // x + h/6 (k1 + 2 (k2 + k3) + k4), component by component as OdeState::rk4_combine
-        for l in 0..LANES {
+        for l in 0..L {
             let six = dt[l] / 6.0;
             let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
             self.q[l] = comb(self.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
@@ -1086,7 +1127,7 @@ impl<const N: usize> Kernel<N> {
             self.xh2[l] = comb(self.xh2[l], k1.o[1][l], k2.o[1][l], k3.o[1][l], k4.o[1][l]);
         }
         for jn in 0..N {
-            for l in 0..LANES {
+            for l in 0..L {
                 let six = dt[l] / 6.0;
                 let comb =
                     |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
@@ -1109,7 +1150,11 @@ impl<const N: usize> Kernel<N> {
         (u_applied, floor, saturated, nonfinite)
     }
 
-    fn run(&mut self, isa: Isa) {
+    /// Runs the batch's first `live` lanes; the padding is parked from the start.
+    fn run(&mut self, isa: Isa, live: usize) {
+        for l in live..L {
+            self.park_lane(l);
+        }
         // an instruction set the CPU lacks is never entered (run_many is safe to call with any)
         let best = Isa::detect();
         let usable = match isa {
@@ -1143,8 +1188,9 @@ impl<const N: usize> Kernel<N> {
     fn run_generic(&mut self) {
         let max_steps = self.steps.iter().copied().max().unwrap_or(0);
         let mut io = LaneIo::default();
-        let mut scratch = Scratch::<N>::new();
-        let mut done = [false; LANES];
+        let mut scratch = Scratch::<N, L>::new();
+        // the padding (parked by run) does no bookkeeping
+        let mut done: [bool; L] = std::array::from_fn(|l| self.dts[l] == 0.0);
         for k in 0..max_steps {
             self.sample_lanes(k, &mut io);
             let (u, floor, saturated, nonfinite) = self.step_body(
@@ -1170,9 +1216,13 @@ impl<const N: usize> Kernel<N> {
     /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
     /// times (the scalar engine's own types, lane by lane).
     #[inline(never)]
-    fn sample_lanes(&mut self, k: u64, io: &mut LaneIo) {
-        for l in 0..LANES {
+    fn sample_lanes(&mut self, k: u64, io: &mut LaneIo<L>) {
+        for l in 0..L {
             let dt = self.dts[l];
+            if dt == 0.0 {
+                // parked (finished, or padding): its inputs stay as they were, finite
+                continue;
+            }
             let t = k as f64 * dt;
             io.t[l] = t;
             let m: Measurement<f64> = self.sensors[l].sample([self.q[l], self.qd[l]]);
@@ -1198,8 +1248,8 @@ impl<const N: usize> Kernel<N> {
 
     /// Counters, metrics and checks after step `k`; `true` when every lane is done.
     #[inline(never)]
-    fn record_lanes(&mut self, k: u64, io: &LaneIo, done: &mut [bool; LANES]) -> bool {
-        for l in 0..LANES {
+    fn record_lanes(&mut self, k: u64, io: &LaneIo<L>, done: &mut [bool; L]) -> bool {
+        for l in 0..L {
             if done[l] {
                 continue;
             }
@@ -1249,16 +1299,22 @@ impl<const N: usize> Kernel<N> {
                 done[l] = true;
             }
         }
-        // keep finished lanes harmless (their results are recorded)
-        for l in 0..LANES {
-            if done[l] && !(self.q[l].is_finite() && self.qd[l].is_finite()) {
-                self.reset_lane(l);
+        // park finished lanes (their results are recorded)
+        for l in 0..L {
+            if done[l] && self.dts[l] != 0.0 {
+                self.park_lane(l);
             }
         }
         done.iter().all(|d| *d)
     }
 
-    fn reset_lane(&mut self, l: usize) {
+    /// Parks finished lane `l` where its arithmetic is cheap and finite until the batch ends:
+    /// at its initial plant state with x̂ = 0, Ŵ = 0 (inside the grid factorisation's range, so
+    /// it never sends the batch down the direct-formula path) and dt = 0 (so it stays there).
+    /// A lane left to run on after it failed would diverge again and again, each time through
+    /// the slow path: in a falsification that drives half the candidates to divergence, that
+    /// cost the batch a fifth of its time.
+    fn park_lane(&mut self, l: usize) {
         self.q[l] = self.x0[0][l];
         self.qd[l] = self.x0[1][l];
         self.xh1[l] = 0.0;
@@ -1267,6 +1323,7 @@ impl<const N: usize> Kernel<N> {
             self.w1[jn][l] = 0.0;
             self.w2[jn][l] = 0.0;
         }
+        self.dts[l] = 0.0;
     }
 
     /// `engine::check` for lane `l`.

@@ -316,14 +316,15 @@ impl Falsification {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// ρ, status and note of candidates `xs`, in order: in batches of [`crate::batch::LANES`]
-    /// over the cores on the batched kernel when there are enough of them and the kernel gives
+    /// ρ, status and note of candidates `xs`, in order: in batches over the cores on the batched
+    /// kernel ([`crate::batch::chunk_len`]) when each core gets at least two and the kernel gives
     /// the requirement's signals, else one scalar run per candidate over the cores.
     pub fn evaluate_many(&self, xs: &[Vec<f64>], cancel: &Cancel) -> Vec<(f64, RunStatus, String)> {
         use rayon::prelude::*;
-        let lanes = crate::batch::LANES;
-        if xs.len() >= lanes && self.requirement.batched() {
-            xs.par_chunks(lanes)
+        let chunk = crate::batch::chunk_len(xs.len(), rayon::current_num_threads());
+        // a batch of one costs the narrow kernel's whole width: the scalar engine is cheaper
+        if chunk >= 2 && self.requirement.batched() {
+            xs.par_chunks(chunk)
                 .flat_map_iter(|chunk| {
                     let scs = chunk.iter().map(|x| self.scenario(x)).collect();
                     self.requirement

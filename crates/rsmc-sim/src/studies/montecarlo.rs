@@ -486,7 +486,10 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) ->
     use rayon::prelude::*;
     let indices: Vec<u64> = range.collect();
     indices
-        .par_chunks(crate::batch::LANES)
+        .par_chunks(crate::batch::chunk_len(
+            indices.len(),
+            rayon::current_num_threads(),
+        ))
         .flat_map_iter(|chunk| {
             if cancel.is_cancelled() {
                 // stopping: the chunks not yet started are neither drawn nor run, and say so

@@ -492,17 +492,20 @@ impl Sweep {
                 })
                 .collect();
         }
-        idx.par_chunks(crate::batch::LANES)
-            .flat_map_iter(|chunk| {
-                let scs: Vec<_> = chunk.iter().map(|&i| self.scenario(i)).collect();
-                let results = run_subjects(scs, self.requirement.as_ref(), cancel);
-                chunk
-                    .iter()
-                    .zip(results)
-                    .map(|(&i, r)| self.result(i, r))
-                    .collect::<Vec<_>>()
-            })
-            .collect()
+        idx.par_chunks(crate::batch::chunk_len(
+            idx.len(),
+            rayon::current_num_threads(),
+        ))
+        .flat_map_iter(|chunk| {
+            let scs: Vec<_> = chunk.iter().map(|&i| self.scenario(i)).collect();
+            let results = run_subjects(scs, self.requirement.as_ref(), cancel);
+            chunk
+                .iter()
+                .zip(results)
+                .map(|(&i, r)| self.result(i, r))
+                .collect::<Vec<_>>()
+        })
+        .collect()
     }
 
     /// `points.csv`: one row per point — case, the axis values, status, metrics, failure.
