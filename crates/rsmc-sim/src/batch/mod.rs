@@ -171,8 +171,9 @@ fn rsmc_of(sc: &Scenario) -> &RsmcSpec {
 }
 
 /// Runs `scenarios` on the batched kernel, [`LANES`] at a time (a short run of them in
-/// batches of [`NARROW_LANES`]) on the given instruction set, in order; a scenario it does not support runs on the scalar engine. Results carry metrics,
-/// counters, status and notes, and an empty trace.
+/// batches of [`NARROW_LANES`]) on the given instruction set, in order; a scenario it does not
+/// support runs on the scalar engine. Results carry metrics, counters, status and notes, and
+/// an empty trace.
 ///
 /// `cancel` is polled as the lanes go; a triggered token ends the remaining runs as
 /// interrupted.
