@@ -217,13 +217,9 @@ pub fn run_many_monitored(
         {
             end += 1;
         }
-        if end - i <= LANES / 2 {
-            // a short run goes in narrow batches (chunk_len)
-            for chunk in scenarios[i..end].chunks(NARROW_LANES) {
-                out.extend(run_batch(chunk, f, isa, cancel));
-            }
-        } else {
-            out.extend(run_batch(&scenarios[i..end], f, isa, cancel));
+        // a short run in narrow batches, as chunk_len shares out a study
+        for chunk in scenarios[i..end].chunks(chunk_len(end - i, 1)) {
+            out.extend(run_batch(chunk, f, isa, cancel));
         }
         i = end;
     }
@@ -1314,7 +1310,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// it never sends the batch down the direct-formula path) and dt = 0 (so it stays there).
     /// A lane left to run on after it failed would diverge again and again, each time through
     /// the slow path: in a falsification that drives half the candidates to divergence, that
-    /// cost the batch a fifth of its time.
+    /// cost the batch a third of its time.
     fn park_lane(&mut self, l: usize) {
         self.q[l] = self.x0[0][l];
         self.qd[l] = self.x0[1][l];
