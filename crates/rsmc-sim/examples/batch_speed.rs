@@ -1,6 +1,7 @@
-//! `batch_speed [SAMPLES]`: the batched kernel (wide batches of `LANES`, and narrow ones of
-//! `NARROW_LANES`) against the scalar engine on the paper's step case at dt = 1e-3 for 5 s,
-//! one thread, side by side; prints ns per trajectory-step.
+//! `batch_speed [SAMPLES] [ISA|all] [SCENARIO.toml]`: the batched kernel (wide batches of
+//! `LANES`, and narrow ones of `NARROW_LANES`) against the scalar engine on the paper's step
+//! case (or SCENARIO, e.g. scenarios/robust-step.toml) at dt = 1e-3 for 5 s, m from 0.8 to
+//! 2 kg, one thread, side by side; prints ns per trajectory-step.
 use std::time::Instant;
 
 use rsmc_sim::batch::{self, Isa};
@@ -11,7 +12,14 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(2000);
-    let mut sc = Experiment::Step.scenario().expect("built-in");
+    let mut sc = match std::env::args().nth(3) {
+        Some(path) => rsmc_sim::Scenario::from_file(std::path::Path::new(&path))
+            .unwrap_or_else(|e| panic!("{path}: {e}")),
+        None => Experiment::Step.scenario().expect("built-in"),
+    };
+    if let Err(why) = batch::supports(&sc) {
+        eprintln!("note: {why}: the \"batched\" lines time the scalar engine");
+    }
     sc.set("simulation.metrics_tail", 1.0).unwrap();
     sc.set("duration", 5.0).unwrap();
     sc.set("simulation.dt", 1e-3).unwrap();
@@ -23,7 +31,7 @@ fn main() {
         })
         .collect();
     let steps = 5000.0 * n as f64;
-    let only = std::env::args().nth(2);
+    let only = std::env::args().nth(2).filter(|o| o != "all");
     for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
         if only.as_deref().is_some_and(|o| o != isa.name()) {
             continue;

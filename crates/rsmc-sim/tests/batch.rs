@@ -212,36 +212,141 @@ fn a_diverging_lane_fails_alone() {
     agree("good lane", &run(&good), &r[0]);
 }
 
-/// The robust adaptive-law options (issue 21) run on the scalar engine: the kernel refuses
-/// them by name, and run_many's result for such a scenario is the scalar engine's, bit for bit.
-#[test]
-fn robust_law_options_fall_back_to_the_scalar_engine() {
-    let mut sc = Scenario::from_file(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/paper-step.toml"
+fn from_file(name: &str) -> Scenario {
+    Scenario::from_file(std::path::Path::new(&format!(
+        "{}/../../scenarios/{name}",
+        env!("CARGO_MANIFEST_DIR")
     )))
-    .unwrap();
+    .unwrap()
+}
+
+/// A random sample of the robust adaptive-law options (issue 21) around the robust preset:
+/// each weight vector's leakage of every kind, dead zones, the hard or the smooth projection
+/// with a floor and a ceiling that the transient reaches, the random plant of
+/// [`random_scenario`].
+fn random_robust_scenario(i: u64) -> Scenario {
+    use rsmc_sim::Value;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5000 + i);
+    let mut sc = from_file("robust-step.toml");
+    sc.set("duration", 2.0).unwrap();
+    sc.set("simulation.metrics_tail", 0.4).unwrap();
+    sc.set("simulation.dt", 1e-3).unwrap();
+    sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
+    sc.set("plant.J", rng.random_range(0.35..0.65)).unwrap();
+    sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
+        .unwrap();
+    sc.set("sensor.seed", i).unwrap();
+    if i % 2 == 0 {
+        sc.set("disturbance.kind", "step").unwrap();
+        sc.set("disturbance.t0", 1.0).unwrap();
+        sc.set("disturbance.value", rng.random_range(-2.0..2.0))
+            .unwrap();
+    }
+    let kinds = ["e_zero", "sigma", "switching_sigma", "e_prior"];
+    for w in ["1", "2"] {
+        let kind = kinds[(i as usize + if w == "1" { 0 } else { i as usize / 4 }) % 4];
+        sc.set(
+            &format!("controller.observer.leakage{w}"),
+            Value::Choice(kind.into()),
+        )
+        .unwrap();
+        sc.set(
+            &format!("controller.observer.sigma{w}"),
+            rng.random_range(0.01..0.5),
+        )
+        .unwrap();
+        // small balls, so that switching σ passes through all three of its pieces
+        sc.set(
+            &format!("controller.observer.m0_{w}"),
+            rng.random_range(0.05..2.0),
+        )
+        .unwrap();
+        if rng.random_bool(0.5) {
+            sc.set(
+                &format!("controller.observer.dead_zone{w}"),
+                rng.random_range(1e-6..1e-4),
+            )
+            .unwrap();
+        }
+    }
+    if i % 3 == 2 {
+        sc.set(
+            "controller.observer.projection",
+            Value::Choice("hard".into()),
+        )
+        .unwrap();
+        sc.set("controller.observer.g_min", rng.random_range(1.6..2.0))
+            .unwrap();
+    } else {
+        // a ceiling just above ĝ(0) = 2, which the stiffer plants' ĝ rises into
+        sc.set("controller.observer.g_min", rng.random_range(1.0..1.8))
+            .unwrap();
+        sc.set(
+            "controller.observer.projection_band",
+            rng.random_range(0.02..0.1),
+        )
+        .unwrap();
+        sc.set("controller.observer.g_max", rng.random_range(2.02..2.3))
+            .unwrap();
+    }
+    sc
+}
+
+/// The robust adaptive-law options (issue 21) in lanes: the robust preset and random samples
+/// of every option agree with the scalar engine as the published law does, and bit for bit
+/// whatever the batch.
+#[test]
+fn batched_agrees_with_scalar_on_the_robust_law_options() {
+    let mut preset = from_file("robust-step.toml");
+    preset.set("duration", 3.0).unwrap();
+    preset.set("simulation.metrics_tail", 0.6).unwrap();
+    let mut scs = vec![preset, from_file("robust-sine.toml")];
+    scs[1].set("duration", 2.0).unwrap();
+    scs[1].set("simulation.metrics_tail", 0.4).unwrap();
+    scs.extend((0..24).map(random_robust_scenario));
+    for sc in &scs {
+        batch::supports(sc).unwrap();
+    }
+    let batched = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
+    let mut worst: f64 = 0.0;
+    let mut floors = 0;
+    for (i, (sc, b)) in scs.iter().zip(&batched).enumerate() {
+        worst = worst.max(agree(&format!("robust sample {i}"), &run(sc), b));
+        floors += (b.output.counters.g_floor_steps > 0) as usize;
+    }
+    eprintln!("robust options: worst relative difference {worst:e}, {floors} runs at the floor");
+    // the samples exercise the projections, not just the interior of [g_min, g_max]
+    assert!(floors >= 3, "only {floors} samples reached ĝ's floor");
+    for (i, sc) in scs.iter().enumerate().step_by(5) {
+        let alone = batch::run_many(
+            std::slice::from_ref(sc),
+            Isa::detect(),
+            &rsmc_sim::Cancel::never(),
+        );
+        assert_eq!(
+            bits(&alone[0]),
+            bits(&batched[i]),
+            "robust sample {i} alone"
+        );
+    }
+}
+
+/// What the kernel does not run — composite adaptation, an adaptive η — it refuses by name,
+/// and run_many's result for such a scenario is the scalar engine's, bit for bit.
+#[test]
+fn composite_adaptation_and_adaptive_eta_fall_back_to_the_scalar_engine() {
+    let mut sc = from_file("robust-step.toml");
     sc.set("simulation.metrics_tail", 0.2).unwrap();
     sc.set("duration", 1.0).unwrap();
     assert!(batch::supports(&sc).is_ok());
     for (path, value) in [
-        (
-            "controller.observer.leakage2",
-            rsmc_sim::Value::Choice("sigma".into()),
-        ),
-        (
-            "controller.observer.leakage1",
-            rsmc_sim::Value::Choice("e_prior".into()),
-        ),
-        (
-            "controller.observer.dead_zone2",
-            rsmc_sim::Value::Float(1e-6),
-        ),
+        ("controller.observer.composite", rsmc_sim::Value::Float(0.5)),
+        ("controller.adaptive_eta", rsmc_sim::Value::Bool(true)),
     ] {
         let mut s = sc.clone();
         s.set(path, value).unwrap();
         let why = batch::supports(&s).unwrap_err();
-        assert!(why.contains("default adaptive law"), "{path}: {why}");
+        assert!(why.contains("composite adaptation"), "{path}: {why}");
         let batched = batch::run_many(
             std::slice::from_ref(&s),
             Isa::detect(),

@@ -15,6 +15,10 @@
 //!   ([`chunk_len`] shares a study out between them); the same generic code, so the same bits.
 //!   A lane that has finished (or pads a short batch) is parked: at a cheap finite state with
 //!   dt = 0, doing no bookkeeping, until its batch ends.
+//! * **Two adaptive laws**: the published one of eq. (10) (the projection in its closed form),
+//!   and the general path of `AdaptiveObserver::derivative_with` for a batch with a robust
+//!   option (leakages towards the prior, dead zones, the smooth projection), operation for
+//!   operation, its per-lane choices made by selects. A batch is of one law ([`Shape`]).
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
@@ -124,19 +128,9 @@ pub fn supports(sc: &Scenario) -> Result<(), String> {
     if matches!(c.reaching, ReachingLaw::Power { .. }) {
         return Err("the batched kernel has no power reaching law".into());
     }
-    let o = &c.observer;
-    if o.leakage1 != LeakageKind::EZero
-        || o.leakage2 != LeakageKind::EZero
-        || o.dead_zone1 != 0.0
-        || o.dead_zone2 != 0.0
-        || o.composite != 0.0
-        || o.projection != ProjectionKind::Hard
-        || c.adaptive_eta
-    {
+    if c.observer.composite != 0.0 || c.adaptive_eta {
         return Err(
-            "the batched kernel runs the default adaptive law (e_zero, no dead zone, \
-             no composite term, hard projection, fixed η)"
-                .into(),
+            "the batched kernel runs without composite adaptation and with a fixed η".into(),
         );
     }
     if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
@@ -152,14 +146,24 @@ struct Shape {
     exponential: bool,
     switching: SwitchKind,
     robust: SwitchKind,
+    /// The adaptive law with a robust option (a leakage towards the prior, a dead zone, the
+    /// smooth projection): the general path of `AdaptiveObserver::derivative_with`, else the
+    /// published law.
+    general: bool,
 }
 
 fn shape_of(c: &RsmcSpec) -> Shape {
+    let o = &c.observer;
     Shape {
         nodes: c.rbf.nodes,
         exponential: matches!(c.reaching, ReachingLaw::Exponential { .. }),
         switching: crate::scenario::spec::switching_kind(&c.switching),
-        robust: c.observer.robust_switch,
+        robust: o.robust_switch,
+        general: o.leakage1 != LeakageKind::EZero
+            || o.leakage2 != LeakageKind::EZero
+            || o.dead_zone1 != 0.0
+            || o.dead_zone2 != 0.0
+            || o.projection != ProjectionKind::Hard,
     }
 }
 
@@ -347,6 +351,19 @@ struct Kernel<const N: usize, const L: usize> {
     kappa2: V<L>,
     g_min: V<L>,
     robust_eps: V<L>,
+    // the general adaptive law (Shape::general), per weight vector: the dead zone's d₀, the
+    // leakage's coefficient (κ, σ, σ₀ or ν), 1 where it scales with |ε| (e_zero, e_prior), 1
+    // for switching σ, its M₀, the prior W⁰ (uniform over the nodes; 0 for e_zero); and the
+    // projection: 1 for the smooth one, its g_max and band δ
+    dz: [V<L>; 2],
+    leak_c: [V<L>; 2],
+    leak_scaled: [V<L>; 2],
+    leak_switching: [V<L>; 2],
+    m0: [V<L>; 2],
+    prior: [V<L>; 2],
+    smooth: V<L>,
+    g_max: V<L>,
+    band: V<L>,
     // the grid RBF: k = 1/(2b²), first centre, spacing, γ_j = exp(−2k c_j²)
     rk: V<L>,
     c0: V<L>,
@@ -531,6 +548,19 @@ fn sign(x: f64) -> f64 {
     }
 }
 
+/// `rsmc_core::observer::dead_zone`: the continuous dead zone of width `d0` (none for 0).
+#[inline(always)]
+fn dead_zone(e: f64, d0: f64) -> f64 {
+    let (above, below) = (e - d0, e + d0);
+    let lower = if e < -d0 { below } else { 0.0 };
+    let outside = if e > d0 { above } else { lower };
+    if d0 > 0.0 {
+        outside
+    } else {
+        e
+    }
+}
+
 /// F1 or F2 as the kernel uses it: 0 for a frozen network (as `setup::rsmc` builds it).
 fn gain(o: &crate::scenario::spec::ObserverSpec, f: f64) -> f64 {
     if o.adapt {
@@ -599,6 +629,33 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             Switching::Tanh { width } | Switching::Saturation { width } => width,
         };
         let x0: [V<L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
+        // the leakage of weight vector i (0: Ŵ1, 1: Ŵ2) of lane l, as `setup::rsmc` builds it
+        let leak = |l: usize, i: usize| {
+            let o = &c(l).observer;
+            let (kind, kappa, sigma, m0) = if i == 0 {
+                (o.leakage1, o.kappa1, o.sigma1, o.m0_1)
+            } else {
+                (o.leakage2, o.kappa2, o.sigma2, o.m0_2)
+            };
+            let prior = if i == 0 {
+                initial[l].w1[0]
+            } else {
+                initial[l].w2[0]
+            };
+            // (coefficient, scaled by |ε|, switching σ, M₀, prior)
+            match kind {
+                LeakageKind::EZero => (kappa, 1.0, 0.0, m0, 0.0),
+                LeakageKind::Sigma => (sigma, 0.0, 0.0, m0, prior),
+                LeakageKind::SwitchingSigma => (sigma, 0.0, 1.0, m0, prior),
+                LeakageKind::EPrior => (sigma, 1.0, 0.0, m0, prior),
+            }
+        };
+        let per_w = |f: &dyn Fn(usize, usize) -> f64| -> [V<L>; 2] {
+            [
+                std::array::from_fn(|l| f(l, 0)),
+                std::array::from_fn(|l| f(l, 1)),
+            ]
+        };
         Kernel {
             j: v(&|s| s.plant.model.j),
             f_coef: std::array::from_fn(|l| {
@@ -624,6 +681,24 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             kappa2: std::array::from_fn(|l| c(l).observer.kappa2),
             g_min: std::array::from_fn(|l| c(l).observer.g_min),
             robust_eps: std::array::from_fn(|l| c(l).observer.robust_eps),
+            dz: per_w(&|l, i| {
+                let o = &c(l).observer;
+                if i == 0 {
+                    o.dead_zone1
+                } else {
+                    o.dead_zone2
+                }
+            }),
+            leak_c: per_w(&|l, i| leak(l, i).0),
+            leak_scaled: per_w(&|l, i| leak(l, i).1),
+            leak_switching: per_w(&|l, i| leak(l, i).2),
+            m0: per_w(&|l, i| leak(l, i).3),
+            prior: per_w(&|l, i| leak(l, i).4),
+            smooth: std::array::from_fn(|l| {
+                (c(l).observer.projection == ProjectionKind::Smooth) as u8 as f64
+            }),
+            g_max: std::array::from_fn(|l| c(l).observer.g_max),
+            band: std::array::from_fn(|l| c(l).observer.projection_band),
             rk,
             c0: std::array::from_fn(|l| c(l).rbf.centre_min),
             delta,
@@ -782,10 +857,130 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         (h, ok)
     }
 
-    /// The observer derivative of lane `l` (`AdaptiveObserver::derivative_with`) into `out`.
+    /// The observer derivative of lane `l` (`AdaptiveObserver::derivative_with`) into `out`:
+    /// the published law, or with `G` the general one (a robust option in the batch's shape).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn obs_lane(
+    fn obs_lane<const G: bool>(
+        &self,
+        l: usize,
+        x1: f64,
+        x2: f64,
+        w1: &[f64; N],
+        w2: &[f64; N],
+        h: &[f64; N],
+        f_hat: f64,
+        g_hat: f64,
+        y: f64,
+        u: f64,
+        sigma_y: f64,
+        out: &mut Deriv<N, L>,
+    ) {
+        if G {
+            self.obs_lane_general(l, x1, x2, w1, w2, h, f_hat, g_hat, y, u, sigma_y, out)
+        } else {
+            self.obs_lane_published(l, x1, x2, w1, w2, h, f_hat, g_hat, y, u, sigma_y, out)
+        }
+    }
+
+    /// The general path of `AdaptiveObserver::derivative_with` for lane `l`, operation for
+    /// operation, with every per-lane choice (the leakage's kind, the projection) made by
+    /// selects so that the loop over lanes stays one vector body: the dead zone on ỹ, the
+    /// leakage towards the prior (e_zero's prior is 0, and w − 0 is w), switching σ's norm
+    /// ‖Ŵ − W⁰‖, and the hard or the smooth projection of ĝ. Composite adaptation (γ_c > 0)
+    /// runs on the scalar engine ([`supports`]); its term γ_c·s_y is 0 here, as there.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn obs_lane_general(
+        &self,
+        l: usize,
+        x1: f64,
+        x2: f64,
+        w1: &[f64; N],
+        w2: &[f64; N],
+        h: &[f64; N],
+        f_hat: f64,
+        g_hat: f64,
+        y: f64,
+        u: f64,
+        sigma_y: f64,
+        out: &mut Deriv<N, L>,
+    ) {
+        let yt = y - x1;
+        out.o[0][l] = x2 + self.k1[l] * yt;
+        out.o[1][l] = f_hat + g_hat * u + self.dsum[l] * sigma_y + self.k2[l] * yt;
+        let e1 = dead_zone(yt, self.dz[0][l]);
+        let e2 = dead_zone(yt, self.dz[1][l]);
+        let a1 = e1 + 0.0;
+        let a2 = e2 * u;
+        let b1 = self.leak_coefficient(l, 0, e1.abs(), w1);
+        let b2 = self.leak_coefficient(l, 1, e2.abs(), w2);
+        let (p1, p2) = (self.prior[0][l], self.prior[1][l]);
+        let mut w2d = [0.0; N];
+        for jn in 0..N {
+            out.w1[jn][l] = self.f1[l] * (h[jn] * a1 - b1 * (w1[jn] - p1));
+            w2d[jn] = self.f2[l] * (h[jn] * a2 - b2 * (w2[jn] - p2));
+        }
+        // the projection: Σ Ŵ̇2_j h_j and hᵀF2h as the core sums them
+        let mut p = [0.0; N];
+        for jn in 0..N {
+            p[jn] = w2d[jn] * h[jn];
+        }
+        let g_rate = rsmc_core::rbf::tree_sum(p);
+        let f2 = self.f2[l];
+        let mut hfh = 0.0;
+        for jn in 0..N {
+            hfh += h[jn] * f2 * h[jn];
+        }
+        let (band, g_min) = (self.band[l], self.g_min[l]);
+        // the numerators chosen before the one division each (the same bits as dividing in
+        // each branch, in half the divisions)
+        let lo = g_min + band - g_hat;
+        let hi = g_hat - self.g_max[l] + band;
+        let f = (if g_rate < 0.0 { lo } else { hi }) / band;
+        let smooth = self.smooth[l] != 0.0;
+        // `&`, not `&&`: no branch in the lane loop
+        let act_smooth = (f > 0.0) & (g_rate != 0.0);
+        let act_hard = (g_hat <= g_min) & (g_rate < 0.0);
+        let act = (hfh > 0.0) & if smooth { act_smooth } else { act_hard };
+        let c = (if smooth { g_rate * f } else { g_rate }) / hfh;
+        for jn in 0..N {
+            let moved = w2d[jn] - c * f2 * h[jn];
+            out.w2[jn][l] = if act { moved } else { w2d[jn] };
+        }
+    }
+
+    /// `observer::leakage_coefficient` of weight vector `i` of lane `l` at |ε| = `abs_e`.
+    #[inline(always)]
+    fn leak_coefficient(&self, l: usize, i: usize, abs_e: f64, w: &[f64; N]) -> f64 {
+        let (c, m0, prior) = (self.leak_c[i][l], self.m0[i][l], self.prior[i][l]);
+        let mut r2 = 0.0;
+        for jn in 0..N {
+            let d = w[jn] - prior;
+            r2 += d * d;
+        }
+        let r = r2.sqrt();
+        // every value first, then selects (a branch here keeps the lane loop scalar)
+        let ramp = c * (r / m0 - 1.0);
+        let scaled = c * abs_e;
+        let outer = if r <= m0 + m0 { ramp } else { c };
+        let switching = if r <= m0 { 0.0 } else { outer };
+        let fixed = if self.leak_scaled[i][l] != 0.0 {
+            scaled
+        } else {
+            c
+        };
+        if self.leak_switching[i][l] != 0.0 {
+            switching
+        } else {
+            fixed
+        }
+    }
+
+    /// The published law of eq. (10) for lane `l` (`derivative_with`'s default path).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn obs_lane_published(
         &self,
         l: usize,
         x1: f64,
@@ -831,7 +1026,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// factorisation was in range.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn stage_lane(
+    fn stage_lane<const G: bool>(
         &self,
         l: usize,
         c: f64,
@@ -874,7 +1069,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let f = self.f_coef[l] * vmath::sin(q);
         out.p[0][l] = qd;
         out.p[1][l] = f + inputs.u_applied[l] * self.inv_j[l] + d;
-        self.obs_lane(
+        self.obs_lane::<G>(
             l,
             x1,
             x2,
@@ -893,7 +1088,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
     /// A later RK4 stage of every lane, fused into one vectorised loop.
     #[inline(always)]
-    fn stage_fused(
+    fn stage_fused<const G: bool>(
         &self,
         c: &V<L>,
         k: &Deriv<N, L>,
@@ -903,16 +1098,16 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     ) {
         let mut all_ok = true;
         for l in 0..L {
-            all_ok &= self.stage_lane(l, c[l], k, d[l], inputs, out, false);
+            all_ok &= self.stage_lane::<G>(l, c[l], k, d[l], inputs, out, false);
         }
         if !all_ok {
-            self.stage_direct_where_needed(c, k, d, inputs, out);
+            self.stage_direct_where_needed::<G>(c, k, d, inputs, out);
         }
     }
 
     #[cold]
     #[inline(never)]
-    fn stage_direct_where_needed(
+    fn stage_direct_where_needed<const G: bool>(
         &self,
         c: &V<L>,
         k: &Deriv<N, L>,
@@ -924,7 +1119,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             let x1 = self.xh1[l] + c[l] * k.o[0][l];
             let x2 = self.xh2[l] + c[l] * k.o[1][l];
             if !self.h_lane(l, x1, x2).1 {
-                self.stage_lane(l, c[l], k, d[l], inputs, out, true);
+                self.stage_lane::<G>(l, c[l], k, d[l], inputs, out, true);
             }
         }
     }
@@ -944,7 +1139,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// references; returns (u applied, floor flag, saturated, nonfinite).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn step_body(
+    fn step_body<const G: bool>(
         &mut self,
         y: &V<L>,
         noise: &V<L>,
@@ -975,7 +1170,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 }
             }
             for l in 0..L {
+                // the per-sample reset of the hard projection (the smooth one has none)
                 let act = g_hat[l] < self.g_min[l]
+                    && self.smooth[l] == 0.0
                     && !(hfh[l].is_nan() || hfh[l] <= 0.0 || !g_hat[l].is_finite());
                 let c = if act {
                     (self.g_min[l] - g_hat[l]) / hfh[l]
@@ -1091,7 +1288,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             let w1: [f64; N] = std::array::from_fn(|jn| self.w1[jn][l]);
             let w2: [f64; N] = std::array::from_fn(|jn| self.w2[jn][l]);
             let hl: [f64; N] = std::array::from_fn(|jn| h[jn][l]);
-            self.obs_lane(
+            self.obs_lane::<G>(
                 l,
                 self.xh1[l],
                 self.xh2[l],
@@ -1110,9 +1307,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         for l in 0..L {
             half[l] = dt[l] * 0.5;
         }
-        self.stage_fused(&half, k1, &d_stage[1], &inputs, k2);
-        self.stage_fused(&half, k2, &d_stage[1], &inputs, k3);
-        self.stage_fused(&dt, k3, &d_stage[2], &inputs, k4);
+        self.stage_fused::<G>(&half, k1, &d_stage[1], &inputs, k2);
+        self.stage_fused::<G>(&half, k2, &d_stage[1], &inputs, k3);
+        self.stage_fused::<G>(&dt, k3, &d_stage[2], &inputs, k4);
 
         // x + h/6 (k1 + 2 (k2 + k3) + k4), component by component as OdeState::rk4_combine
         for l in 0..L {
@@ -1183,6 +1380,15 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
     #[inline(always)]
     fn run_generic(&mut self) {
+        if self.shape.general {
+            self.run_law::<true>()
+        } else {
+            self.run_law::<false>()
+        }
+    }
+
+    #[inline(always)]
+    fn run_law<const G: bool>(&mut self) {
         let max_steps = self.steps.iter().copied().max().unwrap_or(0);
         let mut io = LaneIo::default();
         let mut scratch = Scratch::<N, L>::new();
@@ -1190,7 +1396,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let mut done: [bool; L] = std::array::from_fn(|l| self.dts[l] == 0.0);
         for k in 0..max_steps {
             self.sample_lanes(k, &mut io);
-            let (u, floor, saturated, nonfinite) = self.step_body(
+            let (u, floor, saturated, nonfinite) = self.step_body::<G>(
                 &io.y,
                 &io.noise,
                 &io.transparent,
