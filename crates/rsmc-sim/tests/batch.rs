@@ -84,6 +84,20 @@ fn batched_agrees_with_scalar_on_the_paper_scenarios() {
     eprintln!("paper scenarios: worst relative difference {worst:e}");
 }
 
+/// Sample `i`'s sine disturbance (every third) and actuator limit (every fourth, from the
+/// second).
+fn disturb_and_limit(sc: &mut Scenario, rng: &mut rand_pcg::Pcg64Mcg, i: u64) {
+    if i % 3 == 0 {
+        sc.set("disturbance.kind", "sine").unwrap();
+        sc.set("disturbance.value", rng.random_range(-2.0..2.0))
+            .unwrap();
+    }
+    if i % 4 == 1 {
+        sc.set("actuator.u_max", rng.random_range(2.0..6.0))
+            .unwrap();
+    }
+}
+
 /// A random plant, gains, noise and disturbance around the paper's step case.
 fn random_scenario(i: u64) -> Scenario {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1000 + i);
@@ -100,15 +114,7 @@ fn random_scenario(i: u64) -> Scenario {
     sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
         .unwrap();
     sc.set("sensor.seed", i).unwrap();
-    if i % 3 == 0 {
-        sc.set("disturbance.kind", "sine").unwrap();
-        sc.set("disturbance.value", rng.random_range(-2.0..2.0))
-            .unwrap();
-    }
-    if i % 4 == 1 {
-        sc.set("actuator.u_max", rng.random_range(2.0..6.0))
-            .unwrap();
-    }
+    disturb_and_limit(&mut sc, &mut rng, i);
     sc
 }
 
@@ -182,18 +188,118 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
 
 #[test]
 fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
-    let smc = short(Experiment::StepSmc, 1.0);
-    assert!(batch::supports(&smc).is_err());
+    let mut power = short(Experiment::StepSmc, 1.0);
+    power
+        .set(
+            "controller.reaching",
+            rsmc_sim::Value::Choice("power".into()),
+        )
+        .unwrap();
+    assert!(batch::supports(&power).is_err());
     let mut sampled = short(Experiment::Step, 1.0);
     sampled.set("simulation.mode", "sampled").unwrap();
     assert!(batch::supports(&sampled).is_err());
-    let r = batch::run_many(
-        &[smc.clone(), sampled.clone()],
-        Isa::detect(),
-        &rsmc_sim::Cancel::never(),
-    );
-    assert_eq!(bits(&r[0]), bits(&run(&smc)));
-    assert_eq!(bits(&r[1]), bits(&run(&sampled)));
+    let mut pid_sampled = from_file_short("pid-step.toml", 1.0);
+    pid_sampled.set("simulation.mode", "sampled").unwrap();
+    assert!(batch::supports(&pid_sampled).is_err());
+    let scs = [power, sampled, pid_sampled];
+    let r = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
+    for (sc, r) in scs.iter().zip(&r) {
+        assert_eq!(bits(r), bits(&run(sc)), "{}", sc.name);
+    }
+}
+
+/// A random classic SMC or PID (`i` even: SMC) on a random plant around the paper's step
+/// case: gains, the SMC's switching function and reaching law, the PID's derivative on the
+/// error or the measurement, noise on y and q̇, a quantised sensor (y held over the step), a
+/// disturbance, controller and actuator limits (the PID's anti-windup then acts).
+fn random_baseline_scenario(i: u64) -> Scenario {
+    use rsmc_sim::Value;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9000 + i);
+    let mut sc = if i % 2 == 0 {
+        short(Experiment::StepSmc, 2.0)
+    } else {
+        from_file_short("pid-step.toml", 2.0)
+    };
+    sc.set("simulation.dt", 1e-3).unwrap();
+    sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
+    sc.set("plant.J", rng.random_range(0.3..0.8)).unwrap();
+    sc.set("plant.l", rng.random_range(0.7..1.3)).unwrap();
+    sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
+        .unwrap();
+    sc.set("sensor.velocity_noise_std", rng.random_range(0.0..1e-2))
+        .unwrap();
+    sc.set("sensor.seed", i).unwrap();
+    if i % 5 == 3 {
+        sc.set("sensor.quantization", 1e-4).unwrap();
+    }
+    if i % 3 == 1 {
+        // x1d moves inside the step: the PID reads it at each stage's time
+        sc.set("reference.kind", rsmc_sim::Value::Choice("sine".into()))
+            .unwrap();
+        sc.set("reference.omega", rng.random_range(1.0..6.0))
+            .unwrap();
+    }
+    disturb_and_limit(&mut sc, &mut rng, i);
+    if i % 4 == 3 {
+        sc.set("controller.u_max", rng.random_range(2.0..6.0))
+            .unwrap();
+    }
+    if i % 2 == 0 {
+        sc.set("controller.lambda", rng.random_range(10.0..40.0))
+            .unwrap();
+        sc.set("controller.eta", rng.random_range(1.0..5.0))
+            .unwrap();
+        let switching = ["sign", "tanh", "saturation"][(i as usize / 2) % 3];
+        sc.set("controller.switching", Value::Choice(switching.into()))
+            .unwrap();
+        if switching != "sign" {
+            sc.set("controller.width", rng.random_range(0.05..0.5))
+                .unwrap();
+        }
+        if i % 8 >= 4 {
+            sc.set("controller.reaching", Value::Choice("exponential".into()))
+                .unwrap();
+            sc.set("controller.mu", rng.random_range(1.0..10.0))
+                .unwrap();
+        }
+    } else {
+        sc.set("controller.kp", rng.random_range(40.0..120.0))
+            .unwrap();
+        sc.set("controller.ki", rng.random_range(20.0..200.0))
+            .unwrap();
+        sc.set("controller.kd", rng.random_range(5.0..15.0))
+            .unwrap();
+        sc.set("controller.kt", rng.random_range(1.0..20.0))
+            .unwrap();
+        if i % 4 == 1 {
+            sc.set("controller.derivative_on_measurement", Value::Bool(false))
+                .unwrap();
+        }
+    }
+    sc
+}
+
+/// The classic SMC and the PID in lanes (issue 24): within 1e-9 of the scalar engine on the
+/// paper's SMC case, the PID's case and random samples, mixed in one call (run_many batches
+/// each controller apart), and bit for bit whatever the batch.
+#[test]
+fn baselines_in_lanes_agree_with_the_scalar_engine() {
+    let mut scs = vec![
+        short(Experiment::StepSmc, 3.0),
+        from_file_short("pid-step.toml", 3.0),
+    ];
+    scs.extend((0..40).map(random_baseline_scenario));
+    let (batched, saturated) =
+        agree_all("baseline", &scs, |r| r.output.counters.saturated_steps > 0);
+    assert!(saturated >= 5, "only {saturated} samples met a limit");
+    // alone (narrow, padded) and grouped by controller (wide): the same bits
+    let smcs: Vec<Scenario> = scs.iter().step_by(2).cloned().collect();
+    let grouped = batch::run_many(&smcs, Isa::detect(), &rsmc_sim::Cancel::never());
+    for (k, i) in (0..scs.len()).step_by(2).enumerate() {
+        assert_eq!(bits(&grouped[k]), bits(&batched[i]), "baseline {i} grouped");
+    }
+    alone_equal("baseline", &scs, &batched, 7);
 }
 
 #[test]
@@ -220,6 +326,47 @@ fn from_file(name: &str) -> Scenario {
     .unwrap()
 }
 
+/// scenarios/`name` cut to `duration` seconds (its metrics' tail a fifth of it).
+fn from_file_short(name: &str, duration: f64) -> Scenario {
+    let mut sc = from_file(name);
+    sc.set("simulation.metrics_tail", duration / 5.0).unwrap();
+    sc.set("duration", duration).unwrap();
+    sc
+}
+
+/// Runs `scs` (every one supported) batched, holds each to the scalar engine ([`agree`]) and
+/// counts the runs where `marked` holds; returns the batched results and that count.
+fn agree_all(
+    tag: &str,
+    scs: &[Scenario],
+    marked: fn(&RunResult) -> bool,
+) -> (Vec<RunResult>, usize) {
+    for sc in scs {
+        batch::supports(sc).unwrap();
+    }
+    let batched = batch::run_many(scs, Isa::detect(), &rsmc_sim::Cancel::never());
+    let mut worst: f64 = 0.0;
+    let mut count = 0;
+    for (i, (sc, b)) in scs.iter().zip(&batched).enumerate() {
+        worst = worst.max(agree(&format!("{tag} {i} ({})", sc.name), &run(sc), b));
+        count += marked(b) as usize;
+    }
+    eprintln!("{tag}: worst relative difference {worst:e}, {count} marked");
+    (batched, count)
+}
+
+/// Every `every`-th of `scs` run alone (the narrow kernel, padded) gives `batched`'s bits.
+fn alone_equal(tag: &str, scs: &[Scenario], batched: &[RunResult], every: usize) {
+    for (i, sc) in scs.iter().enumerate().step_by(every) {
+        let alone = batch::run_many(
+            std::slice::from_ref(sc),
+            Isa::detect(),
+            &rsmc_sim::Cancel::never(),
+        );
+        assert_eq!(bits(&alone[0]), bits(&batched[i]), "{tag} {i} alone");
+    }
+}
+
 /// A random sample of the robust adaptive-law options (issue 21) around the robust preset:
 /// each weight vector's leakage of every kind, dead zones, the hard or the smooth projection
 /// with a floor and a ceiling that the transient reaches, the random plant of
@@ -227,9 +374,7 @@ fn from_file(name: &str) -> Scenario {
 fn random_robust_scenario(i: u64) -> Scenario {
     use rsmc_sim::Value;
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5000 + i);
-    let mut sc = from_file("robust-step.toml");
-    sc.set("duration", 2.0).unwrap();
-    sc.set("simulation.metrics_tail", 0.4).unwrap();
+    let mut sc = from_file_short("robust-step.toml", 2.0);
     sc.set("simulation.dt", 1e-3).unwrap();
     sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
     sc.set("plant.J", rng.random_range(0.35..0.65)).unwrap();
@@ -297,47 +442,24 @@ fn random_robust_scenario(i: u64) -> Scenario {
 /// whatever the batch.
 #[test]
 fn batched_agrees_with_scalar_on_the_robust_law_options() {
-    let mut preset = from_file("robust-step.toml");
-    preset.set("duration", 3.0).unwrap();
-    preset.set("simulation.metrics_tail", 0.6).unwrap();
-    let mut scs = vec![preset, from_file("robust-sine.toml")];
-    scs[1].set("duration", 2.0).unwrap();
-    scs[1].set("simulation.metrics_tail", 0.4).unwrap();
+    let mut scs = vec![
+        from_file_short("robust-step.toml", 3.0),
+        from_file_short("robust-sine.toml", 2.0),
+    ];
     scs.extend((0..24).map(random_robust_scenario));
-    for sc in &scs {
-        batch::supports(sc).unwrap();
-    }
-    let batched = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
-    let mut worst: f64 = 0.0;
-    let mut floors = 0;
-    for (i, (sc, b)) in scs.iter().zip(&batched).enumerate() {
-        worst = worst.max(agree(&format!("robust sample {i}"), &run(sc), b));
-        floors += (b.output.counters.g_floor_steps > 0) as usize;
-    }
-    eprintln!("robust options: worst relative difference {worst:e}, {floors} runs at the floor");
+    let (batched, floors) = agree_all("robust sample", &scs, |r| {
+        r.output.counters.g_floor_steps > 0
+    });
     // the samples exercise the projections, not just the interior of [g_min, g_max]
     assert!(floors >= 3, "only {floors} samples reached ĝ's floor");
-    for (i, sc) in scs.iter().enumerate().step_by(5) {
-        let alone = batch::run_many(
-            std::slice::from_ref(sc),
-            Isa::detect(),
-            &rsmc_sim::Cancel::never(),
-        );
-        assert_eq!(
-            bits(&alone[0]),
-            bits(&batched[i]),
-            "robust sample {i} alone"
-        );
-    }
+    alone_equal("robust sample", &scs, &batched, 5);
 }
 
 /// What the kernel does not run — composite adaptation, an adaptive η — it refuses by name,
 /// and run_many's result for such a scenario is the scalar engine's, bit for bit.
 #[test]
 fn composite_adaptation_and_adaptive_eta_fall_back_to_the_scalar_engine() {
-    let mut sc = from_file("robust-step.toml");
-    sc.set("simulation.metrics_tail", 0.2).unwrap();
-    sc.set("duration", 1.0).unwrap();
+    let sc = from_file_short("robust-step.toml", 1.0);
     assert!(batch::supports(&sc).is_ok());
     for (path, value) in [
         ("controller.observer.composite", rsmc_sim::Value::Float(0.5)),

@@ -1,5 +1,6 @@
-//! The batched engine: [`LANES`] independent RSMC-NQ closed loops advanced together, one
-//! trajectory per SIMD lane (structure of arrays), for Monte Carlo, sweeps and tuning.
+//! The batched engine: [`LANES`] independent closed loops — the RSMC-NQ, the classic SMC or
+//! the PID — advanced together, one trajectory per SIMD lane (structure of arrays), for Monte
+//! Carlo, sweeps, tuning and falsification.
 //!
 //! * **The same arithmetic as the scalar engine**, operation for operation — RK4 with the law
 //!   at the sample and u, σ(ỹ) held (docs/model.md §4), the grid-RBF factorisation, the
@@ -26,27 +27,30 @@
 //!   own types, so it is the same code. Scenarios the kernel does not support ([`supports`]) run
 //!   on the scalar engine.
 //!
-//! The kernel records metrics, counters and the status, not traces. [`vmath`] holds the
-//! lane-wise maths (exp, sin, tanh) the kernel is written in.
+//! The kernel records metrics, counters and the status, not traces. The files: this one, the
+//! RSMC's step (both laws) and the dispatch; [`baseline`], the classic SMC's and the PID's
+//! step; [`lanes`], the plant and the per-lane bookkeeping every controller's kernel shares;
+//! [`vmath`], the lane-wise maths (exp, sin, tanh) they are written in.
 
 // Index loops over lanes and nodes read like the equations they implement (as in the core).
 #![allow(clippy::needless_range_loop)]
 
+mod baseline;
+mod lanes;
 pub mod vmath;
 
-use rsmc_core::controller::Measurement;
+pub use lanes::ROW_SIGNALS;
+use lanes::{ControllerLanes, LaneIo, Lanes};
+
 use rsmc_core::observer::ObserverState;
-use rsmc_core::{Rbf, ReachingLaw, Reference, Switching};
+use rsmc_core::{Rbf, ReachingLaw, Switching};
 
 use crate::run::outcome_notes;
 use crate::scenario::kinds::{LeakageKind, ProjectionKind, SolverKind, SwitchKind};
 use crate::scenario::nodes::{self, WithNodes};
 use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
 use crate::sim::cancel::Cancel;
-use crate::sim::disturbance::Disturbance;
-use crate::sim::engine::{Counters, Mode, RunOutput, Status};
-use crate::sim::metrics::{MetricsAccumulator, StepSpec};
-use crate::sim::sensor::Sensor;
+use crate::sim::engine::{Mode, RunOutput};
 use crate::RunResult;
 
 /// Trajectories per batch: four AVX-512 registers of f64 per quantity (with eight, LLVM
@@ -116,12 +120,18 @@ impl Isa {
 
 /// Why the batched kernel cannot run `sc` (then the scalar engine does).
 pub fn supports(sc: &Scenario) -> Result<(), String> {
-    let ControllerSpec::RsmcNq(c) = &sc.controller else {
-        return Err("the batched kernel runs rsmc_nq only".into());
-    };
+    group_of(sc).map(|_| ())
+}
+
+/// The batch `sc` can join: the RSMC's [`Shape`] or a baseline's, or why it runs on the
+/// scalar engine.
+fn group_of(sc: &Scenario) -> Result<Group, String> {
     if sc.simulation.mode != Mode::Continuous || sc.simulation.solver != SolverKind::Rk4 {
         return Err("the batched kernel runs the continuous mode with rk4 only".into());
     }
+    let ControllerSpec::RsmcNq(c) = &sc.controller else {
+        return baseline::shape_of(&sc.controller).map(Group::Baseline);
+    };
     if c.observer.regressor_filter {
         return Err("the batched kernel runs without the regressor filter".into());
     }
@@ -136,7 +146,14 @@ pub fn supports(sc: &Scenario) -> Result<(), String> {
     if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
         return Err(format!("{} nodes are not supported", c.rbf.nodes));
     }
-    Ok(())
+    Ok(Group::Rsmc(shape_of(c)))
+}
+
+/// Scenarios that can share a batch: the same controller, of the same shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Group {
+    Rsmc(Shape),
+    Baseline(baseline::BaselineShape),
 }
 
 /// What the vector code must share across the lanes of a batch.
@@ -203,27 +220,25 @@ pub fn run_many_monitored(
     let mut i = 0;
     while i < scenarios.len() {
         let sc = &scenarios[i];
-        if supports(sc).is_err() {
+        let Ok(group) = group_of(sc) else {
             out.push((
                 crate::run_guarded_into(sc, &mut crate::sim::record::Discard, cancel),
                 None,
             ));
             i += 1;
             continue;
-        }
-        // the longest run of supported scenarios of one shape, at most LANES
-        let shape = shape_of(rsmc_of(sc));
+        };
+        // the longest run of supported scenarios of one group, at most LANES
         let mut end = i + 1;
         while end < scenarios.len()
             && end - i < LANES
-            && supports(&scenarios[end]).is_ok()
-            && shape_of(rsmc_of(&scenarios[end])) == shape
+            && group_of(&scenarios[end]).as_ref() == Ok(&group)
         {
             end += 1;
         }
         // a short run in narrow batches, as chunk_len shares out a study
         for chunk in scenarios[i..end].chunks(chunk_len(end - i, 1)) {
-            out.extend(run_batch(chunk, f, isa, cancel));
+            out.extend(run_batch(chunk, group, f, isa, cancel));
         }
         i = end;
     }
@@ -255,28 +270,36 @@ pub fn run_each<E>(
         .collect()
 }
 
-/// Runs up to [`LANES`] supported scenarios of one shape together.
+/// Runs up to [`LANES`] supported scenarios of one group together.
 fn run_batch(
     batch: &[Scenario],
+    group: Group,
     f: Option<&crate::stl::Formula>,
     isa: Isa,
     cancel: &Cancel,
 ) -> Vec<(RunResult, Option<f64>)> {
-    let shape = shape_of(rsmc_of(&batch[0]));
-    let job = Job {
-        batch,
-        f,
-        isa,
-        shape,
-        cancel,
+    let outputs = match group {
+        Group::Rsmc(shape) => {
+            let job = Job {
+                batch,
+                f,
+                isa,
+                shape,
+                cancel,
+            };
+            nodes::dispatch(shape.nodes, false, job).unwrap_or_default()
+        }
+        Group::Baseline(shape) if batch.len() <= NARROW_LANES => {
+            baseline::run::<NARROW_LANES>(batch, shape, f, isa, cancel)
+        }
+        Group::Baseline(shape) => baseline::run::<LANES>(batch, shape, f, isa, cancel),
     };
-    let outputs = nodes::dispatch(shape.nodes, false, job).unwrap_or_default();
     batch
         .iter()
         .zip(outputs)
         .map(|(sc, (output, rho))| {
             let mut notes = Vec::new();
-            if shape.robust == SwitchKind::Tanh {
+            if matches!(group, Group::Rsmc(shape) if shape.robust == SwitchKind::Tanh) {
                 notes.push(format!(
                     "robust term: sign(ỹ) smoothed to tanh(ỹ/{:e}) in observer and control law",
                     rsmc_of(sc).observer.robust_eps
@@ -317,31 +340,25 @@ impl Job<'_> {
     fn run<const N: usize, const L: usize>(self) -> Vec<(RunOutput, Option<f64>)> {
         let mut k = Kernel::<N, L>::new(self.batch, self.shape, self.cancel.clone());
         if let Some(f) = self.f {
-            k.monitor(self.batch, f);
+            k.p.monitor(self.batch, f);
         }
         k.run(self.isa, self.batch.len());
-        k.outputs(self.batch.len())
+        k.p.outputs(self.batch.len())
     }
 }
 
 /// Per-lane parameters, state and bookkeeping of one batch.
 struct Kernel<const N: usize, const L: usize> {
-    // plant: J (for the checks), and f(q) = f_coef·sin q, u/J = u·inv_j with the two constants
-    // formed once (a division per stage is the slowest instruction in the loop; this differs
-    // from the scalar engine's −(mgl sin q)/(2J) and u/J by rounding only)
-    j: V<L>,
-    f_coef: V<L>,
-    inv_j: V<L>,
-    x0: [V<L>; 2],
-    q: V<L>,
-    qd: V<L>,
+    /// The plant and the bookkeeping.
+    p: Lanes<L>,
+    /// x̂, Ŵ1, Ŵ2.
+    st: ObserverLanes<N, L>,
     // controller
     lambda: V<L>,
     eta: V<L>,
     mu: V<L>,
     width: V<L>,
     u_max: V<L>,
-    act_max: V<L>,
     k1: V<L>,
     k2: V<L>,
     dsum: V<L>,
@@ -370,47 +387,33 @@ struct Kernel<const N: usize, const L: usize> {
     delta: V<L>,
     gamma: [V<L>; N],
     rbf: Vec<Rbf<f64, N>>,
+    shape: Shape,
+}
+
+/// The observer's state in lanes.
+struct ObserverLanes<const N: usize, const L: usize> {
     xh1: V<L>,
     xh2: V<L>,
     w1: [V<L>; N],
     w2: [V<L>; N],
-    shape: Shape,
-    // per lane, the scalar engine's own types
-    sensors: Vec<Sensor>,
-    disturbances: Vec<Disturbance>,
-    references: Vec<Reference<f64>>,
-    accs: Vec<MetricsAccumulator>,
-    counters: Vec<Counters>,
-    status: Vec<Status>,
-    cancel: Cancel,
-    // shared run settings (equal across a batch: checked in new)
-    dts: V<L>,
-    steps: Vec<u64>,
-    bounds: V<L>,
-    // a requirement's monitor per lane, fed the lane's rows ([`ROW_SIGNALS`])
-    monitors: Vec<Option<LaneMonitor>>,
 }
 
-/// The trace columns the kernel gives a requirement's monitor: those of the state and the
-/// reference (a requirement that reads a signal of the law — u, s, the estimates — runs on
-/// the scalar engine, whose rows have the law's value at the final instant).
-pub const ROW_SIGNALS: [&str; 6] = ["t", "q", "q_d", "e", "q_dot", "q_dot_d"];
+impl<const N: usize, const L: usize> ControllerLanes for ObserverLanes<N, L> {
+    fn finite(&self, l: usize) -> bool {
+        self.xh1[l].is_finite()
+            && self.xh2[l].is_finite()
+            && (0..N).all(|jn| self.w1[jn][l].is_finite() && self.w2[jn][l].is_finite())
+    }
 
-/// A lane's monitor: rows every `every` steps and the final instant, as the scalar engine
-/// records them.
-struct LaneMonitor {
-    monitor: crate::stl::Monitor,
-    columns: Vec<usize>,
-    every: u64,
-    sample: Vec<f64>,
-}
-
-impl LaneMonitor {
-    fn push(&mut self, row: [f64; 6]) {
-        for (s, &c) in self.sample.iter_mut().zip(&self.columns) {
-            *s = row[c];
+    /// x̂ = 0, Ŵ = 0: inside the grid factorisation's range, so that a parked lane never sends
+    /// the batch down the direct-formula path.
+    fn park(&mut self, l: usize) {
+        self.xh1[l] = 0.0;
+        self.xh2[l] = 0.0;
+        for jn in 0..N {
+            self.w1[jn][l] = 0.0;
+            self.w2[jn][l] = 0.0;
         }
-        self.monitor.push(&self.sample);
     }
 }
 
@@ -459,45 +462,6 @@ impl<const N: usize, const L: usize> Scratch<N, L> {
             k4: Deriv::zero(),
             h0: [splat(0.0); N],
         })
-    }
-}
-
-/// The per-lane values passed between the lane bookkeeping and the vector step.
-struct LaneIo<const L: usize> {
-    t: V<L>,
-    y: V<L>,
-    noise: V<L>,
-    transparent: [bool; L],
-    r: V<L>,
-    r_dot: V<L>,
-    r_ddot: V<L>,
-    d_stage: [V<L>; 3],
-    q_t: V<L>,
-    qd_t: V<L>,
-    u: V<L>,
-    floor: [bool; L],
-    saturated: [bool; L],
-    nonfinite: [bool; L],
-}
-
-impl<const L: usize> Default for LaneIo<L> {
-    fn default() -> Self {
-        LaneIo {
-            t: splat(0.0),
-            y: splat(0.0),
-            noise: splat(0.0),
-            transparent: [true; L],
-            r: splat(0.0),
-            r_dot: splat(0.0),
-            r_ddot: splat(0.0),
-            d_stage: [splat(0.0); 3],
-            q_t: splat(0.0),
-            qd_t: splat(0.0),
-            u: splat(0.0),
-            floor: [false; L],
-            saturated: [false; L],
-            nonfinite: [false; L],
-        }
     }
 }
 
@@ -590,7 +554,6 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     fn new(batch: &[Scenario], shape: Shape, cancel: Cancel) -> Self {
         // pad to L with copies of the last scenario
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
-        let v = |f: &dyn Fn(&Scenario) -> f64| -> V<L> { std::array::from_fn(|l| f(lane(l))) };
         let c = |l: usize| rsmc_of(lane(l));
         let rbf: Vec<Rbf<f64, N>> = (0..L)
             .map(|l| {
@@ -628,7 +591,6 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             Switching::Sign => 1.0,
             Switching::Tanh { width } | Switching::Saturation { width } => width,
         };
-        let x0: [V<L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
         // the leakage of weight vector i (0: Ŵ1, 1: Ŵ2) of lane l, as `setup::rsmc` builds it
         let leak = |l: usize, i: usize| {
             let o = &c(l).observer;
@@ -657,21 +619,18 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             ]
         };
         Kernel {
-            j: v(&|s| s.plant.model.j),
-            f_coef: std::array::from_fn(|l| {
-                let p = &lane(l).plant.model;
-                -(p.m * p.gravity * p.l) / (2.0 * p.j)
-            }),
-            inv_j: v(&|s| 1.0 / s.plant.model.j),
-            x0,
-            q: x0[0],
-            qd: x0[1],
+            p: Lanes::new(batch, cancel),
+            st: ObserverLanes {
+                xh1: std::array::from_fn(|l| initial[l].x_hat[0]),
+                xh2: std::array::from_fn(|l| initial[l].x_hat[1]),
+                w1: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w1[jn])),
+                w2: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w2[jn])),
+            },
             lambda: std::array::from_fn(|l| c(l).lambda),
             eta: std::array::from_fn(|l| eta_mu(l).0),
             mu: std::array::from_fn(|l| eta_mu(l).1),
             width: std::array::from_fn(width),
             u_max: std::array::from_fn(|l| c(l).u_max.unwrap_or(f64::INFINITY)),
-            act_max: v(&|s| s.actuator_u_max.unwrap_or(f64::INFINITY)),
             k1: std::array::from_fn(|l| c(l).observer.k1),
             k2: std::array::from_fn(|l| c(l).observer.k2),
             dsum: std::array::from_fn(|l| c(l).observer.d1 + c(l).observer.d2),
@@ -703,64 +662,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             c0: std::array::from_fn(|l| c(l).rbf.centre_min),
             delta,
             gamma,
-            xh1: std::array::from_fn(|l| initial[l].x_hat[0]),
-            xh2: std::array::from_fn(|l| initial[l].x_hat[1]),
-            w1: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w1[jn])),
-            w2: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w2[jn])),
             rbf,
             shape,
-            sensors: (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect(),
-            disturbances: (0..L)
-                .map(|l| Disturbance::new(lane(l).disturbance))
-                .collect(),
-            references: (0..L).map(|l| lane(l).reference).collect(),
-            accs: (0..L)
-                .map(|l| {
-                    let s = lane(l);
-                    MetricsAccumulator::new(
-                        s.duration,
-                        s.simulation.metrics_tail,
-                        StepSpec::of(&s.reference),
-                    )
-                })
-                .collect(),
-            counters: vec![Counters::default(); L],
-            cancel,
-            status: vec![Status::Completed; L],
-            dts: v(&|s| s.simulation.dt),
-            steps: (0..L)
-                .map(|l| {
-                    let s = lane(l);
-                    (s.duration / s.simulation.dt).round().max(1.0) as u64
-                })
-                .collect(),
-            bounds: v(&|s| s.simulation.state_bound),
-            monitors: (0..L).map(|_| None).collect(),
-        }
-    }
-
-    /// Monitors `f` on the lanes' rows; a lane whose rows the formula's bounds do not fit
-    /// (or that reads a signal outside [`ROW_SIGNALS`]) gets none.
-    fn monitor(&mut self, batch: &[Scenario], f: &crate::stl::Formula) {
-        let columns: Option<Vec<usize>> = f
-            .signals()
-            .iter()
-            .map(|s| ROW_SIGNALS.iter().position(|c| c == s))
-            .collect();
-        let Some(columns) = columns else {
-            return;
-        };
-        for (l, sc) in batch.iter().enumerate() {
-            let every = sc.simulation.output_every.max(1) as u64;
-            let h = sc.simulation.dt * every as f64;
-            if let Ok(monitor) = crate::stl::Monitor::new(f, h) {
-                self.monitors[l] = Some(LaneMonitor {
-                    monitor,
-                    columns: columns.clone(),
-                    every,
-                    sample: vec![0.0; columns.len()],
-                });
-            }
         }
     }
 
@@ -1036,15 +939,15 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         out: &mut Deriv<N, L>,
         direct: bool,
     ) -> bool {
-        let q = self.q[l] + c * k.p[0][l];
-        let qd = self.qd[l] + c * k.p[1][l];
-        let x1 = self.xh1[l] + c * k.o[0][l];
-        let x2 = self.xh2[l] + c * k.o[1][l];
+        let q = self.p.q[l] + c * k.p[0][l];
+        let qd = self.p.qd[l] + c * k.p[1][l];
+        let x1 = self.st.xh1[l] + c * k.o[0][l];
+        let x2 = self.st.xh2[l] + c * k.o[1][l];
         let mut w1 = [0.0; N];
         let mut w2 = [0.0; N];
         for jn in 0..N {
-            w1[jn] = self.w1[jn][l] + c * k.w1[jn][l];
-            w2[jn] = self.w2[jn][l] + c * k.w2[jn][l];
+            w1[jn] = self.st.w1[jn][l] + c * k.w1[jn][l];
+            w2[jn] = self.st.w2[jn][l] + c * k.w2[jn][l];
         }
         let y = if inputs.transparent[l] {
             q + inputs.noise[l]
@@ -1066,9 +969,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let f_hat = rsmc_core::rbf::tree_sum(pa);
         let g_hat = rsmc_core::rbf::tree_sum(pb);
         // the plant
-        let f = self.f_coef[l] * vmath::sin(q);
+        let f = self.p.f_coef[l] * vmath::sin(q);
         out.p[0][l] = qd;
-        out.p[1][l] = f + inputs.u_applied[l] * self.inv_j[l] + d;
+        out.p[1][l] = f + inputs.u_applied[l] * self.p.inv_j[l] + d;
         self.obs_lane::<G>(
             l,
             x1,
@@ -1116,21 +1019,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         out: &mut Deriv<N, L>,
     ) {
         for l in 0..L {
-            let x1 = self.xh1[l] + c[l] * k.o[0][l];
-            let x2 = self.xh2[l] + c[l] * k.o[1][l];
+            let x1 = self.st.xh1[l] + c[l] * k.o[0][l];
+            let x2 = self.st.xh2[l] + c[l] * k.o[1][l];
             if !self.h_lane(l, x1, x2).1 {
                 self.stage_lane::<G>(l, c[l], k, d[l], inputs, out, true);
             }
-        }
-    }
-
-    /// `ẋ` of the plant: `[q̇, f(q) + u/J + d]`.
-    #[inline(always)]
-    fn plant_derivative(&self, q: &V<L>, qd: &V<L>, d: &V<L>, u: &V<L>, out: &mut [V<L>; 2]) {
-        for l in 0..L {
-            let f = self.f_coef[l] * vmath::sin(q[l]);
-            out[0][l] = qd[l];
-            out[1][l] = f + u[l] * self.inv_j[l] + d[l];
         }
     }
 
@@ -1150,7 +1043,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         d_stage: &[V<L>; 3],
         scratch: &mut Scratch<N, L>,
     ) -> (V<L>, [bool; L], [bool; L], [bool; L]) {
-        let dt = self.dts;
+        let dt = self.p.dts;
         let Scratch {
             k1,
             k2,
@@ -1159,8 +1052,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             h0: h,
         } = scratch;
         // --- the law at the sample (begin_step): estimates, discrete projection, eq. (38)
-        self.h(&self.xh1, &self.xh2, h);
-        let (f_hat, mut g_hat) = Self::dot2(&self.w1, &self.w2, h);
+        self.h(&self.st.xh1, &self.st.xh2, h);
+        let (f_hat, mut g_hat) = Self::dot2(&self.st.w1, &self.st.w2, h);
         let mut projected = [false; L];
         {
             let mut hfh: V<L> = splat(0.0);
@@ -1180,8 +1073,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                     0.0
                 };
                 for jn in 0..N {
-                    let moved = self.w2[jn][l] + c * self.f2[l] * h[jn][l];
-                    self.w2[jn][l] = if act { moved } else { self.w2[jn][l] };
+                    let moved = self.st.w2[jn][l] + c * self.f2[l] * h[jn][l];
+                    self.st.w2[jn][l] = if act { moved } else { self.st.w2[jn][l] };
                 }
                 g_hat[l] = if act { self.g_min[l] } else { g_hat[l] };
                 projected[l] = act;
@@ -1201,18 +1094,18 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         match shape.robust {
             SwitchKind::Tanh => {
                 for l in 0..L {
-                    sy[l] = vmath::tanh((y[l] - self.xh1[l]) / self.robust_eps[l]);
+                    sy[l] = vmath::tanh((y[l] - self.st.xh1[l]) / self.robust_eps[l]);
                 }
             }
             _ => {
                 for l in 0..L {
-                    sy[l] = sign(y[l] - self.xh1[l]);
+                    sy[l] = sign(y[l] - self.st.xh1[l]);
                 }
             }
         }
         let mut s: V<L> = splat(0.0);
         for l in 0..L {
-            s[l] = self.lambda[l] * (self.xh1[l] - r[l]) + (self.xh2[l] - r_dot[l]);
+            s[l] = self.lambda[l] * (self.st.xh1[l] - r[l]) + (self.st.xh2[l] - r_dot[l]);
         }
         let mut sw: V<L> = splat(0.0);
         match shape.switching {
@@ -1237,7 +1130,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         }
         let exponential = shape.exponential;
         for l in 0..L {
-            let yt = y[l] - self.xh1[l];
+            let yt = y[l] - self.st.xh1[l];
             let v = -self.dsum[l] * sy[l];
             let g_floor = g_hat[l].is_nan() || g_hat[l] < self.g_min[l];
             let g_eff = if g_floor { self.g_min[l] } else { g_hat[l] };
@@ -1247,11 +1140,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             } else {
                 reach
             };
-            let numerator = -self.lambda[l] * (self.xh2[l] + self.k1[l] * yt - r_dot[l]) - f_hat[l]
-                + v
-                - self.k2[l] * yt
-                + r_ddot[l]
-                + rate;
+            let numerator =
+                -self.lambda[l] * (self.st.xh2[l] + self.k1[l] * yt - r_dot[l]) - f_hat[l] + v
+                    - self.k2[l] * yt
+                    + r_ddot[l]
+                    + rate;
             let raw = numerator / g_eff;
             let cmd = finite_or_zero(raw);
             let lim = self.u_max[l];
@@ -1260,7 +1153,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             } else {
                 cmd.max(-lim).min(lim)
             };
-            let act = self.act_max[l];
+            let act = self.p.act_max[l];
             let ua = if act == f64::INFINITY {
                 uu
             } else {
@@ -1283,15 +1176,16 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             u_applied: &u_applied,
             held: &held,
         };
-        self.plant_derivative(&self.q, &self.qd, &d_stage[0], &u_applied, &mut k1.p);
+        self.p
+            .plant_derivative(&self.p.q, &self.p.qd, &d_stage[0], &u_applied, &mut k1.p);
         for l in 0..L {
-            let w1: [f64; N] = std::array::from_fn(|jn| self.w1[jn][l]);
-            let w2: [f64; N] = std::array::from_fn(|jn| self.w2[jn][l]);
+            let w1: [f64; N] = std::array::from_fn(|jn| self.st.w1[jn][l]);
+            let w2: [f64; N] = std::array::from_fn(|jn| self.st.w2[jn][l]);
             let hl: [f64; N] = std::array::from_fn(|jn| h[jn][l]);
             self.obs_lane::<G>(
                 l,
-                self.xh1[l],
-                self.xh2[l],
+                self.st.xh1[l],
+                self.st.xh2[l],
                 &w1,
                 &w2,
                 &hl,
@@ -1315,25 +1209,37 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         for l in 0..L {
             let six = dt[l] / 6.0;
             let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
-            self.q[l] = comb(self.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
-            self.qd[l] = comb(self.qd[l], k1.p[1][l], k2.p[1][l], k3.p[1][l], k4.p[1][l]);
-            self.xh1[l] = comb(self.xh1[l], k1.o[0][l], k2.o[0][l], k3.o[0][l], k4.o[0][l]);
-            self.xh2[l] = comb(self.xh2[l], k1.o[1][l], k2.o[1][l], k3.o[1][l], k4.o[1][l]);
+            self.p.q[l] = comb(self.p.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
+            self.p.qd[l] = comb(self.p.qd[l], k1.p[1][l], k2.p[1][l], k3.p[1][l], k4.p[1][l]);
+            self.st.xh1[l] = comb(
+                self.st.xh1[l],
+                k1.o[0][l],
+                k2.o[0][l],
+                k3.o[0][l],
+                k4.o[0][l],
+            );
+            self.st.xh2[l] = comb(
+                self.st.xh2[l],
+                k1.o[1][l],
+                k2.o[1][l],
+                k3.o[1][l],
+                k4.o[1][l],
+            );
         }
         for jn in 0..N {
             for l in 0..L {
                 let six = dt[l] / 6.0;
                 let comb =
                     |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
-                self.w1[jn][l] = comb(
-                    self.w1[jn][l],
+                self.st.w1[jn][l] = comb(
+                    self.st.w1[jn][l],
                     k1.w1[jn][l],
                     k2.w1[jn][l],
                     k3.w1[jn][l],
                     k4.w1[jn][l],
                 );
-                self.w2[jn][l] = comb(
-                    self.w2[jn][l],
+                self.st.w2[jn][l] = comb(
+                    self.st.w2[jn][l],
                     k1.w2[jn][l],
                     k2.w2[jn][l],
                     k3.w2[jn][l],
@@ -1347,55 +1253,20 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// Runs the batch's first `live` lanes; the padding is parked from the start.
     fn run(&mut self, isa: Isa, live: usize) {
         for l in live..L {
-            self.park_lane(l);
+            self.p.park(l, &mut self.st);
         }
-        // an instruction set the CPU lacks is never entered (run_many is safe to call with any)
-        let best = Isa::detect();
-        let usable = match isa {
-            Isa::Avx512 => best == Isa::Avx512,
-            Isa::Avx2 => best != Isa::Portable,
-            Isa::Portable => true,
-        };
-        match (isa, usable) {
-            // SAFETY: the CPU has the features these functions are compiled for (checked above)
-            #[cfg(target_arch = "x86_64")]
-            (Isa::Avx512, true) => unsafe { self.run_avx512() },
-            #[cfg(target_arch = "x86_64")]
-            (Isa::Avx2, true) => unsafe { self.run_avx2() },
-            _ => self.run_generic(),
-        }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq,avx2")]
-    unsafe fn run_avx512(&mut self) {
-        self.run_generic()
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(&mut self) {
-        self.run_generic()
-    }
-
-    #[inline(always)]
-    fn run_generic(&mut self) {
-        if self.shape.general {
-            self.run_law::<true>()
-        } else {
-            self.run_law::<false>()
-        }
+        run_on(self, isa);
     }
 
     #[inline(always)]
     fn run_law<const G: bool>(&mut self) {
-        let max_steps = self.steps.iter().copied().max().unwrap_or(0);
+        let max_steps = self.p.max_steps();
         let mut io = LaneIo::default();
         let mut scratch = Scratch::<N, L>::new();
         // the padding (parked by run) does no bookkeeping
-        let mut done: [bool; L] = std::array::from_fn(|l| self.dts[l] == 0.0);
+        let mut done: [bool; L] = std::array::from_fn(|l| self.p.dts[l] == 0.0);
         for k in 0..max_steps {
-            self.sample_lanes(k, &mut io);
+            self.p.sample_lanes(k, &mut io);
             let (u, floor, saturated, nonfinite) = self.step_body::<G>(
                 &io.y,
                 &io.noise,
@@ -1410,157 +1281,57 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             io.floor = floor;
             io.saturated = saturated;
             io.nonfinite = nonfinite;
-            if self.record_lanes(k, &io, &mut done) {
+            if self.p.record_lanes(k, &io, &mut done, &mut self.st) {
                 break;
             }
         }
     }
+}
 
-    /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
-    /// times (the scalar engine's own types, lane by lane).
-    #[inline(never)]
-    fn sample_lanes(&mut self, k: u64, io: &mut LaneIo<L>) {
-        for l in 0..L {
-            let dt = self.dts[l];
-            if dt == 0.0 {
-                // parked (finished, or padding): its inputs stay as they were, finite
-                continue;
-            }
-            let t = k as f64 * dt;
-            io.t[l] = t;
-            let m: Measurement<f64> = self.sensors[l].sample([self.q[l], self.qd[l]]);
-            io.y[l] = m.y;
-            io.noise[l] = self.sensors[l].noise()[0];
-            io.transparent[l] = self.sensors[l].is_transparent();
-            // the reference matters at the sample only: the observer's derivative and the
-            // plant do not read it (RsmcNq::derivative ignores r)
-            let rs = self.references[l].sample(t);
-            io.r[l] = rs.r;
-            io.r_dot[l] = rs.r_dot;
-            io.r_ddot[l] = rs.r_ddot;
-            let dist = &mut self.disturbances[l];
-            dist.begin_step();
-            let half = dt * 0.5;
-            io.d_stage[0][l] = dist.at(t);
-            io.d_stage[1][l] = dist.at(t + half);
-            io.d_stage[2][l] = dist.at(t + dt);
-            io.q_t[l] = self.q[l];
-            io.qd_t[l] = self.qd[l];
+impl<const N: usize, const L: usize> LaneKernel for Kernel<N, L> {
+    #[inline(always)]
+    fn run_generic(&mut self) {
+        if self.shape.general {
+            self.run_law::<true>()
+        } else {
+            self.run_law::<false>()
         }
     }
+}
 
-    /// Counters, metrics and checks after step `k`; `true` when every lane is done.
-    #[inline(never)]
-    fn record_lanes(&mut self, k: u64, io: &LaneIo<L>, done: &mut [bool; L]) -> bool {
-        for l in 0..L {
-            if done[l] {
-                continue;
-            }
-            let c = &mut self.counters[l];
-            c.steps += 1;
-            c.g_floor_steps += io.floor[l] as u64;
-            c.saturated_steps += io.saturated[l] as u64;
-            c.nonfinite_steps += io.nonfinite[l] as u64;
-            self.accs[l].push(io.t[l], io.q_t[l], io.r[l], io.u[l]);
-            if let Some(m) = &mut self.monitors[l] {
-                if k % m.every == 0 {
-                    // the row of the sample at t: the state before the step (engine::row)
-                    m.push([
-                        io.t[l],
-                        io.q_t[l],
-                        io.r[l],
-                        io.r[l] - io.q_t[l],
-                        io.qd_t[l],
-                        io.r_dot[l],
-                    ]);
-                }
-            }
-            let steps = self.steps[l];
-            let t_next = io.t[l] + self.dts[l];
-            let full = (k + 1) % crate::sim::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
-            if full && (k + 1) % crate::sim::engine::POLL_EVERY == 0 && self.cancel.is_cancelled() {
-                self.status[l] = Status::Interrupted { t: t_next };
-                done[l] = true;
-                continue;
-            }
-            let quick = self.q[l].abs() <= self.bounds[l] && self.qd[l].abs() <= self.bounds[l];
-            if full || !quick {
-                if let Some(reason) = self.full_check(l) {
-                    self.status[l] = Status::Failed { t: t_next, reason };
-                    done[l] = true;
-                    continue;
-                }
-            }
-            if k + 1 == steps {
-                // the final instant, with the u held over the last step
-                let tf = steps as f64 * self.dts[l];
-                let rf = self.references[l].sample(tf);
-                self.accs[l].push(tf, self.q[l], rf.r, io.u[l]);
-                if let Some(m) = &mut self.monitors[l] {
-                    m.push([tf, self.q[l], rf.r, rf.r - self.q[l], self.qd[l], rf.r_dot]);
-                }
-                done[l] = true;
-            }
-        }
-        // park finished lanes (their results are recorded)
-        for l in 0..L {
-            if done[l] && self.dts[l] != 0.0 {
-                self.park_lane(l);
-            }
-        }
-        done.iter().all(|d| *d)
-    }
+/// A batch's whole run, written once ([`LaneKernel::run_generic`], always inlined) and
+/// compiled for each instruction set by the wrappers below.
+trait LaneKernel {
+    fn run_generic(&mut self);
+}
 
-    /// Parks finished lane `l` where its arithmetic is cheap and finite until the batch ends:
-    /// at its initial plant state with x̂ = 0, Ŵ = 0 (inside the grid factorisation's range, so
-    /// it never sends the batch down the direct-formula path) and dt = 0 (so it stays there).
-    /// A lane left to run on after it failed would diverge again and again, each time through
-    /// the slow path: in a falsification that drives half the candidates to divergence, that
-    /// cost the batch a third of its time.
-    fn park_lane(&mut self, l: usize) {
-        self.q[l] = self.x0[0][l];
-        self.qd[l] = self.x0[1][l];
-        self.xh1[l] = 0.0;
-        self.xh2[l] = 0.0;
-        for jn in 0..N {
-            self.w1[jn][l] = 0.0;
-            self.w2[jn][l] = 0.0;
-        }
-        self.dts[l] = 0.0;
+/// Runs `k` on `isa`; an instruction set the CPU lacks is never entered (so [`run_many`] is
+/// safe to call with any).
+fn run_on<K: LaneKernel>(k: &mut K, isa: Isa) {
+    let best = Isa::detect();
+    let usable = match isa {
+        Isa::Avx512 => best == Isa::Avx512,
+        Isa::Avx2 => best != Isa::Portable,
+        Isa::Portable => true,
+    };
+    match (isa, usable) {
+        // SAFETY: the CPU has the features these functions are compiled for (checked above)
+        #[cfg(target_arch = "x86_64")]
+        (Isa::Avx512, true) => unsafe { run_avx512(k) },
+        #[cfg(target_arch = "x86_64")]
+        (Isa::Avx2, true) => unsafe { run_avx2(k) },
+        _ => k.run_generic(),
     }
+}
 
-    /// `engine::check` for lane `l`.
-    fn full_check(&self, l: usize) -> Option<String> {
-        let plant = rsmc_core::SingleLink {
-            j: self.j[l],
-            m: 1.0,
-            l: 1.0,
-            gravity: 0.0,
-        };
-        let xc = ObserverState::<f64, N, 0> {
-            x_hat: [self.xh1[l], self.xh2[l]],
-            w1: std::array::from_fn(|jn| self.w1[jn][l]),
-            w2: std::array::from_fn(|jn| self.w2[jn][l]),
-            h_bar: [],
-            eta_hat: 0.0,
-        };
-        crate::sim::engine::check(&plant, &[self.q[l], self.qd[l]], &xc, self.bounds[l])
-    }
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx2")]
+unsafe fn run_avx512<K: LaneKernel>(k: &mut K) {
+    k.run_generic()
+}
 
-    fn outputs(mut self, n: usize) -> Vec<(RunOutput, Option<f64>)> {
-        (0..n)
-            .map(|l| {
-                let rho = self.monitors[l]
-                    .take()
-                    .and_then(|m| m.monitor.robustness().ok());
-                let out = RunOutput {
-                    trace: Default::default(),
-                    metrics: self.accs[l].finish(),
-                    status: self.status[l].clone(),
-                    counters: self.counters[l],
-                };
-                (out, rho)
-            })
-            .collect()
-    }
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_avx2<K: LaneKernel>(k: &mut K) {
+    k.run_generic()
 }

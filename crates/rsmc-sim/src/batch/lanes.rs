@@ -1,0 +1,362 @@
+//! What every controller's kernel shares: the plant of eqs. (1)–(3) in lanes, and per lane the
+//! scalar engine's own sensor, reference, disturbance, metrics, checks, status and a
+//! requirement's monitor — the bookkeeping around the vector step, lane by lane, so that it is
+//! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]).
+
+use rsmc_core::controller::Measurement;
+use rsmc_core::Reference;
+
+use super::{splat, V};
+use crate::scenario::spec::Scenario;
+use crate::sim::cancel::Cancel;
+use crate::sim::disturbance::Disturbance;
+use crate::sim::engine::{Counters, RunOutput, Status};
+use crate::sim::metrics::{MetricsAccumulator, StepSpec};
+use crate::sim::sensor::Sensor;
+
+/// The trace columns the kernel gives a requirement's monitor: those of the state and the
+/// reference (a requirement that reads a signal of the law — u, s, the estimates — runs on
+/// the scalar engine, whose rows have the law's value at the final instant).
+pub const ROW_SIGNALS: [&str; 6] = ["t", "q", "q_d", "e", "q_dot", "q_dot_d"];
+
+/// A lane's monitor: rows every `every` steps and the final instant, as the scalar engine
+/// records them.
+struct LaneMonitor {
+    monitor: crate::stl::Monitor,
+    columns: Vec<usize>,
+    every: u64,
+    sample: Vec<f64>,
+}
+
+impl LaneMonitor {
+    fn push(&mut self, row: [f64; 6]) {
+        for (s, &c) in self.sample.iter_mut().zip(&self.columns) {
+            *s = row[c];
+        }
+        self.monitor.push(&self.sample);
+    }
+}
+
+/// A controller's state in lanes, as the bookkeeping needs it.
+pub(super) trait ControllerLanes {
+    /// Whether every component of lane `l`'s controller state is finite (`OdeState::all_finite`).
+    fn finite(&self, l: usize) -> bool;
+    /// Puts lane `l`'s controller state where its arithmetic is cheap and finite.
+    fn park(&mut self, l: usize);
+}
+
+/// The per-lane values passed between the lane bookkeeping and the vector step.
+pub(super) struct LaneIo<const L: usize> {
+    pub t: V<L>,
+    /// y and the measured q̇ of the sample.
+    pub y: V<L>,
+    pub y_dot: V<L>,
+    /// The noise sample on y, held over the step.
+    pub noise: V<L>,
+    /// The sensor has no quantisation or delay: y follows the plant inside the step.
+    pub transparent: [bool; L],
+    pub r: V<L>,
+    pub r_dot: V<L>,
+    pub r_ddot: V<L>,
+    /// x1d at t + dt/2 and t + dt (sampled only for a controller that reads it inside the
+    /// step: [`Lanes::stage_references`]).
+    pub r_stage: [V<L>; 2],
+    /// d at t, t + dt/2, t + dt.
+    pub d_stage: [V<L>; 3],
+    pub q_t: V<L>,
+    pub qd_t: V<L>,
+    /// What the step returns: u applied, ĝ at its floor, saturated, non-finite.
+    pub u: V<L>,
+    pub floor: [bool; L],
+    pub saturated: [bool; L],
+    pub nonfinite: [bool; L],
+}
+
+impl<const L: usize> Default for LaneIo<L> {
+    fn default() -> Self {
+        LaneIo {
+            t: splat(0.0),
+            y: splat(0.0),
+            y_dot: splat(0.0),
+            noise: splat(0.0),
+            transparent: [true; L],
+            r: splat(0.0),
+            r_dot: splat(0.0),
+            r_ddot: splat(0.0),
+            r_stage: [splat(0.0); 2],
+            d_stage: [splat(0.0); 3],
+            q_t: splat(0.0),
+            qd_t: splat(0.0),
+            u: splat(0.0),
+            floor: [false; L],
+            saturated: [false; L],
+            nonfinite: [false; L],
+        }
+    }
+}
+
+/// The plant and the bookkeeping of an `L`-lane batch (padded with copies of its last
+/// scenario).
+pub(super) struct Lanes<const L: usize> {
+    // plant: J (for the checks), and f(q) = f_coef·sin q, u/J = u·inv_j with the two constants
+    // formed once (a division per stage is the slowest instruction in the loop; this differs
+    // from the scalar engine's −(mgl sin q)/(2J) and u/J by rounding only)
+    pub j: V<L>,
+    pub f_coef: V<L>,
+    pub inv_j: V<L>,
+    pub x0: [V<L>; 2],
+    pub q: V<L>,
+    pub qd: V<L>,
+    /// The actuator's limit (∞: none).
+    pub act_max: V<L>,
+    /// dt; 0 for a parked lane.
+    pub dts: V<L>,
+    /// Sample x1d inside the step too ([`LaneIo::r_stage`]).
+    pub stage_references: bool,
+    sensors: Vec<Sensor>,
+    disturbances: Vec<Disturbance>,
+    references: Vec<Reference<f64>>,
+    accs: Vec<MetricsAccumulator>,
+    counters: Vec<Counters>,
+    status: Vec<Status>,
+    cancel: Cancel,
+    steps: Vec<u64>,
+    bounds: V<L>,
+    // a requirement's monitor per lane, fed the lane's rows ([`ROW_SIGNALS`])
+    monitors: Vec<Option<LaneMonitor>>,
+}
+
+impl<const L: usize> Lanes<L> {
+    pub fn new(batch: &[Scenario], cancel: Cancel) -> Self {
+        let lane = |l: usize| &batch[l.min(batch.len() - 1)];
+        let v = |f: &dyn Fn(&Scenario) -> f64| -> V<L> { std::array::from_fn(|l| f(lane(l))) };
+        let x0: [V<L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
+        Lanes {
+            j: v(&|s| s.plant.model.j),
+            f_coef: v(&|s| {
+                let p = &s.plant.model;
+                -(p.m * p.gravity * p.l) / (2.0 * p.j)
+            }),
+            inv_j: v(&|s| 1.0 / s.plant.model.j),
+            x0,
+            q: x0[0],
+            qd: x0[1],
+            act_max: v(&|s| s.actuator_u_max.unwrap_or(f64::INFINITY)),
+            dts: v(&|s| s.simulation.dt),
+            stage_references: false,
+            sensors: (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect(),
+            disturbances: (0..L)
+                .map(|l| Disturbance::new(lane(l).disturbance))
+                .collect(),
+            references: (0..L).map(|l| lane(l).reference).collect(),
+            accs: (0..L)
+                .map(|l| {
+                    let s = lane(l);
+                    MetricsAccumulator::new(
+                        s.duration,
+                        s.simulation.metrics_tail,
+                        StepSpec::of(&s.reference),
+                    )
+                })
+                .collect(),
+            counters: vec![Counters::default(); L],
+            status: vec![Status::Completed; L],
+            cancel,
+            steps: (0..L)
+                .map(|l| {
+                    let s = lane(l);
+                    (s.duration / s.simulation.dt).round().max(1.0) as u64
+                })
+                .collect(),
+            bounds: v(&|s| s.simulation.state_bound),
+            monitors: (0..L).map(|_| None).collect(),
+        }
+    }
+
+    /// The most steps any lane runs.
+    pub fn max_steps(&self) -> u64 {
+        self.steps.iter().copied().max().unwrap_or(0)
+    }
+
+    /// Monitors `f` on the lanes' rows; a lane whose rows the formula's bounds do not fit
+    /// (or that reads a signal outside [`ROW_SIGNALS`]) gets none.
+    pub fn monitor(&mut self, batch: &[Scenario], f: &crate::stl::Formula) {
+        let columns: Option<Vec<usize>> = f
+            .signals()
+            .iter()
+            .map(|s| ROW_SIGNALS.iter().position(|c| c == s))
+            .collect();
+        let Some(columns) = columns else {
+            return;
+        };
+        for (l, sc) in batch.iter().enumerate() {
+            let every = sc.simulation.output_every.max(1) as u64;
+            let h = sc.simulation.dt * every as f64;
+            if let Ok(monitor) = crate::stl::Monitor::new(f, h) {
+                self.monitors[l] = Some(LaneMonitor {
+                    monitor,
+                    columns: columns.clone(),
+                    every,
+                    sample: vec![0.0; columns.len()],
+                });
+            }
+        }
+    }
+
+    /// `ẋ` of the plant: `[q̇, f(q) + u/J + d]`.
+    #[inline(always)]
+    pub fn plant_derivative(&self, q: &V<L>, qd: &V<L>, d: &V<L>, u: &V<L>, out: &mut [V<L>; 2]) {
+        for l in 0..L {
+            let f = self.f_coef[l] * super::vmath::sin(q[l]);
+            out[0][l] = qd[l];
+            out[1][l] = f + u[l] * self.inv_j[l] + d[l];
+        }
+    }
+
+    /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
+    /// times (the scalar engine's own types, lane by lane).
+    #[inline(never)]
+    pub fn sample_lanes(&mut self, k: u64, io: &mut LaneIo<L>) {
+        for l in 0..L {
+            let dt = self.dts[l];
+            if dt == 0.0 {
+                // parked (finished, or padding): its inputs stay as they were, finite
+                continue;
+            }
+            let t = k as f64 * dt;
+            io.t[l] = t;
+            let m: Measurement<f64> = self.sensors[l].sample([self.q[l], self.qd[l]]);
+            io.y[l] = m.y;
+            io.y_dot[l] = m.q_dot;
+            io.noise[l] = self.sensors[l].noise()[0];
+            io.transparent[l] = self.sensors[l].is_transparent();
+            let rs = self.references[l].sample(t);
+            io.r[l] = rs.r;
+            io.r_dot[l] = rs.r_dot;
+            io.r_ddot[l] = rs.r_ddot;
+            let half = dt * 0.5;
+            if self.stage_references {
+                io.r_stage[0][l] = self.references[l].sample(t + half).r;
+                io.r_stage[1][l] = self.references[l].sample(t + dt).r;
+            }
+            let dist = &mut self.disturbances[l];
+            dist.begin_step();
+            io.d_stage[0][l] = dist.at(t);
+            io.d_stage[1][l] = dist.at(t + half);
+            io.d_stage[2][l] = dist.at(t + dt);
+            io.q_t[l] = self.q[l];
+            io.qd_t[l] = self.qd[l];
+        }
+    }
+
+    /// Counters, metrics and checks after step `k`, parking the lanes that finished (plant and
+    /// controller); `true` when every lane is done.
+    #[inline(never)]
+    pub fn record_lanes(
+        &mut self,
+        k: u64,
+        io: &LaneIo<L>,
+        done: &mut [bool; L],
+        ctl: &mut impl ControllerLanes,
+    ) -> bool {
+        for l in 0..L {
+            if done[l] {
+                continue;
+            }
+            let c = &mut self.counters[l];
+            c.steps += 1;
+            c.g_floor_steps += io.floor[l] as u64;
+            c.saturated_steps += io.saturated[l] as u64;
+            c.nonfinite_steps += io.nonfinite[l] as u64;
+            self.accs[l].push(io.t[l], io.q_t[l], io.r[l], io.u[l]);
+            if let Some(m) = &mut self.monitors[l] {
+                if k % m.every == 0 {
+                    // the row of the sample at t: the state before the step (engine::row)
+                    m.push([
+                        io.t[l],
+                        io.q_t[l],
+                        io.r[l],
+                        io.r[l] - io.q_t[l],
+                        io.qd_t[l],
+                        io.r_dot[l],
+                    ]);
+                }
+            }
+            let steps = self.steps[l];
+            let t_next = io.t[l] + self.dts[l];
+            let full = (k + 1) % crate::sim::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
+            if full && (k + 1) % crate::sim::engine::POLL_EVERY == 0 && self.cancel.is_cancelled() {
+                self.status[l] = Status::Interrupted { t: t_next };
+                done[l] = true;
+                continue;
+            }
+            let quick = self.q[l].abs() <= self.bounds[l] && self.qd[l].abs() <= self.bounds[l];
+            if full || !quick {
+                if let Some(reason) = self.full_check(l, ctl.finite(l)) {
+                    self.status[l] = Status::Failed { t: t_next, reason };
+                    done[l] = true;
+                    continue;
+                }
+            }
+            if k + 1 == steps {
+                // the final instant, with the u held over the last step
+                let tf = steps as f64 * self.dts[l];
+                let rf = self.references[l].sample(tf);
+                self.accs[l].push(tf, self.q[l], rf.r, io.u[l]);
+                if let Some(m) = &mut self.monitors[l] {
+                    m.push([tf, self.q[l], rf.r, rf.r - self.q[l], self.qd[l], rf.r_dot]);
+                }
+                done[l] = true;
+            }
+        }
+        // park finished lanes (their results are recorded)
+        for l in 0..L {
+            if done[l] && self.dts[l] != 0.0 {
+                self.park(l, ctl);
+            }
+        }
+        done.iter().all(|d| *d)
+    }
+
+    /// Parks finished lane `l` where its arithmetic is cheap and finite until the batch ends:
+    /// the plant at its initial state, the controller where [`ControllerLanes::park`] puts
+    /// it, and dt = 0 (so it stays there). A lane left to run on after it failed would diverge
+    /// again and again, each time through the slow paths: in a falsification that drives half
+    /// the candidates to divergence, that cost the batch a third of its time.
+    pub fn park(&mut self, l: usize, ctl: &mut impl ControllerLanes) {
+        self.q[l] = self.x0[0][l];
+        self.qd[l] = self.x0[1][l];
+        self.dts[l] = 0.0;
+        ctl.park(l);
+    }
+
+    /// `engine::check` for lane `l`, its controller state finite or not.
+    fn full_check(&self, l: usize, controller_finite: bool) -> Option<String> {
+        let plant = rsmc_core::SingleLink {
+            j: self.j[l],
+            m: 1.0,
+            l: 1.0,
+            gravity: 0.0,
+        };
+        let xc = [if controller_finite { 0.0 } else { f64::NAN }];
+        crate::sim::engine::check(&plant, &[self.q[l], self.qd[l]], &xc, self.bounds[l])
+    }
+
+    /// The first `n` lanes' results, with ρ of their monitors.
+    pub fn outputs(mut self, n: usize) -> Vec<(RunOutput, Option<f64>)> {
+        (0..n)
+            .map(|l| {
+                let rho = self.monitors[l]
+                    .take()
+                    .and_then(|m| m.monitor.robustness().ok());
+                let out = RunOutput {
+                    trace: Default::default(),
+                    metrics: self.accs[l].finish(),
+                    status: self.status[l].clone(),
+                    counters: self.counters[l],
+                };
+                (out, rho)
+            })
+            .collect()
+    }
+}
