@@ -165,20 +165,7 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
         assert_eq!(bits(&shifted[i - 1]), bits(&whole[i]), "sample {i} shifted");
     }
     // every instruction set this CPU has gives the same bits
-    #[allow(unused_mut)]
-    let mut isas = vec![Isa::Portable];
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            isas.push(Isa::Avx2);
-        }
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-        {
-            isas.push(Isa::Avx512);
-        }
-    }
-    for isa in isas {
+    for isa in isas() {
         let r = batch::run_many(&scs, isa, &rsmc_sim::Cancel::never());
         for i in 0..scs.len() {
             assert_eq!(bits(&r[i]), bits(&whole[i]), "sample {i} on {isa:?}");
@@ -355,8 +342,33 @@ fn agree_all(
     (batched, count)
 }
 
-/// Every `every`-th of `scs` run alone (the narrow kernel, padded) gives `batched`'s bits.
+/// Every instruction set this CPU has.
+fn isas() -> Vec<Isa> {
+    #[allow(unused_mut)]
+    let mut isas = vec![Isa::Portable];
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            isas.push(Isa::Avx2);
+        }
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+        {
+            isas.push(Isa::Avx512);
+        }
+    }
+    isas
+}
+
+/// Every `every`-th of `scs` run alone (the narrow kernel, padded), and all of them on every
+/// instruction set, give `batched`'s bits.
 fn alone_equal(tag: &str, scs: &[Scenario], batched: &[RunResult], every: usize) {
+    for isa in isas() {
+        let r = batch::run_many(scs, isa, &rsmc_sim::Cancel::never());
+        for i in 0..scs.len() {
+            assert_eq!(bits(&r[i]), bits(&batched[i]), "{tag} {i} on {isa:?}");
+        }
+    }
     for (i, sc) in scs.iter().enumerate().step_by(every) {
         let alone = batch::run_many(
             std::slice::from_ref(sc),
