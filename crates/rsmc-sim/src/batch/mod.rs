@@ -347,7 +347,8 @@ impl Job<'_> {
     }
 }
 
-/// Per-lane parameters, state and bookkeeping of one batch.
+/// An RSMC batch: its per-lane parameters and observer state, around the shared plant and
+/// bookkeeping ([`Lanes`]).
 struct Kernel<const N: usize, const L: usize> {
     /// The plant and the bookkeeping.
     p: Lanes<L>,
