@@ -780,14 +780,19 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         sigma_y: f64,
         out: &mut Deriv<N, L>,
     ) {
+        // eq. (8), with −v1 − v2 = (D1 + D2) σ(ỹ) from eq. (9)
+        let yt = y - x1;
+        out.o[0][l] = x2 + self.k1[l] * yt;
+        out.o[1][l] = f_hat + g_hat * u + self.dsum[l] * sigma_y + self.k2[l] * yt;
+        // eq. (10)
         if G {
-            self.obs_lane_general(l, x1, x2, w1, w2, h, f_hat, g_hat, y, u, sigma_y, out)
+            self.weights_general(l, yt, u, w1, w2, h, g_hat, out)
         } else {
-            self.obs_lane_published(l, x1, x2, w1, w2, h, f_hat, g_hat, y, u, sigma_y, out)
+            self.weights_published(l, yt, u, w1, w2, h, g_hat, out)
         }
     }
 
-    /// The general path of `AdaptiveObserver::derivative_with` for lane `l`, operation for
+    /// The weight rates of the general path of `AdaptiveObserver::derivative_with` for lane `l` (ỹ = `yt`), operation for
     /// operation, with every per-lane choice (the leakage's kind, the projection) made by
     /// selects so that the loop over lanes stays one vector body: the dead zone on ỹ, the
     /// leakage towards the prior (e_zero's prior is 0, and w − 0 is w), switching σ's norm
@@ -795,24 +800,17 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// runs on the scalar engine ([`supports`]); its term γ_c·s_y is 0 here, as there.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn obs_lane_general(
+    fn weights_general(
         &self,
         l: usize,
-        x1: f64,
-        x2: f64,
+        yt: f64,
+        u: f64,
         w1: &[f64; N],
         w2: &[f64; N],
         h: &[f64; N],
-        f_hat: f64,
         g_hat: f64,
-        y: f64,
-        u: f64,
-        sigma_y: f64,
         out: &mut Deriv<N, L>,
     ) {
-        let yt = y - x1;
-        out.o[0][l] = x2 + self.k1[l] * yt;
-        out.o[1][l] = f_hat + g_hat * u + self.dsum[l] * sigma_y + self.k2[l] * yt;
         let e1 = dead_zone(yt, self.dz[0][l]);
         let e2 = dead_zone(yt, self.dz[1][l]);
         let a1 = e1 + 0.0;
@@ -881,28 +879,22 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         }
     }
 
-    /// The published law of eq. (10) for lane `l` (`derivative_with`'s default path).
+    /// The weight rates of the published law of eq. (10) for lane `l` (ỹ = `yt`;
+    /// `derivative_with`'s default path).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn obs_lane_published(
+    fn weights_published(
         &self,
         l: usize,
-        x1: f64,
-        x2: f64,
+        yt: f64,
+        u: f64,
         w1: &[f64; N],
         w2: &[f64; N],
         h: &[f64; N],
-        f_hat: f64,
         g_hat: f64,
-        y: f64,
-        u: f64,
-        sigma_y: f64,
         out: &mut Deriv<N, L>,
     ) {
-        let yt = y - x1;
         let ay = yt.abs();
-        out.o[0][l] = x2 + self.k1[l] * yt;
-        out.o[1][l] = f_hat + g_hat * u + self.dsum[l] * sigma_y + self.k2[l] * yt;
         let (a1, b1) = (yt, self.kappa1[l] * ay);
         let (a2, b2) = (yt * u, self.kappa2[l] * ay);
         // The projection of eq. (10) keeping ĝ ≥ g_min, in closed form for one F2 on every
