@@ -183,13 +183,18 @@ fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
         )
         .unwrap();
     assert!(batch::supports(&power).is_err());
-    let mut sampled = short(Experiment::Step, 1.0);
-    sampled.set("simulation.mode", "sampled").unwrap();
-    assert!(batch::supports(&sampled).is_err());
+    let mut filtered = short(Experiment::Step, 1.0);
+    filtered
+        .set(
+            "controller.observer.regressor_filter",
+            rsmc_sim::Value::Bool(true),
+        )
+        .unwrap();
+    assert!(batch::supports(&filtered).is_err());
     let mut pid_sampled = from_file_short("pid-step.toml", 1.0);
     pid_sampled.set("simulation.mode", "sampled").unwrap();
     assert!(batch::supports(&pid_sampled).is_err());
-    let scs = [power, sampled, pid_sampled];
+    let scs = [power, filtered, pid_sampled];
     let r = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
     for (sc, r) in scs.iter().zip(&r) {
         assert_eq!(bits(r), bits(&run(sc)), "{}", sc.name);
@@ -467,31 +472,196 @@ fn batched_agrees_with_scalar_on_the_robust_law_options() {
     alone_equal("robust sample", &scs, &batched, 5);
 }
 
-/// What the kernel does not run — composite adaptation, an adaptive η — it refuses by name,
-/// and run_many's result for such a scenario is the scalar engine's, bit for bit.
+/// The paper's and the robust preset's step and sine cases.
+const PRESETS: [&str; 4] = [
+    "paper-step.toml",
+    "paper-sine.toml",
+    "robust-step.toml",
+    "robust-sine.toml",
+];
+
+/// Composite adaptation and an adaptive η (issue 21's options that read x1d inside the step)
+/// on a random sample around the paper's and the robust preset, step and sine: γ_c, and η's
+/// γ, band and bounds with a ceiling that the transient reaches.
+fn random_reading_reference_scenario(i: u64) -> Scenario {
+    use rsmc_sim::Value;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7000 + i);
+    let mut sc = from_file_short(PRESETS[i as usize % 4], 2.0);
+    sc.set("simulation.dt", 1e-3).unwrap();
+    sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
+    sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
+        .unwrap();
+    sc.set("sensor.seed", i).unwrap();
+    // 0: composite only, 1: adaptive η only, 2: both
+    let which = (i / 4) % 3;
+    if which != 1 {
+        sc.set("controller.observer.composite", rng.random_range(0.05..2.0))
+            .unwrap();
+    }
+    if which != 0 {
+        sc.set("controller.adaptive_eta", Value::Bool(true))
+            .unwrap();
+        sc.set("controller.eta_gamma", rng.random_range(1.0..50.0))
+            .unwrap();
+        sc.set("controller.eta_band", rng.random_range(1e-3..0.05))
+            .unwrap();
+        sc.set("controller.eta_min", rng.random_range(0.0..0.1))
+            .unwrap();
+        sc.set("controller.eta_max", rng.random_range(0.2..3.0))
+            .unwrap();
+    }
+    if i % 5 == 3 {
+        disturb_and_limit(&mut sc, &mut rng, i);
+    }
+    sc
+}
+
+/// The worst relative difference over the metrics between the scalar engine's run of `sc`
+/// and its run with the plant's mass a few ulps up: how far rounding alone moves this run.
+fn sensitivity_to_rounding(sc: &Scenario) -> f64 {
+    let mut p = sc.clone();
+    p.set("plant.m", sc.plant.model.m * (1.0 + 4.0 * f64::EPSILON))
+        .unwrap();
+    let (a, b) = (run(sc), run(&p));
+    metrics_vec(&a.output.metrics)
+        .into_iter()
+        .zip(metrics_vec(&b.output.metrics))
+        .filter(|((_, x), (_, y))| !(x.is_nan() && y.is_nan()))
+        .map(|((_, x), (_, y))| {
+            let scale = x.abs().max(y.abs());
+            if scale == 0.0 {
+                0.0
+            } else {
+                (x - y).abs() / scale
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Composite adaptation and an adaptive η in lanes: x1d and ẋ1d at every stage's time for
+/// s_y and η̂'s rate, η̂ clamped at the sample and integrated with the rest; within 1e-9 of the
+/// scalar engine, bit for bit whatever the batch, and each option changes the run.
+///
+/// A run that rounding alone moves by more than 1e-10 — its scalar run with the mass a few
+/// ulps up differs by more — cannot be held to 1e-9 by any engine: such a sample (the robust
+/// preset's sign(ỹ) on the sine with an adaptive η chatters, and an ulp moves its IAE by
+/// 2e-3 within 2 s) is held to bit-identity only, and there may be at most two of them.
 #[test]
-fn composite_adaptation_and_adaptive_eta_fall_back_to_the_scalar_engine() {
-    let sc = from_file_short("robust-step.toml", 1.0);
-    assert!(batch::supports(&sc).is_ok());
-    for (path, value) in [
-        ("controller.observer.composite", rsmc_sim::Value::Float(0.5)),
-        ("controller.adaptive_eta", rsmc_sim::Value::Bool(true)),
-    ] {
-        let mut s = sc.clone();
-        s.set(path, value).unwrap();
-        let why = batch::supports(&s).unwrap_err();
-        assert!(why.contains("composite adaptation"), "{path}: {why}");
-        let batched = batch::run_many(
-            std::slice::from_ref(&s),
-            Isa::detect(),
-            &rsmc_sim::Cancel::never(),
-        );
-        let scalar = rsmc_sim::run_guarded(&s);
-        assert_eq!(batched[0].output.metrics, scalar.output.metrics, "{path}");
+fn batched_agrees_with_scalar_with_composite_adaptation_and_adaptive_eta() {
+    let all: Vec<Scenario> = (0..24).map(random_reading_reference_scenario).collect();
+    let (conditioned, chaotic): (Vec<Scenario>, Vec<Scenario>) = all
+        .iter()
+        .cloned()
+        .partition(|sc| sensitivity_to_rounding(sc) <= 1e-10);
+    assert!(
+        chaotic.len() <= 2,
+        "{} of 24 samples are moved by rounding",
+        chaotic.len()
+    );
+    let (batched, _) = agree_all("composite / adaptive η", &conditioned, |_| false);
+    alone_equal("composite / adaptive η", &conditioned, &batched, 5);
+    let batched_all = batch::run_many(&all, Isa::detect(), &rsmc_sim::Cancel::never());
+    alone_equal("composite / adaptive η, all", &all, &batched_all, 7);
+    // the same samples without the options run otherwise: the lanes do use them
+    let mut plain = all.clone();
+    for sc in &mut plain {
+        sc.set("controller.observer.composite", 0.0).unwrap();
+        sc.set("controller.adaptive_eta", rsmc_sim::Value::Bool(false))
+            .unwrap();
+    }
+    let without = batch::run_many(&plain, Isa::detect(), &rsmc_sim::Cancel::never());
+    for (i, (a, b)) in batched_all.iter().zip(&without).enumerate() {
         assert_ne!(
-            scalar.output.metrics,
-            rsmc_sim::run_guarded(&sc).output.metrics,
-            "{path} changes the run"
+            a.output.metrics, b.output.metrics,
+            "sample {i}: the option changes nothing"
         );
     }
+}
+
+/// Sampled-data mode at random around the paper's and the robust preset's step and sine (the
+/// firmware's loop, sweep-rate's study): sample periods from 0.1 to 5 ms, forward Euler or RK4
+/// against the held sample, 1 to 4 plant substeps, a quantised encoder, noise, disturbances
+/// and limits, now and then composite adaptation or an adaptive η.
+fn random_sampled_scenario(i: u64) -> Scenario {
+    use rsmc_sim::Value;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9000 + i);
+    let mut sc = from_file_short(PRESETS[i as usize % 4], 2.0);
+    sc.set("simulation.mode", "sampled").unwrap();
+    let dts = [1e-4, 5e-4, 1e-3, 2e-3, 5e-3];
+    sc.set("simulation.dt", dts[(i as usize / 4) % 5]).unwrap();
+    if i % 3 == 1 {
+        sc.set("simulation.discretization", Value::Choice("rk4".into()))
+            .unwrap();
+    }
+    sc.set("simulation.plant_substeps", Value::Int(1 + i % 4))
+        .unwrap();
+    sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
+    if i % 2 == 0 {
+        sc.set(
+            "sensor.quantization",
+            2.0 * std::f64::consts::PI / f64::powi(2.0, 12 + (i % 5) as i32),
+        )
+        .unwrap();
+    }
+    sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
+        .unwrap();
+    sc.set("sensor.seed", i).unwrap();
+    if i % 7 == 3 {
+        sc.set("controller.observer.composite", rng.random_range(0.05..1.0))
+            .unwrap();
+    }
+    if i % 7 == 5 {
+        sc.set("controller.adaptive_eta", Value::Bool(true))
+            .unwrap();
+        sc.set("controller.eta_max", rng.random_range(0.2..2.0))
+            .unwrap();
+    }
+    if i % 5 == 2 {
+        disturb_and_limit(&mut sc, &mut rng, i);
+    } else if i % 2 == 1 {
+        // a disturbance that moves inside the step, read at each substep's stage times
+        sc.set("disturbance.kind", "sine").unwrap();
+        sc.set("disturbance.value", rng.random_range(-2.0..2.0))
+            .unwrap();
+        sc.set("disturbance.omega", rng.random_range(5.0..50.0))
+            .unwrap();
+    }
+    sc
+}
+
+/// Sampled-data mode in lanes: the firmware update (Euler or RK4 against the sample), the
+/// plant alone in its substeps with u held; within 1e-9 of the scalar engine where rounding
+/// alone moves the run by less than 1e-11 ([`sensitivity_to_rounding`]), bit for bit whatever
+/// the batch. A fifth of the samples diverge (200 Hz, RK4 against the held sample): their
+/// metrics up to the failure are rounding amplified, and they are held to the same status only.
+#[test]
+fn batched_agrees_with_scalar_in_sampled_data_mode() {
+    let all: Vec<Scenario> = (0..40).map(random_sampled_scenario).collect();
+    let batched_all = batch::run_many(&all, Isa::detect(), &rsmc_sim::Cancel::never());
+    for (i, (sc, b)) in all.iter().zip(&batched_all).enumerate() {
+        assert_eq!(
+            run(sc).status_word(),
+            b.status_word(),
+            "sampled {i}: status"
+        );
+    }
+    let conditioned: Vec<Scenario> = all
+        .iter()
+        .filter(|sc| sensitivity_to_rounding(sc) <= 1e-11)
+        .cloned()
+        .collect();
+    assert!(
+        conditioned.len() >= 25,
+        "only {} of 40 samples are well-conditioned",
+        conditioned.len()
+    );
+    let (batched, saturating) = agree_all("sampled", &conditioned, |r| {
+        r.output.counters.saturated_steps > 0
+    });
+    eprintln!(
+        "sampled: {} conditioned, {saturating} saturating",
+        conditioned.len()
+    );
+    alone_equal("sampled", &conditioned, &batched, 7);
+    alone_equal("sampled, all", &all, &batched_all, 11);
 }

@@ -58,9 +58,10 @@ pub(super) struct LaneIo<const L: usize> {
     pub r: V<L>,
     pub r_dot: V<L>,
     pub r_ddot: V<L>,
-    /// x1d at t + dt/2 and t + dt (sampled only for a controller that reads it inside the
-    /// step: [`Lanes::stage_references`]).
+    /// x1d and ẋ1d at t + dt/2 and t + dt (sampled only for a controller that reads them
+    /// inside the step: [`Lanes::stage_references`]).
     pub r_stage: [V<L>; 2],
+    pub r_dot_stage: [V<L>; 2],
     /// d at t, t + dt/2, t + dt.
     pub d_stage: [V<L>; 3],
     pub q_t: V<L>,
@@ -84,6 +85,7 @@ impl<const L: usize> Default for LaneIo<L> {
             r_dot: splat(0.0),
             r_ddot: splat(0.0),
             r_stage: [splat(0.0); 2],
+            r_dot_stage: [splat(0.0); 2],
             d_stage: [splat(0.0); 3],
             q_t: splat(0.0),
             qd_t: splat(0.0),
@@ -111,7 +113,7 @@ pub(super) struct Lanes<const L: usize> {
     pub act_max: V<L>,
     /// dt; 0 for a parked lane.
     pub dts: V<L>,
-    /// Sample x1d inside the step too ([`LaneIo::r_stage`]).
+    /// Sample x1d and ẋ1d inside the step too ([`LaneIo::r_stage`]).
     pub stage_references: bool,
     sensors: Vec<Sensor>,
     disturbances: Vec<Disturbance>,
@@ -213,6 +215,54 @@ impl<const L: usize> Lanes<L> {
         }
     }
 
+    /// The plant alone over the step from the times `t`, u held: `substeps` RK4 steps of
+    /// dt/`substeps` each, the disturbance at each stage's time (sampled-data mode, as
+    /// `simulate_into` integrates it); `k` is scratch for the four stages.
+    #[inline(always)]
+    pub fn plant_substeps(&mut self, substeps: usize, t: &V<L>, u: &V<L>, k: [&mut [V<L>; 2]; 4]) {
+        let [k1, k2, k3, k4] = k;
+        let mut h: V<L> = splat(0.0);
+        let mut half: V<L> = splat(0.0);
+        for l in 0..L {
+            h[l] = self.dts[l] / substeps as f64;
+            half[l] = h[l] * 0.5;
+        }
+        let (mut d1, mut d2, mut d4): (V<L>, V<L>, V<L>) = (splat(0.0), splat(0.0), splat(0.0));
+        let (mut q, mut qd): (V<L>, V<L>) = (splat(0.0), splat(0.0));
+        for i in 0..substeps {
+            for l in 0..L {
+                let ts = t[l] + i as f64 * h[l];
+                let dist = &self.disturbances[l];
+                d1[l] = dist.at(ts);
+                d2[l] = dist.at(ts + half[l]);
+                d4[l] = dist.at(ts + h[l]);
+            }
+            self.plant_derivative(&self.q, &self.qd, &d1, u, k1);
+            for l in 0..L {
+                q[l] = self.q[l] + half[l] * k1[0][l];
+                qd[l] = self.qd[l] + half[l] * k1[1][l];
+            }
+            self.plant_derivative(&q, &qd, &d2, u, k2);
+            for l in 0..L {
+                q[l] = self.q[l] + half[l] * k2[0][l];
+                qd[l] = self.qd[l] + half[l] * k2[1][l];
+            }
+            self.plant_derivative(&q, &qd, &d2, u, k3);
+            for l in 0..L {
+                q[l] = self.q[l] + h[l] * k3[0][l];
+                qd[l] = self.qd[l] + h[l] * k3[1][l];
+            }
+            self.plant_derivative(&q, &qd, &d4, u, k4);
+            for l in 0..L {
+                let six = h[l] / 6.0;
+                let comb =
+                    |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
+                self.q[l] = comb(self.q[l], k1[0][l], k2[0][l], k3[0][l], k4[0][l]);
+                self.qd[l] = comb(self.qd[l], k1[1][l], k2[1][l], k3[1][l], k4[1][l]);
+            }
+        }
+    }
+
     /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
     /// times (the scalar engine's own types, lane by lane).
     #[inline(never)]
@@ -236,8 +286,11 @@ impl<const L: usize> Lanes<L> {
             io.r_ddot[l] = rs.r_ddot;
             let half = dt * 0.5;
             if self.stage_references {
-                io.r_stage[0][l] = self.references[l].sample(t + half).r;
-                io.r_stage[1][l] = self.references[l].sample(t + dt).r;
+                for (i, ts) in [t + half, t + dt].into_iter().enumerate() {
+                    let rs = self.references[l].sample(ts);
+                    io.r_stage[i][l] = rs.r;
+                    io.r_dot_stage[i][l] = rs.r_dot;
+                }
             }
             let dist = &mut self.disturbances[l];
             dist.begin_step();

@@ -3,7 +3,9 @@
 //! Carlo, sweeps, tuning and falsification.
 //!
 //! * **The same arithmetic as the scalar engine**, operation for operation — RK4 with the law
-//!   at the sample and u, σ(ỹ) held (docs/model.md §4), the grid-RBF factorisation, the
+//!   at the sample and u, σ(ỹ) held (docs/model.md §4), or for the RSMC in sampled-data mode
+//!   the firmware update (forward Euler or RK4 against the held sample) and the plant alone in
+//!   its RK4 substeps ([`Sampled`]), the grid-RBF factorisation, the
 //!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin and tanh come
 //!   from [`crate::batch::vmath`] instead of libm. Tests hold every metric to 1e-9 relative of the
 //!   scalar engine ([`crate::sim::engine`], the reference) on the paper's scenarios and on random
@@ -18,8 +20,9 @@
 //!   dt = 0, doing no bookkeeping, until its batch ends.
 //! * **Two adaptive laws**: the published one of eq. (10) (the projection in its closed form),
 //!   and the general path of `AdaptiveObserver::derivative_with` for a batch with a robust
-//!   option (leakages towards the prior, dead zones, the smooth projection), operation for
-//!   operation, its per-lane choices made by selects. A batch is of one law ([`Shape`]).
+//!   option (leakages towards the prior, dead zones, the smooth projection, composite
+//!   adaptation), operation for operation, its per-lane choices made by selects; with either,
+//!   η fixed or adapted (η̂ one more state). A batch is of one law ([`Shape`]).
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
@@ -42,6 +45,7 @@ pub mod vmath;
 pub use lanes::ROW_SIGNALS;
 use lanes::{ControllerLanes, LaneIo, Lanes};
 
+use rsmc_core::controller::Discretization;
 use rsmc_core::observer::ObserverState;
 use rsmc_core::{Rbf, ReachingLaw, Switching};
 
@@ -126,10 +130,13 @@ pub fn supports(sc: &Scenario) -> Result<(), String> {
 /// The batch `sc` can join: the RSMC's [`Shape`] or a baseline's, or why it runs on the
 /// scalar engine.
 fn group_of(sc: &Scenario) -> Result<Group, String> {
-    if sc.simulation.mode != Mode::Continuous || sc.simulation.solver != SolverKind::Rk4 {
-        return Err("the batched kernel runs the continuous mode with rk4 only".into());
+    if sc.simulation.solver != SolverKind::Rk4 {
+        return Err("the batched kernel runs the rk4 solver only".into());
     }
     let ControllerSpec::RsmcNq(c) = &sc.controller else {
+        if sc.simulation.mode != Mode::Continuous {
+            return Err("the batched kernel runs the baselines in the continuous mode only".into());
+        }
         return baseline::shape_of(&sc.controller).map(Group::Baseline);
     };
     if c.observer.regressor_filter {
@@ -138,15 +145,18 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
     if matches!(c.reaching, ReachingLaw::Power { .. }) {
         return Err("the batched kernel has no power reaching law".into());
     }
-    if c.observer.composite != 0.0 || c.adaptive_eta {
-        return Err(
-            "the batched kernel runs without composite adaptation and with a fixed η".into(),
-        );
-    }
     if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
         return Err(format!("{} nodes are not supported", c.rbf.nodes));
     }
-    Ok(Group::Rsmc(shape_of(c)))
+    let mut shape = shape_of(c);
+    if sc.simulation.mode == Mode::Sampled {
+        let m = &sc.simulation;
+        shape.sampled = Some(Sampled {
+            substeps: m.plant_substeps.max(1),
+            rk4: m.discretization == Discretization::Rk4,
+        });
+    }
+    Ok(Group::Rsmc(shape))
 }
 
 /// Scenarios that can share a batch: the same controller, of the same shape.
@@ -164,9 +174,22 @@ struct Shape {
     switching: SwitchKind,
     robust: SwitchKind,
     /// The adaptive law with a robust option (a leakage towards the prior, a dead zone, the
-    /// smooth projection): the general path of `AdaptiveObserver::derivative_with`, else the
-    /// published law.
+    /// smooth projection, composite adaptation): the general path of
+    /// `AdaptiveObserver::derivative_with`, else the published law.
     general: bool,
+    /// η of the reaching law adapted (η̂ a state, `EtaAdaptation`), else fixed.
+    adaptive_eta: bool,
+    /// Sampled-data mode (`Mode::Sampled`), else the continuous one.
+    sampled: Option<Sampled>,
+}
+
+/// Sampled-data mode as the engine runs it: the controller's firmware update
+/// (`Controller::step`: the law, then its state over dt by forward Euler or by RK4 against the
+/// sample held), then the plant alone over dt in `substeps` RK4 steps, u held (ZOH).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Sampled {
+    substeps: usize,
+    rk4: bool,
 }
 
 fn shape_of(c: &RsmcSpec) -> Shape {
@@ -180,7 +203,10 @@ fn shape_of(c: &RsmcSpec) -> Shape {
             || o.leakage2 != LeakageKind::EZero
             || o.dead_zone1 != 0.0
             || o.dead_zone2 != 0.0
-            || o.projection != ProjectionKind::Hard,
+            || o.projection != ProjectionKind::Hard
+            || o.composite != 0.0,
+        adaptive_eta: c.adaptive_eta,
+        sampled: None,
     }
 }
 
@@ -382,6 +408,13 @@ struct Kernel<const N: usize, const L: usize> {
     smooth: V<L>,
     g_max: V<L>,
     band: V<L>,
+    // composite adaptation's γ_c (0: none)
+    composite: V<L>,
+    // η's adaptation (Shape::adaptive_eta): γ, the band ε, η_min, η_max
+    eta_gamma: V<L>,
+    eta_band: V<L>,
+    eta_min: V<L>,
+    eta_max: V<L>,
     // the grid RBF: k = 1/(2b²), first centre, spacing, γ_j = exp(−2k c_j²)
     rk: V<L>,
     c0: V<L>,
@@ -391,26 +424,29 @@ struct Kernel<const N: usize, const L: usize> {
     shape: Shape,
 }
 
-/// The observer's state in lanes.
+/// The observer's state in lanes, and η̂ (η where it is not adapted).
 struct ObserverLanes<const N: usize, const L: usize> {
     xh1: V<L>,
     xh2: V<L>,
     w1: [V<L>; N],
     w2: [V<L>; N],
+    eta_hat: V<L>,
 }
 
 impl<const N: usize, const L: usize> ControllerLanes for ObserverLanes<N, L> {
     fn finite(&self, l: usize) -> bool {
         self.xh1[l].is_finite()
             && self.xh2[l].is_finite()
+            && self.eta_hat[l].is_finite()
             && (0..N).all(|jn| self.w1[jn][l].is_finite() && self.w2[jn][l].is_finite())
     }
 
-    /// x̂ = 0, Ŵ = 0: inside the grid factorisation's range, so that a parked lane never sends
-    /// the batch down the direct-formula path.
+    /// x̂ = 0, Ŵ = 0, η̂ = 0: inside the grid factorisation's range, so that a parked lane
+    /// never sends the batch down the direct-formula path.
     fn park(&mut self, l: usize) {
         self.xh1[l] = 0.0;
         self.xh2[l] = 0.0;
+        self.eta_hat[l] = 0.0;
         for jn in 0..N {
             self.w1[jn][l] = 0.0;
             self.w2[jn][l] = 0.0;
@@ -424,12 +460,14 @@ struct Held<const L: usize> {
     sigma_y: V<L>,
 }
 
-/// The derivative of every lane's state: plant, x̂, Ŵ1, Ŵ2.
+/// The derivative of every lane's state: plant, x̂, Ŵ1, Ŵ2, η̂ (written only where η is
+/// adapted).
 struct Deriv<const N: usize, const L: usize> {
     p: [V<L>; 2],
     o: [V<L>; 2],
     w1: [V<L>; N],
     w2: [V<L>; N],
+    eta: V<L>,
 }
 
 impl<const N: usize, const L: usize> Deriv<N, L> {
@@ -440,6 +478,7 @@ impl<const N: usize, const L: usize> Deriv<N, L> {
             o: [splat(0.0); 2],
             w1: [splat(0.0); N],
             w2: [splat(0.0); N],
+            eta: splat(0.0),
         }
     }
 }
@@ -466,8 +505,11 @@ impl<const N: usize, const L: usize> Scratch<N, L> {
     }
 }
 
-/// What the later stages read from the sample.
+/// What the later stages read from the sample, and x1d, ẋ1d at the stage's time (read by
+/// composite adaptation and η's adaptation).
 struct StageInputs<'a, const L: usize> {
+    r: &'a V<L>,
+    r_dot: &'a V<L>,
     y: &'a V<L>,
     noise: &'a V<L>,
     transparent: &'a [bool; L],
@@ -619,13 +661,19 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 std::array::from_fn(|l| f(l, 1)),
             ]
         };
+        let composite: V<L> = std::array::from_fn(|l| c(l).observer.composite);
+        let mut p = Lanes::new(batch, cancel);
+        // composite adaptation's s_y and η̂'s rate read x1d, ẋ1d at every stage's time
+        p.stage_references = shape.adaptive_eta || composite.iter().any(|&g| g != 0.0);
         Kernel {
-            p: Lanes::new(batch, cancel),
+            p,
             st: ObserverLanes {
                 xh1: std::array::from_fn(|l| initial[l].x_hat[0]),
                 xh2: std::array::from_fn(|l| initial[l].x_hat[1]),
                 w1: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w1[jn])),
                 w2: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w2[jn])),
+                // η̂(0) = η, as `setup::rsmc` starts it
+                eta_hat: std::array::from_fn(|l| c(l).reaching.eta()),
             },
             lambda: std::array::from_fn(|l| c(l).lambda),
             eta: std::array::from_fn(|l| eta_mu(l).0),
@@ -659,6 +707,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             }),
             g_max: std::array::from_fn(|l| c(l).observer.g_max),
             band: std::array::from_fn(|l| c(l).observer.projection_band),
+            composite,
+            eta_gamma: std::array::from_fn(|l| c(l).eta_gamma),
+            eta_band: std::array::from_fn(|l| c(l).eta_band),
+            eta_min: std::array::from_fn(|l| c(l).eta_min),
+            eta_max: std::array::from_fn(|l| c(l).eta_max),
             rk,
             c0: std::array::from_fn(|l| c(l).rbf.centre_min),
             delta,
@@ -762,7 +815,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     }
 
     /// The observer derivative of lane `l` (`AdaptiveObserver::derivative_with`) into `out`:
-    /// the published law, or with `G` the general one (a robust option in the batch's shape).
+    /// the published law, or with `G` the general one (a robust option in the batch's shape);
+    /// `r` = (x1d, ẋ1d) at the stage's time, for composite adaptation's s_y.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn obs_lane<const G: bool>(
@@ -776,6 +830,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         f_hat: f64,
         g_hat: f64,
         y: f64,
+        r: (f64, f64),
         u: f64,
         sigma_y: f64,
         out: &mut Deriv<N, L>,
@@ -786,7 +841,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         out.o[1][l] = f_hat + g_hat * u + self.dsum[l] * sigma_y + self.k2[l] * yt;
         // eq. (10)
         if G {
-            self.weights_general(l, yt, u, w1, w2, h, g_hat, out)
+            // s on the measured angle, s + λỹ (`RsmcNq::stage`; 0 without composite
+            // adaptation, as there)
+            let s_y = self.lambda[l] * (y - r.0) + (x2 - r.1);
+            let s_y = if self.composite[l] != 0.0 { s_y } else { 0.0 };
+            self.weights_general(l, yt, u, s_y, w1, w2, h, g_hat, out)
         } else {
             self.weights_published(l, yt, u, w1, w2, h, g_hat, out)
         }
@@ -796,8 +855,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// operation, with every per-lane choice (the leakage's kind, the projection) made by
     /// selects so that the loop over lanes stays one vector body: the dead zone on ỹ, the
     /// leakage towards the prior (e_zero's prior is 0, and w − 0 is w), switching σ's norm
-    /// ‖Ŵ − W⁰‖, and the hard or the smooth projection of ĝ. Composite adaptation (γ_c > 0)
-    /// runs on the scalar engine ([`supports`]); its term γ_c·s_y is 0 here, as there.
+    /// ‖Ŵ − W⁰‖, the hard or the smooth projection of ĝ, and composite adaptation's term
+    /// γ_c·s_y in Ŵ1's law.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn weights_general(
@@ -805,6 +864,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         l: usize,
         yt: f64,
         u: f64,
+        s_y: f64,
         w1: &[f64; N],
         w2: &[f64; N],
         h: &[f64; N],
@@ -813,7 +873,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     ) {
         let e1 = dead_zone(yt, self.dz[0][l]);
         let e2 = dead_zone(yt, self.dz[1][l]);
-        let a1 = e1 + 0.0;
+        let a1 = e1 + self.composite[l] * s_y;
         let a2 = e2 * u;
         let b1 = self.leak_coefficient(l, 0, e1.abs(), w1);
         let b2 = self.leak_coefficient(l, 1, e2.abs(), w2);
@@ -975,6 +1035,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             f_hat,
             g_hat,
             y,
+            (inputs.r[l], inputs.r_dot[l]),
             inputs.held.u[l],
             inputs.held.sigma_y[l],
             out,
@@ -999,6 +1060,29 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         if !all_ok {
             self.stage_direct_where_needed::<G>(c, k, d, inputs, out);
         }
+        if self.shape.adaptive_eta {
+            for l in 0..L {
+                let x1 = self.st.xh1[l] + c[l] * k.o[0][l];
+                let x2 = self.st.xh2[l] + c[l] * k.o[1][l];
+                let eta = self.st.eta_hat[l] + c[l] * k.eta[l];
+                let s = self.lambda[l] * (x1 - inputs.r[l]) + (x2 - inputs.r_dot[l]);
+                out.eta[l] = self.eta_rate(l, s, eta);
+            }
+        }
+    }
+
+    /// `EtaAdaptation::rate` of lane `l`: η̂̇ at sliding variable `s` and gain `eta`, zero
+    /// where it would leave [η_min, η_max] (selects, so that the lane loop vectorises).
+    #[inline(always)]
+    fn eta_rate(&self, l: usize, s: f64, eta: f64) -> f64 {
+        let (g, a) = (self.eta_gamma[l], s.abs());
+        let r = if a > self.eta_band[l] { g * a } else { -g * a };
+        let stop = ((r > 0.0) & (eta >= self.eta_max[l])) | ((r < 0.0) & (eta <= self.eta_min[l]));
+        if stop {
+            0.0
+        } else {
+            r
+        }
     }
 
     #[cold]
@@ -1021,21 +1105,16 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     }
 
     /// One RK4 step of every lane from time `t` (the body of `closed_loop_rk4_step` with the
-    /// engine's inputs). `y`, `noise`, `transparent` come from the sensors, `r*` from the
-    /// references; returns (u applied, floor flag, saturated, nonfinite).
-    #[allow(clippy::too_many_arguments)]
+    /// engine's inputs): the sensors' samples, the references and the disturbances of `io`;
+    /// returns (u applied, floor flag, saturated, nonfinite).
     #[inline(always)]
     fn step_body<const G: bool>(
         &mut self,
-        y: &V<L>,
-        noise: &V<L>,
-        transparent: &[bool; L],
-        r: &V<L>,
-        r_dot: &V<L>,
-        r_ddot: &V<L>,
-        d_stage: &[V<L>; 3],
+        io: &LaneIo<L>,
         scratch: &mut Scratch<N, L>,
     ) -> (V<L>, [bool; L], [bool; L], [bool; L]) {
+        let (y, noise, transparent) = (&io.y, &io.noise, &io.transparent);
+        let (r, r_dot, r_ddot, d_stage) = (&io.r, &io.r_dot, &io.r_ddot, &io.d_stage);
         let dt = self.p.dts;
         let Scratch {
             k1,
@@ -1100,6 +1179,16 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         for l in 0..L {
             s[l] = self.lambda[l] * (self.st.xh1[l] - r[l]) + (self.st.xh2[l] - r_dot[l]);
         }
+        // η of the law: η̂ clamped into [η_min, η_max] at the sample (`begin_step`) where η
+        // is adapted, else the fixed one
+        let mut eta = self.eta;
+        if shape.adaptive_eta {
+            for l in 0..L {
+                let e = self.st.eta_hat[l].max(self.eta_min[l]).min(self.eta_max[l]);
+                self.st.eta_hat[l] = e;
+                eta[l] = e;
+            }
+        }
         let mut sw: V<L> = splat(0.0);
         match shape.switching {
             SwitchKind::Sign => {
@@ -1127,7 +1216,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             let v = -self.dsum[l] * sy[l];
             let g_floor = g_hat[l].is_nan() || g_hat[l] < self.g_min[l];
             let g_eff = if g_floor { self.g_min[l] } else { g_hat[l] };
-            let reach = -self.eta[l] * sw[l];
+            let reach = -eta[l] * sw[l];
             let rate = if exponential {
                 reach - self.mu[l] * s[l]
             } else {
@@ -1163,6 +1252,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
         // --- RK4 over the step, u and σ(ỹ) held
         let inputs = StageInputs {
+            r: &io.r_stage[0],
+            r_dot: &io.r_dot_stage[0],
             y,
             noise,
             transparent,
@@ -1185,25 +1276,78 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 f_hat[l],
                 g_hat[l],
                 y[l],
+                (r[l], r_dot[l]),
                 held.u[l],
                 held.sigma_y[l],
                 k1,
             );
         }
+        if shape.adaptive_eta {
+            for l in 0..L {
+                k1.eta[l] = self.eta_rate(l, s[l], self.st.eta_hat[l]);
+            }
+        }
         let mut half: V<L> = splat(0.0);
         for l in 0..L {
             half[l] = dt[l] * 0.5;
         }
-        self.stage_fused::<G>(&half, k1, &d_stage[1], &inputs, k2);
-        self.stage_fused::<G>(&half, k2, &d_stage[1], &inputs, k3);
-        self.stage_fused::<G>(&dt, k3, &d_stage[2], &inputs, k4);
+        match shape.sampled {
+            None => {
+                self.stage_fused::<G>(&half, k1, &d_stage[1], &inputs, k2);
+                self.stage_fused::<G>(&half, k2, &d_stage[1], &inputs, k3);
+                let inputs = StageInputs {
+                    r: &io.r_stage[1],
+                    r_dot: &io.r_dot_stage[1],
+                    ..inputs
+                };
+                self.stage_fused::<G>(&dt, k3, &d_stage[2], &inputs, k4);
+                self.combine(k1, k2, k3, k4, true);
+            }
+            Some(Sampled { substeps, rk4 }) => {
+                if rk4 {
+                    // the later stages against the sample held: y and x1d of the sample (the
+                    // stages' plant parts are computed and dropped)
+                    let held_inputs = StageInputs {
+                        r,
+                        r_dot,
+                        transparent: &[false; L],
+                        ..inputs
+                    };
+                    self.stage_fused::<G>(&half, k1, &d_stage[1], &held_inputs, k2);
+                    self.stage_fused::<G>(&half, k2, &d_stage[1], &held_inputs, k3);
+                    self.stage_fused::<G>(&dt, k3, &d_stage[2], &held_inputs, k4);
+                    self.combine(k1, k2, k3, k4, false);
+                } else {
+                    self.euler_controller(k1);
+                }
+                let (tq, ka, kb, kc) = (&io.t, &mut k2.p, &mut k3.p, &mut k4.p);
+                self.p
+                    .plant_substeps(substeps, tq, &u_applied, [&mut k1.p, ka, kb, kc]);
+            }
+        }
+        (u_applied, floor, saturated, nonfinite)
+    }
 
-        // x + h/6 (k1 + 2 (k2 + k3) + k4), component by component as OdeState::rk4_combine
+    /// The RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4) of the controller state (x̂, η̂
+    /// where adapted, Ŵ1, Ŵ2) and, with `plant`, of the plant's, component by component as
+    /// `OdeState::rk4_combine`.
+    #[inline(always)]
+    fn combine(
+        &mut self,
+        k1: &Deriv<N, L>,
+        k2: &Deriv<N, L>,
+        k3: &Deriv<N, L>,
+        k4: &Deriv<N, L>,
+        plant: bool,
+    ) {
+        let dt = self.p.dts;
         for l in 0..L {
             let six = dt[l] / 6.0;
             let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
-            self.p.q[l] = comb(self.p.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
-            self.p.qd[l] = comb(self.p.qd[l], k1.p[1][l], k2.p[1][l], k3.p[1][l], k4.p[1][l]);
+            if plant {
+                self.p.q[l] = comb(self.p.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
+                self.p.qd[l] = comb(self.p.qd[l], k1.p[1][l], k2.p[1][l], k3.p[1][l], k4.p[1][l]);
+            }
             self.st.xh1[l] = comb(
                 self.st.xh1[l],
                 k1.o[0][l],
@@ -1218,6 +1362,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 k3.o[1][l],
                 k4.o[1][l],
             );
+        }
+        if self.shape.adaptive_eta {
+            for l in 0..L {
+                let six = dt[l] / 6.0;
+                let (a, b, c, d) = (k1.eta[l], k2.eta[l], k3.eta[l], k4.eta[l]);
+                self.st.eta_hat[l] += six * (a + 2.0 * (b + c) + d);
+            }
         }
         for jn in 0..N {
             for l in 0..L {
@@ -1240,7 +1391,28 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 );
             }
         }
-        (u_applied, floor, saturated, nonfinite)
+    }
+
+    /// The controller state's forward-Euler update x + dt·k1 (`OdeState::axpy`), the
+    /// firmware's default discretisation.
+    #[inline(always)]
+    fn euler_controller(&mut self, k1: &Deriv<N, L>) {
+        let dt = self.p.dts;
+        for l in 0..L {
+            self.st.xh1[l] += dt[l] * k1.o[0][l];
+            self.st.xh2[l] += dt[l] * k1.o[1][l];
+        }
+        if self.shape.adaptive_eta {
+            for l in 0..L {
+                self.st.eta_hat[l] += dt[l] * k1.eta[l];
+            }
+        }
+        for jn in 0..N {
+            for l in 0..L {
+                self.st.w1[jn][l] += dt[l] * k1.w1[jn][l];
+                self.st.w2[jn][l] += dt[l] * k1.w2[jn][l];
+            }
+        }
     }
 
     /// Runs the batch's first `live` lanes; the padding is parked from the start.
@@ -1260,16 +1432,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let mut done: [bool; L] = std::array::from_fn(|l| self.p.dts[l] == 0.0);
         for k in 0..max_steps {
             self.p.sample_lanes(k, &mut io);
-            let (u, floor, saturated, nonfinite) = self.step_body::<G>(
-                &io.y,
-                &io.noise,
-                &io.transparent,
-                &io.r,
-                &io.r_dot,
-                &io.r_ddot,
-                &io.d_stage,
-                &mut scratch,
-            );
+            let (u, floor, saturated, nonfinite) = self.step_body::<G>(&io, &mut scratch);
             io.u = u;
             io.floor = floor;
             io.saturated = saturated;
