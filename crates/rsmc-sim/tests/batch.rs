@@ -665,3 +665,65 @@ fn batched_agrees_with_scalar_in_sampled_data_mode() {
     alone_equal("sampled", &conditioned, &batched, 7);
     alone_equal("sampled, all", &all, &batched_all, 11);
 }
+
+/// The power reaching law −η|s|^p σ(s) − μs in lanes (|s|^p from the lane maths, within 32 ulp
+/// of libm's powf): random p, η and μ on the paper's and the robust preset's step and sine,
+/// now and then an adaptive η or sampled-data mode; within 1e-9 of the scalar engine where
+/// rounding alone moves the run by less, bit for bit whatever the batch, and p changes the run.
+#[test]
+fn batched_agrees_with_scalar_with_the_power_reaching_law() {
+    use rsmc_sim::Value;
+    let (all, ps): (Vec<Scenario>, Vec<f64>) = (0..24u64)
+        .map(|i| {
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11000 + i);
+            let mut sc = from_file_short(PRESETS[i as usize % 4], 2.0);
+            sc.set("simulation.dt", 1e-3).unwrap();
+            sc.set("controller.reaching", Value::Choice("power".into()))
+                .unwrap();
+            let p = rng.random_range(0.05..1.0);
+            sc.set("controller.p", p).unwrap();
+            sc.set("controller.eta", rng.random_range(0.05..5.0))
+                .unwrap();
+            sc.set("controller.mu", rng.random_range(1.0..20.0))
+                .unwrap();
+            sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
+            sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
+                .unwrap();
+            sc.set("sensor.seed", i).unwrap();
+            if i % 5 == 1 {
+                sc.set("controller.adaptive_eta", Value::Bool(true))
+                    .unwrap();
+            }
+            if i % 6 == 4 {
+                sc.set("simulation.mode", "sampled").unwrap();
+            }
+            (sc, p)
+        })
+        .unzip();
+    let conditioned: Vec<Scenario> = all
+        .iter()
+        .filter(|sc| sensitivity_to_rounding(sc) <= 1e-11)
+        .cloned()
+        .collect();
+    assert!(
+        conditioned.len() >= 14,
+        "only {} of 24 samples are well-conditioned",
+        conditioned.len()
+    );
+    eprintln!("power law: {} of 24 conditioned", conditioned.len());
+    let (batched, _) = agree_all("power law", &conditioned, |_| false);
+    alone_equal("power law", &conditioned, &batched, 5);
+    let batched_all = batch::run_many(&all, Isa::detect(), &rsmc_sim::Cancel::never());
+    alone_equal("power law, all", &all, &batched_all, 7);
+    let mut other_p = all.clone();
+    for (sc, p) in other_p.iter_mut().zip(&ps) {
+        sc.set("controller.p", p * 0.5).unwrap();
+    }
+    let moved = batch::run_many(&other_p, Isa::detect(), &rsmc_sim::Cancel::never());
+    for (i, (a, b)) in batched_all.iter().zip(&moved).enumerate() {
+        assert_ne!(
+            a.output.metrics, b.output.metrics,
+            "sample {i}: p changes nothing"
+        );
+    }
+}

@@ -6,8 +6,9 @@
 //!   at the sample and u, σ(ỹ) held (docs/model.md §4), or for the RSMC in sampled-data mode
 //!   the firmware update (forward Euler or RK4 against the held sample) and the plant alone in
 //!   its RK4 substeps ([`Sampled`]), the grid-RBF factorisation, the
-//!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin and tanh come
-//!   from [`crate::batch::vmath`] instead of libm. Tests hold every metric to 1e-9 relative of the
+//!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin, tanh and
+//!   the power law's |s|^p come from [`crate::batch::vmath`] instead of libm. Tests hold every
+//!   metric to 1e-9 relative of the
 //!   scalar engine ([`crate::sim::engine`], the reference) on the paper's scenarios and on random
 //!   samples.
 //! * **Deterministic**: a lane's result depends on its scenario alone — not on the batch it is
@@ -142,9 +143,6 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
     if c.observer.regressor_filter {
         return Err("the batched kernel runs without the regressor filter".into());
     }
-    if matches!(c.reaching, ReachingLaw::Power { .. }) {
-        return Err("the batched kernel has no power reaching law".into());
-    }
     if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
         return Err(format!("{} nodes are not supported", c.rbf.nodes));
     }
@@ -170,7 +168,10 @@ enum Group {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Shape {
     nodes: usize,
+    /// The reaching law has the −μs term (exponential or power).
     exponential: bool,
+    /// The power reaching law: −η|s|^p σ(s) − μs.
+    power: bool,
     switching: SwitchKind,
     robust: SwitchKind,
     /// The adaptive law with a robust option (a leakage towards the prior, a dead zone, the
@@ -196,7 +197,11 @@ fn shape_of(c: &RsmcSpec) -> Shape {
     let o = &c.observer;
     Shape {
         nodes: c.rbf.nodes,
-        exponential: matches!(c.reaching, ReachingLaw::Exponential { .. }),
+        exponential: matches!(
+            c.reaching,
+            ReachingLaw::Exponential { .. } | ReachingLaw::Power { .. }
+        ),
+        power: matches!(c.reaching, ReachingLaw::Power { .. }),
         switching: crate::scenario::spec::switching_kind(&c.switching),
         robust: o.robust_switch,
         general: o.leakage1 != LeakageKind::EZero
@@ -384,6 +389,8 @@ struct Kernel<const N: usize, const L: usize> {
     lambda: V<L>,
     eta: V<L>,
     mu: V<L>,
+    /// The power reaching law's exponent p (1 for the other laws, unused there).
+    p_exp: V<L>,
     width: V<L>,
     u_max: V<L>,
     k1: V<L>,
@@ -678,6 +685,10 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             lambda: std::array::from_fn(|l| c(l).lambda),
             eta: std::array::from_fn(|l| eta_mu(l).0),
             mu: std::array::from_fn(|l| eta_mu(l).1),
+            p_exp: std::array::from_fn(|l| match c(l).reaching {
+                ReachingLaw::Power { p, .. } => p,
+                _ => 1.0,
+            }),
             width: std::array::from_fn(width),
             u_max: std::array::from_fn(|l| c(l).u_max.unwrap_or(f64::INFINITY)),
             k1: std::array::from_fn(|l| c(l).observer.k1),
@@ -1211,12 +1222,24 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             }
         }
         let exponential = shape.exponential;
+        // the power law's |s|^p (`ReachingLaw::rate`), in its own loop
+        let mut pw: V<L> = splat(1.0);
+        if shape.power {
+            for l in 0..L {
+                pw[l] = vmath::pow_nonneg(s[l].abs(), self.p_exp[l]);
+            }
+        }
         for l in 0..L {
             let yt = y[l] - self.st.xh1[l];
             let v = -self.dsum[l] * sy[l];
             let g_floor = g_hat[l].is_nan() || g_hat[l] < self.g_min[l];
             let g_eff = if g_floor { self.g_min[l] } else { g_hat[l] };
-            let reach = -eta[l] * sw[l];
+            // −η |s|^p σ(s) in the core's order, −η σ(s) without the power
+            let reach = if shape.power {
+                -eta[l] * pw[l] * sw[l]
+            } else {
+                -eta[l] * sw[l]
+            };
             let rate = if exponential {
                 reach - self.mu[l] * s[l]
             } else {

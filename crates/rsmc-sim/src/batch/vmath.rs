@@ -1,10 +1,11 @@
-//! exp, sin and tanh written as branch-free f64 arithmetic, so that a loop over SIMD lanes
+//! exp, sin, tanh, ln and a power written as branch-free f64 arithmetic, so that a loop over SIMD lanes
 //! that calls them vectorises (no libm call inside the loop), and gives the same bits on
 //! every instruction set: only IEEE +, −, ×, ÷ and integer bit operations, no fused
 //! multiply-add (Rust never contracts), no table lookups.
 //!
 //! Accuracy against the platform's libm, checked in the tests: within 2 ulp for exp on
-//! [−700, 700] (0 below −708.3, where e^x leaves the normal range) and sin on [−1e4, 1e4], within 4 ulp for tanh everywhere. The batched engine
+//! [−700, 700] (0 below −708.3, where e^x leaves the normal range) and sin on [−1e4, 1e4], within 4 ulp for tanh everywhere,
+//! 2 ulp for ln, 32 ulp (7e-15) for the power reaching law's |s|^p (ln's error carried through exp). The batched engine
 //! ([`crate::batch`]) uses them; the scalar engine stays on the platform's libm, and the two
 //! engines' metrics agree to 1e-9 relative (tests `batch.rs`).
 
@@ -171,6 +172,66 @@ pub fn tanh(x: f64) -> f64 {
     }
 }
 
+/// √2, where the mantissa of [`ln`]'s reduction folds over.
+const SQRT2: f64 = std::f64::consts::SQRT_2;
+
+/// 2^54, to lift a subnormal into the normal range before its exponent is read.
+const TWO54: f64 = 18_014_398_509_481_984.0;
+
+/// ln x: x = 2^e·m with m in [√½, √2), ln m = 2 atanh f with f = (m − 1)/(m + 1), |f| ≤ 0.172,
+/// summed to f²¹ (the next term is below 1e-19 of ln m); ln x = e·ln 2 + ln m with ln 2 split
+/// as in [`exp`]. The exponent is read from the bits and turned into a float by the magic
+/// number, so that no 64-bit integer conversion (which AVX2 lacks) is needed. 0 → −∞, a
+/// negative x or NaN → NaN, +∞ → +∞.
+#[inline(always)]
+pub fn ln(x: f64) -> f64 {
+    let tiny = x < f64::MIN_POSITIVE;
+    let xs = if tiny { x * TWO54 } else { x };
+    let bits = xs.to_bits();
+    // the biased exponent as a float: 2^52 + e_b, exactly, minus 2^52
+    let eb =
+        f64::from_bits(0x4330_0000_0000_0000 | ((bits >> 52) & 0x7ff)) - 4_503_599_627_370_496.0;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let fold = m > SQRT2;
+    let m = if fold { m * 0.5 } else { m };
+    let e = eb - 1023.0 + if fold { 1.0 } else { 0.0 } - if tiny { 54.0 } else { 0.0 };
+    let f = (m - 1.0) / (m + 1.0);
+    let s = f * f;
+    // Σ_{k≥1} s^(k−1)/(2k + 1) for k = 1 … 10, highest power first
+    let mut p = 1.0 / 21.0;
+    for c in [19.0, 17.0, 15.0, 13.0, 11.0, 9.0, 7.0, 5.0, 3.0] {
+        p = 1.0 / c + s * p;
+    }
+    let two_f = f + f;
+    let ln_m = two_f + two_f * s * p;
+    let r = e * LN2_HI + (ln_m + e * LN2_LO);
+    if x == 0.0 {
+        f64::NEG_INFINITY
+    } else if x.is_nan() || x < 0.0 {
+        f64::NAN
+    } else if x == f64::INFINITY {
+        x
+    } else {
+        r
+    }
+}
+
+/// a^p for a ≥ 0 and p > 0 (the power reaching law's |s|^p): e^(p·ln a), 0 at a = 0, +∞ at
+/// a = +∞, NaN for NaN. Its relative error grows with |p·ln a| (ln's absolute error carried
+/// through exp): within 32 ulp (7e-15 relative) for |s| from 1e-12 to 1e3 (tested).
+#[inline(always)]
+pub fn pow_nonneg(a: f64, p: f64) -> f64 {
+    let inner = a > 0.0 && a < f64::INFINITY;
+    let v = exp(p * ln(if inner { a } else { 1.0 }));
+    if inner {
+        v
+    } else if a == 0.0 {
+        0.0
+    } else {
+        a
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,6 +287,37 @@ mod tests {
         }
         assert!(worst <= 2, "sin: {worst} ulp");
         assert_eq!(sin(0.0), 0.0);
+    }
+
+    #[test]
+    fn ln_is_within_two_ulp() {
+        let mut worst = 0;
+        let wide = points(-745.0, 709.0, 200_000).map(f64::exp);
+        for x in wide
+            .chain(points(0.5, 2.0, 100_000))
+            .chain(points(1e-310, 1e-300, 1_000))
+        {
+            worst = worst.max(ulps(ln(x), x.ln()));
+        }
+        assert!(worst <= 2, "ln: {worst} ulp");
+        assert_eq!(ln(1.0), 0.0);
+        assert_eq!(ln(0.0), f64::NEG_INFINITY);
+        assert_eq!(ln(f64::INFINITY), f64::INFINITY);
+        assert!(ln(-1.0).is_nan() && ln(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn pow_nonneg_is_within_32_ulp_where_the_loop_uses_it() {
+        // |s| of a loop from 1e-12 to 1e3, the power law's p in (0, 1]
+        let mut worst = 0;
+        for (i, a) in points(-27.6, 6.9, 100_000).map(f64::exp).enumerate() {
+            let p = 0.01 + 0.99 * ((i % 97) as f64 / 96.0);
+            worst = worst.max(ulps(pow_nonneg(a, p), a.powf(p)));
+        }
+        assert!(worst <= 32, "pow: {worst} ulp");
+        assert_eq!(pow_nonneg(0.0, 0.5), 0.0);
+        assert_eq!(pow_nonneg(f64::INFINITY, 0.5), f64::INFINITY);
+        assert!(pow_nonneg(f64::NAN, 0.5).is_nan());
     }
 
     #[test]
