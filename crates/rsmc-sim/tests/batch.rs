@@ -538,6 +538,29 @@ fn sensitivity_to_rounding(sc: &Scenario) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The samples of `all` that rounding alone moves by less than 1e-11
+/// ([`sensitivity_to_rounding`]), two orders below the tolerance they are held to; at least
+/// `min` of them.
+fn well_conditioned(all: &[Scenario], min: usize) -> Vec<Scenario> {
+    let conditioned: Vec<Scenario> = all
+        .iter()
+        .filter(|sc| sensitivity_to_rounding(sc) <= 1e-11)
+        .cloned()
+        .collect();
+    eprintln!(
+        "{} of {} samples well-conditioned",
+        conditioned.len(),
+        all.len()
+    );
+    assert!(
+        conditioned.len() >= min,
+        "only {} of {} samples are well-conditioned",
+        conditioned.len(),
+        all.len()
+    );
+    conditioned
+}
+
 /// Composite adaptation and an adaptive η in lanes: x1d and ẋ1d at every stage's time for
 /// s_y and η̂'s rate, η̂ clamped at the sample and integrated with the rest; within 1e-9 of the
 /// scalar engine, bit for bit whatever the batch, and each option changes the run.
@@ -645,16 +668,7 @@ fn batched_agrees_with_scalar_in_sampled_data_mode() {
             "sampled {i}: status"
         );
     }
-    let conditioned: Vec<Scenario> = all
-        .iter()
-        .filter(|sc| sensitivity_to_rounding(sc) <= 1e-11)
-        .cloned()
-        .collect();
-    assert!(
-        conditioned.len() >= 25,
-        "only {} of 40 samples are well-conditioned",
-        conditioned.len()
-    );
+    let conditioned = well_conditioned(&all, 25);
     let (batched, saturating) = agree_all("sampled", &conditioned, |r| {
         r.output.counters.saturated_steps > 0
     });
@@ -700,17 +714,7 @@ fn batched_agrees_with_scalar_with_the_power_reaching_law() {
             (sc, p)
         })
         .unzip();
-    let conditioned: Vec<Scenario> = all
-        .iter()
-        .filter(|sc| sensitivity_to_rounding(sc) <= 1e-11)
-        .cloned()
-        .collect();
-    assert!(
-        conditioned.len() >= 14,
-        "only {} of 24 samples are well-conditioned",
-        conditioned.len()
-    );
-    eprintln!("power law: {} of 24 conditioned", conditioned.len());
+    let conditioned = well_conditioned(&all, 14);
     let (batched, _) = agree_all("power law", &conditioned, |_| false);
     alone_equal("power law", &conditioned, &batched, 5);
     let batched_all = batch::run_many(&all, Isa::detect(), &rsmc_sim::Cancel::never());
