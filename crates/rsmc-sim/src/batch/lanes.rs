@@ -6,7 +6,7 @@
 use rsmc_core::controller::Measurement;
 use rsmc_core::Reference;
 
-use super::{splat, V};
+use super::{rk4_comb, splat, V};
 use crate::scenario::spec::Scenario;
 use crate::sim::cancel::Cancel;
 use crate::sim::disturbance::Disturbance;
@@ -255,10 +255,8 @@ impl<const L: usize> Lanes<L> {
             self.plant_derivative(&q, &qd, &d4, u, k4);
             for l in 0..L {
                 let six = h[l] / 6.0;
-                let comb =
-                    |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
-                self.q[l] = comb(self.q[l], k1[0][l], k2[0][l], k3[0][l], k4[0][l]);
-                self.qd[l] = comb(self.qd[l], k1[1][l], k2[1][l], k3[1][l], k4[1][l]);
+                self.q[l] = rk4_comb(self.q[l], six, k1[0][l], k2[0][l], k3[0][l], k4[0][l]);
+                self.qd[l] = rk4_comb(self.qd[l], six, k1[1][l], k2[1][l], k3[1][l], k4[1][l]);
             }
         }
     }

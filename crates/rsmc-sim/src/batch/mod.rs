@@ -529,6 +529,13 @@ fn splat<const L: usize>(x: f64) -> V<L> {
     [x; L]
 }
 
+/// One component of the RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4), `six` = h/6, in the
+/// order of `OdeState::rk4_combine`.
+#[inline(always)]
+fn rk4_comb(x: f64, six: f64, a: f64, b: f64, c: f64, d: f64) -> f64 {
+    x + six * (a + 2.0 * (b + c) + d)
+}
+
 /// Pairwise sum over `N` lane vectors, in the order of `rsmc_core::rbf::tree_sum`.
 #[inline(always)]
 fn tree_sum<const N: usize, const L: usize>(mut v: [V<L>; N]) -> V<L> {
@@ -1366,7 +1373,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let dt = self.p.dts;
         for l in 0..L {
             let six = dt[l] / 6.0;
-            let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
+            let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| rk4_comb(x, six, a, b, c, d);
             if plant {
                 self.p.q[l] = comb(self.p.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
                 self.p.qd[l] = comb(self.p.qd[l], k1.p[1][l], k2.p[1][l], k3.p[1][l], k4.p[1][l]);
@@ -1390,14 +1397,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             for l in 0..L {
                 let six = dt[l] / 6.0;
                 let (a, b, c, d) = (k1.eta[l], k2.eta[l], k3.eta[l], k4.eta[l]);
-                self.st.eta_hat[l] += six * (a + 2.0 * (b + c) + d);
+                self.st.eta_hat[l] = rk4_comb(self.st.eta_hat[l], six, a, b, c, d);
             }
         }
         for jn in 0..N {
             for l in 0..L {
                 let six = dt[l] / 6.0;
-                let comb =
-                    |x: f64, a: f64, b: f64, c: f64, d: f64| x + six * (a + 2.0 * (b + c) + d);
+                let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| rk4_comb(x, six, a, b, c, d);
                 self.st.w1[jn][l] = comb(
                     self.st.w1[jn][l],
                     k1.w1[jn][l],
