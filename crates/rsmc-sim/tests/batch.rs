@@ -175,14 +175,14 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
 
 #[test]
 fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
-    let mut power = short(Experiment::StepSmc, 1.0);
-    power
+    let mut adaptive = from_file_short("pid-step.toml", 1.0);
+    adaptive
         .set(
-            "controller.reaching",
-            rsmc_sim::Value::Choice("power".into()),
+            "simulation.solver",
+            rsmc_sim::Value::Choice("adaptive".into()),
         )
         .unwrap();
-    assert!(batch::supports(&power).is_err());
+    assert!(batch::supports(&adaptive).is_err());
     let mut filtered = short(Experiment::Step, 1.0);
     filtered
         .set(
@@ -191,10 +191,15 @@ fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
         )
         .unwrap();
     assert!(batch::supports(&filtered).is_err());
-    let mut pid_sampled = from_file_short("pid-step.toml", 1.0);
-    pid_sampled.set("simulation.mode", "sampled").unwrap();
-    assert!(batch::supports(&pid_sampled).is_err());
-    let scs = [power, filtered, pid_sampled];
+    let mut smc_adaptive = short(Experiment::StepSmc, 1.0);
+    smc_adaptive
+        .set(
+            "simulation.solver",
+            rsmc_sim::Value::Choice("adaptive".into()),
+        )
+        .unwrap();
+    assert!(batch::supports(&smc_adaptive).is_err());
+    let scs = [adaptive, filtered, smc_adaptive];
     let r = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
     for (sc, r) in scs.iter().zip(&r) {
         assert_eq!(bits(r), bits(&run(sc)), "{}", sc.name);
@@ -292,6 +297,71 @@ fn baselines_in_lanes_agree_with_the_scalar_engine() {
         assert_eq!(bits(&grouped[k]), bits(&batched[i]), "baseline {i} grouped");
     }
     alone_equal("baseline", &scs, &batched, 7);
+}
+
+/// A baseline of [`random_baseline_scenario`] in sampled-data mode (three in four: 0.1 to
+/// 2 ms, forward Euler or RK4 against the sample held, 1 to 4 plant substeps, now and then a
+/// disturbance that moves inside the period) or the SMC with the power reaching law (random
+/// p, η and μ), or both.
+fn random_baseline_variant(i: u64) -> Scenario {
+    use rsmc_sim::Value;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(13000 + i);
+    let mut sc = random_baseline_scenario(i);
+    if i % 4 != 3 {
+        sc.set("simulation.mode", "sampled").unwrap();
+        let dts = [1e-4, 5e-4, 1e-3, 2e-3];
+        sc.set("simulation.dt", dts[(i as usize / 2) % 4]).unwrap();
+        if i % 3 == 1 {
+            sc.set("simulation.discretization", Value::Choice("rk4".into()))
+                .unwrap();
+        }
+        sc.set("simulation.plant_substeps", Value::Int(1 + (i / 4) % 4))
+            .unwrap();
+        if i % 5 == 2 {
+            sc.set("disturbance.kind", "sine").unwrap();
+            sc.set("disturbance.value", rng.random_range(-2.0..2.0))
+                .unwrap();
+            sc.set("disturbance.omega", rng.random_range(5.0..50.0))
+                .unwrap();
+        }
+    }
+    if i % 2 == 0 && i % 6 != 0 {
+        sc.set("controller.reaching", Value::Choice("power".into()))
+            .unwrap();
+        sc.set("controller.p", rng.random_range(0.2..1.0)).unwrap();
+        sc.set("controller.eta", rng.random_range(1.0..5.0))
+            .unwrap();
+        sc.set("controller.mu", rng.random_range(0.0..10.0))
+            .unwrap();
+    }
+    sc
+}
+
+/// The baselines in sampled-data mode (the SMC's law at the sample; the PID's update by Euler
+/// or RK4 against the sample; the plant alone in its substeps, u held) and the SMC's power
+/// reaching law, in lanes: the status equal on every sample; within 1e-9 of the scalar engine
+/// where rounding alone moves the run by less than 1e-11; bit for bit whatever the batch.
+#[test]
+fn baselines_in_sampled_mode_and_with_the_power_law_agree_with_the_scalar_engine() {
+    let all: Vec<Scenario> = (0..40).map(random_baseline_variant).collect();
+    for sc in &all {
+        batch::supports(sc).unwrap();
+    }
+    let batched_all = batch::run_many(&all, Isa::detect(), &rsmc_sim::Cancel::never());
+    for (i, (sc, b)) in all.iter().zip(&batched_all).enumerate() {
+        assert_eq!(
+            run(sc).status_word(),
+            b.status_word(),
+            "variant {i}: status"
+        );
+    }
+    let conditioned = well_conditioned(&all, 30);
+    let (batched, saturated) = agree_all("baseline variants", &conditioned, |r| {
+        r.output.counters.saturated_steps > 0
+    });
+    assert!(saturated >= 5, "only {saturated} samples met a limit");
+    alone_equal("baseline variants", &conditioned, &batched, 7);
+    alone_equal("baseline variants, all", &all, &batched_all, 11);
 }
 
 #[test]

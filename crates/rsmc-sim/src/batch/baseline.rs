@@ -1,47 +1,65 @@
 //! The two baselines in lanes (docs/model.md §3): the model-based classic SMC
-//! (`rsmc_core::ClassicSmc`) and the PID with its derivative filter and back-calculation
-//! anti-windup (`rsmc_core::Pid`), in the continuous mode with RK4 — the same step as
-//! `closed_loop_rk4_step`: the law at the sample, u held over the four stages, the PID's
-//! state integrated with the plant, its measurement following the plant inside the step
-//! (a transparent sensor) and x1d at each stage's time.
+//! (`rsmc_core::ClassicSmc`, any switching function and reaching law) and the PID with its
+//! derivative filter and back-calculation anti-windup (`rsmc_core::Pid`).
 //!
-//! Operation for operation the core's arithmetic, but for sin from [`super::vmath`], the
-//! plant's f(q) = f_coef·sin q and u·(1/J) of [`Lanes`] (rounding only), and every per-lane
-//! choice by selects so that each loop over lanes is one vector body.
+//! * In the continuous mode the same step as `closed_loop_rk4_step`: the law at the sample,
+//!   u held over the four RK4 stages, the PID's state integrated with the plant, its
+//!   measurement following the plant inside the step (a transparent sensor) and x1d at each
+//!   stage's time.
+//! * In sampled-data mode the firmware's loop as `simulate_into` runs it: the law at the
+//!   sample (`Controller::step`), the PID's state over dt by forward Euler or by RK4 against
+//!   the sample held, then the plant alone in its RK4 substeps with u held
+//!   ([`Lanes::plant_substeps`]).
+//!
+//! Operation for operation the core's arithmetic, but for sin and the power law's |s|^p from
+//! [`super::vmath`], the plant's f(q) = f_coef·sin q and u·(1/J) of [`Lanes`] (rounding
+//! only), and every per-lane choice by selects so that each loop over lanes is one vector
+//! body.
 
 use rsmc_core::{ReachingLaw, Switching};
 
 use super::lanes::{ControllerLanes, LaneIo, Lanes};
-use super::{finite_or_zero, run_on, sign, splat, vmath, Isa, LaneKernel, V};
+use super::{finite_or_zero, rk4_comb, run_on, sign, splat, vmath, Isa, LaneKernel, Sampled, V};
 use crate::scenario::kinds::SwitchKind;
 use crate::scenario::spec::{ControllerSpec, Scenario};
 use crate::sim::cancel::Cancel;
 use crate::sim::engine::RunOutput;
 
-/// What a baseline's batch shares: the controller, and for the SMC its switching function and
-/// reaching law (chosen outside the lane loops).
+/// What a baseline's batch shares: the controller's law and the mode (chosen outside the lane
+/// loops).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum BaselineShape {
-    /// The classic SMC; `exponential`: −η σ(s) − μ s, else −η σ(s).
+pub(super) struct BaselineShape {
+    pub law: BaselineLaw,
+    /// Sampled-data mode, else the continuous one.
+    pub sampled: Option<Sampled>,
+}
+
+/// A baseline's law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum BaselineLaw {
+    /// The classic SMC; `exponential`: the −μ s term (exponential or power law); `power`:
+    /// −η |s|^p σ(s), else −η σ(s).
     Smc {
         switching: SwitchKind,
         exponential: bool,
+        power: bool,
     },
     /// The PID.
     Pid,
 }
 
-/// The shape of a baseline's scenario, or why the kernel does not run it.
-pub(super) fn shape_of(sc: &ControllerSpec) -> Result<BaselineShape, String> {
+/// The law of a baseline's controller (`Err` for the RSMC).
+pub(super) fn law_of(sc: &ControllerSpec) -> Result<BaselineLaw, String> {
     match sc {
-        ControllerSpec::Smc(c) => match c.reaching {
-            ReachingLaw::Power { .. } => Err("the batched kernel has no power reaching law".into()),
-            r => Ok(BaselineShape::Smc {
-                switching: crate::scenario::spec::switching_kind(&c.switching),
-                exponential: matches!(r, ReachingLaw::Exponential { .. }),
-            }),
-        },
-        ControllerSpec::Pid(_) => Ok(BaselineShape::Pid),
+        ControllerSpec::Smc(c) => Ok(BaselineLaw::Smc {
+            switching: crate::scenario::spec::switching_kind(&c.switching),
+            exponential: matches!(
+                c.reaching,
+                ReachingLaw::Exponential { .. } | ReachingLaw::Power { .. }
+            ),
+            power: matches!(c.reaching, ReachingLaw::Power { .. }),
+        }),
+        ControllerSpec::Pid(_) => Ok(BaselineLaw::Pid),
         ControllerSpec::RsmcNq(_) => Err("not a baseline".into()),
     }
 }
@@ -97,10 +115,11 @@ struct Baseline<const L: usize> {
     p: Lanes<L>,
     shape: BaselineShape,
     u_max: V<L>,
-    // SMC: λ, η, μ, the switching width, Ĵ, m̂·g·l̂ and 2Ĵ of the nominal f
+    // SMC: λ, η, μ, the power law's p, the switching width, Ĵ, m̂·g·l̂ and 2Ĵ of the nominal f
     lambda: V<L>,
     eta: V<L>,
     mu: V<L>,
+    p_exp: V<L>,
     width: V<L>,
     j_nom: V<L>,
     mgl_nom: V<L>,
@@ -165,8 +184,8 @@ impl<const L: usize> Baseline<L> {
         };
         let v = |f: &dyn Fn(usize) -> f64| -> V<L> { std::array::from_fn(f) };
         let mut p = Lanes::new(batch, cancel);
-        // the PID reads x1d at each stage's time
-        p.stage_references = shape == BaselineShape::Pid;
+        // the PID reads x1d at each stage's time (in the continuous mode)
+        p.stage_references = shape.law == BaselineLaw::Pid && shape.sampled.is_none();
         Baseline {
             p,
             shape,
@@ -182,8 +201,14 @@ impl<const L: usize> Baseline<L> {
             eta: v(&|l| smc(l, &|c, _| c.reaching.eta())),
             mu: v(&|l| {
                 smc(l, &|c, _| match c.reaching {
-                    ReachingLaw::Exponential { mu, .. } => mu,
-                    _ => 0.0,
+                    ReachingLaw::Exponential { mu, .. } | ReachingLaw::Power { mu, .. } => mu,
+                    ReachingLaw::Constant { .. } => 0.0,
+                })
+            }),
+            p_exp: v(&|l| {
+                smc(l, &|c, _| match c.reaching {
+                    ReachingLaw::Power { p, .. } => p,
+                    _ => 1.0,
                 })
             }),
             width: v(&|l| {
@@ -210,7 +235,13 @@ impl<const L: usize> Baseline<L> {
 
     /// The SMC's law at the sample (`ClassicSmc::output`): the raw u of every lane.
     #[inline(always)]
-    fn smc_law(&self, io: &LaneIo<L>, switching: SwitchKind, exponential: bool) -> V<L> {
+    fn smc_law(
+        &self,
+        io: &LaneIo<L>,
+        switching: SwitchKind,
+        exponential: bool,
+        power: bool,
+    ) -> V<L> {
         let mut s: V<L> = splat(0.0);
         let mut e_dot: V<L> = splat(0.0);
         for l in 0..L {
@@ -219,10 +250,22 @@ impl<const L: usize> Baseline<L> {
             s[l] = self.lambda[l] * e + e_dot[l];
         }
         let sw = switch(switching, &s, &self.width);
+        // the power law's |s|^p (`ReachingLaw::rate`), in its own loop
+        let mut pw: V<L> = splat(1.0);
+        if power {
+            for l in 0..L {
+                pw[l] = vmath::pow_nonneg(s[l].abs(), self.p_exp[l]);
+            }
+        }
         let mut raw: V<L> = splat(0.0);
         for l in 0..L {
             let f_nom = -(self.mgl_nom[l] * vmath::sin(io.y[l])) / self.two_j_nom[l];
-            let reach = -self.eta[l] * sw[l];
+            // −η |s|^p σ(s) in the core's order, −η σ(s) without the power
+            let reach = if power {
+                -self.eta[l] * pw[l] * sw[l]
+            } else {
+                -self.eta[l] * sw[l]
+            };
             let rate = if exponential {
                 reach - self.mu[l] * s[l]
             } else {
@@ -266,16 +309,74 @@ impl<const L: usize> Baseline<L> {
         )
     }
 
-    /// One step of every lane: the law at the sample, then RK4 over the plant (and the PID's
-    /// state) with u held.
+    /// The PID's rate at the sample (k1 of its integration), on the sample's y and x1d.
+    #[inline(always)]
+    fn pid_k1(&self, io: &LaneIo<L>, u: &V<L>, cmd: &V<L>) -> [V<L>; 2] {
+        let mut k1 = [splat(0.0); 2];
+        for l in 0..L {
+            let (a, b) = self.pid_rate(l, self.st.z[l], io.y[l], io.r[l], u[l], cmd[l]);
+            k1[0][l] = a;
+            k1[1][l] = b;
+        }
+        k1
+    }
+
+    /// The PID's state over dt by RK4 from `k1`, u held; `at(stage, l)` gives the measurement
+    /// and x1d that lane `l`'s stage 1, 2 or 3 (at t + dt/2, t + dt/2, t + dt) reads.
+    #[inline(always)]
+    fn pid_rk4(
+        &mut self,
+        k1: [V<L>; 2],
+        u: &V<L>,
+        cmd: &V<L>,
+        at: impl Fn(usize, usize) -> (f64, f64),
+    ) {
+        let dt = self.p.dts;
+        let (i0, z0) = (self.st.i, self.st.z);
+        let mut kc = [k1; 4];
+        for stage in 1..4 {
+            for l in 0..L {
+                let c = if stage == 3 { dt[l] } else { dt[l] * 0.5 };
+                let z = z0[l] + c * kc[stage - 1][1][l];
+                let (y, r) = at(stage, l);
+                let (a, b) = self.pid_rate(l, z, y, r, u[l], cmd[l]);
+                kc[stage][0][l] = a;
+                kc[stage][1][l] = b;
+            }
+        }
+        for l in 0..L {
+            let six = dt[l] / 6.0;
+            self.st.i[l] = rk4_comb(
+                i0[l],
+                six,
+                kc[0][0][l],
+                kc[1][0][l],
+                kc[2][0][l],
+                kc[3][0][l],
+            );
+            self.st.z[l] = rk4_comb(
+                z0[l],
+                six,
+                kc[0][1][l],
+                kc[1][1][l],
+                kc[2][1][l],
+                kc[3][1][l],
+            );
+        }
+    }
+
+    /// One step of every lane: the law at the sample, then in the continuous mode RK4 over the
+    /// plant (and the PID's state) with u held, in sampled-data mode the PID's update against
+    /// the sample and the plant alone in its substeps.
     #[inline(always)]
     fn step(&mut self, io: &mut LaneIo<L>) {
-        let raw = match self.shape {
-            BaselineShape::Smc {
+        let raw = match self.shape.law {
+            BaselineLaw::Smc {
                 switching,
                 exponential,
-            } => self.smc_law(io, switching, exponential),
-            BaselineShape::Pid => self.pid_law(io),
+                power,
+            } => self.smc_law(io, switching, exponential, power),
+            BaselineLaw::Pid => self.pid_law(io),
         };
         let mut u: V<L> = splat(0.0);
         let mut cmd: V<L> = splat(0.0);
@@ -289,68 +390,92 @@ impl<const L: usize> Baseline<L> {
             io.saturated[l] = saturated;
             io.nonfinite[l] = nonfinite;
         }
-        let pid = self.shape == BaselineShape::Pid;
-        let dt = self.p.dts;
-        // k1 at the sample: the plant, and the PID's rate on the sample y and x1d(t)
-        let (q0, qd0, i0, z0) = (self.p.q, self.p.qd, self.st.i, self.st.z);
-        let mut kp: [[V<L>; 2]; 4] = [[splat(0.0); 2]; 4];
-        let mut kc: [[V<L>; 2]; 4] = [[splat(0.0); 2]; 4];
-        self.p
-            .plant_derivative(&q0, &qd0, &io.d_stage[0], &io.u, &mut kp[0]);
-        if pid {
-            for l in 0..L {
-                let (a, b) = self.pid_rate(l, z0[l], io.y[l], io.r[l], u[l], cmd[l]);
-                kc[0][0][l] = a;
-                kc[0][1][l] = b;
+        let pid = self.shape.law == BaselineLaw::Pid;
+        match self.shape.sampled {
+            None => self.continuous(io, &u, &cmd, pid),
+            Some(Sampled { substeps, rk4 }) => {
+                if pid {
+                    // `Controller::step`: Euler or RK4, every stage on the sample held
+                    let k1 = self.pid_k1(io, &u, &cmd);
+                    if rk4 {
+                        self.pid_rk4(k1, &u, &cmd, |_, l| (io.y[l], io.r[l]));
+                    } else {
+                        for l in 0..L {
+                            let dt = self.p.dts[l];
+                            self.st.i[l] += dt * k1[0][l];
+                            self.st.z[l] += dt * k1[1][l];
+                        }
+                    }
+                }
+                let mut k = [[splat(0.0); 2]; 4];
+                let [a, b, c, d] = &mut k;
+                self.p.plant_substeps(substeps, &io.t, &io.u, [a, b, c, d]);
             }
         }
-        // the later stages at x + c·k (c = dt/2, dt/2, dt), the disturbance and x1d at t + c
+    }
+
+    /// The continuous mode's RK4 step, u held: the plant's four stages at x + c·k (c = dt/2,
+    /// dt/2, dt) with the disturbance at t + c, then the PID's, its measurement following the
+    /// plant's stage (a transparent sensor) and x1d at t + c.
+    #[inline(always)]
+    fn continuous(&mut self, io: &LaneIo<L>, u: &V<L>, cmd: &V<L>, pid: bool) {
+        let dt = self.p.dts;
+        let (q0, qd0) = (self.p.q, self.p.qd);
+        let mut kp: [[V<L>; 2]; 4] = [[splat(0.0); 2]; 4];
+        // the plant's q at stages 1–3, for the PID's measurement
+        let mut qs: [V<L>; 4] = [q0; 4];
+        self.p
+            .plant_derivative(&q0, &qd0, &io.d_stage[0], &io.u, &mut kp[0]);
         for stage in 1..4 {
-            let (d, r) = if stage == 3 {
-                (&io.d_stage[2], &io.r_stage[1])
+            let d = if stage == 3 {
+                &io.d_stage[2]
             } else {
-                (&io.d_stage[1], &io.r_stage[0])
+                &io.d_stage[1]
             };
-            let mut q: V<L> = splat(0.0);
             let mut qd: V<L> = splat(0.0);
             for l in 0..L {
                 let c = if stage == 3 { dt[l] } else { dt[l] * 0.5 };
-                q[l] = q0[l] + c * kp[stage - 1][0][l];
+                qs[stage][l] = q0[l] + c * kp[stage - 1][0][l];
                 qd[l] = qd0[l] + c * kp[stage - 1][1][l];
             }
             let mut out = [splat(0.0); 2];
-            self.p.plant_derivative(&q, &qd, d, &io.u, &mut out);
+            self.p.plant_derivative(&qs[stage], &qd, d, &io.u, &mut out);
             kp[stage] = out;
-            if pid {
-                for l in 0..L {
-                    let c = if stage == 3 { dt[l] } else { dt[l] * 0.5 };
-                    let z = z0[l] + c * kc[stage - 1][1][l];
-                    let y = if io.transparent[l] {
-                        q[l] + io.noise[l]
-                    } else {
-                        io.y[l]
-                    };
-                    let (a, b) = self.pid_rate(l, z, y, r[l], u[l], cmd[l]);
-                    kc[stage][0][l] = a;
-                    kc[stage][1][l] = b;
-                }
-            }
-        }
-        // x + h/6 (k1 + 2 (k2 + k3) + k4), as OdeState::rk4_combine
-        let comb = |x: f64, six: f64, k: &[[V<L>; 2]; 4], c: usize, l: usize| {
-            x + six * (k[0][c][l] + 2.0 * (k[1][c][l] + k[2][c][l]) + k[3][c][l])
-        };
-        for l in 0..L {
-            let six = dt[l] / 6.0;
-            self.p.q[l] = comb(q0[l], six, &kp, 0, l);
-            self.p.qd[l] = comb(qd0[l], six, &kp, 1, l);
         }
         if pid {
-            for l in 0..L {
-                let six = dt[l] / 6.0;
-                self.st.i[l] = comb(i0[l], six, &kc, 0, l);
-                self.st.z[l] = comb(z0[l], six, &kc, 1, l);
-            }
+            let k1 = self.pid_k1(io, u, cmd);
+            self.pid_rk4(k1, u, cmd, |stage, l| {
+                let y = if io.transparent[l] {
+                    qs[stage][l] + io.noise[l]
+                } else {
+                    io.y[l]
+                };
+                let r = if stage == 3 {
+                    io.r_stage[1][l]
+                } else {
+                    io.r_stage[0][l]
+                };
+                (y, r)
+            });
+        }
+        for l in 0..L {
+            let six = dt[l] / 6.0;
+            self.p.q[l] = rk4_comb(
+                q0[l],
+                six,
+                kp[0][0][l],
+                kp[1][0][l],
+                kp[2][0][l],
+                kp[3][0][l],
+            );
+            self.p.qd[l] = rk4_comb(
+                qd0[l],
+                six,
+                kp[0][1][l],
+                kp[1][1][l],
+                kp[2][1][l],
+                kp[3][1][l],
+            );
         }
     }
 }

@@ -134,11 +134,13 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
     if sc.simulation.solver != SolverKind::Rk4 {
         return Err("the batched kernel runs the rk4 solver only".into());
     }
+    let sampled = (sc.simulation.mode == Mode::Sampled).then(|| Sampled {
+        substeps: sc.simulation.plant_substeps.max(1),
+        rk4: sc.simulation.discretization == Discretization::Rk4,
+    });
     let ControllerSpec::RsmcNq(c) = &sc.controller else {
-        if sc.simulation.mode != Mode::Continuous {
-            return Err("the batched kernel runs the baselines in the continuous mode only".into());
-        }
-        return baseline::shape_of(&sc.controller).map(Group::Baseline);
+        let law = baseline::law_of(&sc.controller)?;
+        return Ok(Group::Baseline(baseline::BaselineShape { law, sampled }));
     };
     if c.observer.regressor_filter {
         return Err("the batched kernel runs without the regressor filter".into());
@@ -146,15 +148,10 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
     if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
         return Err(format!("{} nodes are not supported", c.rbf.nodes));
     }
-    let mut shape = shape_of(c);
-    if sc.simulation.mode == Mode::Sampled {
-        let m = &sc.simulation;
-        shape.sampled = Some(Sampled {
-            substeps: m.plant_substeps.max(1),
-            rk4: m.discretization == Discretization::Rk4,
-        });
-    }
-    Ok(Group::Rsmc(shape))
+    Ok(Group::Rsmc(Shape {
+        sampled,
+        ..shape_of(c)
+    }))
 }
 
 /// Scenarios that can share a batch: the same controller, of the same shape.
