@@ -175,31 +175,28 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
 
 #[test]
 fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
-    let mut adaptive = from_file_short("pid-step.toml", 1.0);
-    adaptive
-        .set(
+    // the adaptive solver (the RSMC's only) is the one thing the lanes do not run
+    let adaptive = |mut sc: Scenario| {
+        sc.set(
             "simulation.solver",
             rsmc_sim::Value::Choice("adaptive".into()),
         )
         .unwrap();
-    assert!(batch::supports(&adaptive).is_err());
-    let mut filtered = short(Experiment::Step, 1.0);
+        assert!(batch::supports(&sc).is_err(), "{}", sc.name);
+        sc
+    };
+    let mut filtered = short(Experiment::Sine, 1.0);
     filtered
         .set(
             "controller.observer.regressor_filter",
             rsmc_sim::Value::Bool(true),
         )
         .unwrap();
-    assert!(batch::supports(&filtered).is_err());
-    let mut smc_adaptive = short(Experiment::StepSmc, 1.0);
-    smc_adaptive
-        .set(
-            "simulation.solver",
-            rsmc_sim::Value::Choice("adaptive".into()),
-        )
-        .unwrap();
-    assert!(batch::supports(&smc_adaptive).is_err());
-    let scs = [adaptive, filtered, smc_adaptive];
+    let scs = [
+        adaptive(short(Experiment::Step, 1.0)),
+        adaptive(from_file_short("robust-step.toml", 1.0)),
+        adaptive(filtered),
+    ];
     let r = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
     for (sc, r) in scs.iter().zip(&r) {
         assert_eq!(bits(r), bits(&run(sc)), "{}", sc.name);
@@ -631,6 +628,18 @@ fn well_conditioned(all: &[Scenario], min: usize) -> Vec<Scenario> {
     conditioned
 }
 
+/// The well-conditioned samples of `all` (at least `min`, [`well_conditioned`]) held to the
+/// scalar engine within 1e-9 ([`agree_all`]), every sample bit for bit across batches and
+/// instruction sets ([`alone_equal`]); returns the batched results of `all`.
+fn hold_to_scalar(tag: &str, all: &[Scenario], min: usize) -> Vec<RunResult> {
+    let conditioned = well_conditioned(all, min);
+    let (batched, _) = agree_all(tag, &conditioned, |_| false);
+    alone_equal(tag, &conditioned, &batched, 5);
+    let batched_all = batch::run_many(all, Isa::detect(), &rsmc_sim::Cancel::never());
+    alone_equal(&format!("{tag}, all"), all, &batched_all, 7);
+    batched_all
+}
+
 /// Composite adaptation and an adaptive η in lanes: x1d and ẋ1d at every stage's time for
 /// s_y and η̂'s rate, η̂ clamped at the sample and integrated with the rest; within 1e-9 of the
 /// scalar engine, bit for bit whatever the batch, and each option changes the run.
@@ -784,11 +793,7 @@ fn batched_agrees_with_scalar_with_the_power_reaching_law() {
             (sc, p)
         })
         .unzip();
-    let conditioned = well_conditioned(&all, 14);
-    let (batched, _) = agree_all("power law", &conditioned, |_| false);
-    alone_equal("power law", &conditioned, &batched, 5);
-    let batched_all = batch::run_many(&all, Isa::detect(), &rsmc_sim::Cancel::never());
-    alone_equal("power law, all", &all, &batched_all, 7);
+    let batched_all = hold_to_scalar("power law", &all, 14);
     let mut other_p = all.clone();
     for (sc, p) in other_p.iter_mut().zip(&ps) {
         sc.set("controller.p", p * 0.5).unwrap();
@@ -799,5 +804,66 @@ fn batched_agrees_with_scalar_with_the_power_reaching_law() {
             a.output.metrics, b.output.metrics,
             "sample {i}: p changes nothing"
         );
+    }
+}
+
+/// The regressor filter in lanes: h̄ (N more states, h̄̇ = h − a h̄) as the regressor of
+/// eq. (10) on the general path, random poles a on the paper's and the robust preset's step
+/// and sine, now and then sampled-data mode, composite adaptation, an adaptive η or the power
+/// law; within 1e-9 of the scalar engine where rounding alone moves the run by less, bit for
+/// bit whatever the batch, and the filter and its pole each change the run.
+#[test]
+fn batched_agrees_with_scalar_with_the_regressor_filter() {
+    use rsmc_sim::Value;
+    let (all, poles): (Vec<Scenario>, Vec<f64>) = (0..24u64)
+        .map(|i| {
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(15000 + i);
+            let mut sc = from_file_short(PRESETS[i as usize % 4], 2.0);
+            sc.set("simulation.dt", 1e-3).unwrap();
+            sc.set("controller.observer.regressor_filter", Value::Bool(true))
+                .unwrap();
+            let a = rng.random_range(0.2..50.0);
+            sc.set("controller.observer.filter_a", a).unwrap();
+            sc.set("plant.m", rng.random_range(0.5..2.5)).unwrap();
+            sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
+                .unwrap();
+            sc.set("sensor.seed", i).unwrap();
+            match i % 6 {
+                1 => sc.set("simulation.mode", "sampled").unwrap(),
+                3 => sc
+                    .set("controller.observer.composite", rng.random_range(0.05..1.0))
+                    .unwrap(),
+                5 => sc
+                    .set("controller.adaptive_eta", Value::Bool(true))
+                    .unwrap(),
+                _ => {}
+            }
+            if i % 8 == 6 {
+                sc.set("controller.reaching", Value::Choice("power".into()))
+                    .unwrap();
+                sc.set("controller.p", rng.random_range(0.3..1.0)).unwrap();
+            }
+            if i % 4 == 2 {
+                disturb_and_limit(&mut sc, &mut rng, i);
+            }
+            (sc, a)
+        })
+        .unzip();
+    let batched_all = hold_to_scalar("regressor filter", &all, 16);
+    let mut unfiltered = all.clone();
+    let mut other_pole = all.clone();
+    for ((u, o), a) in unfiltered.iter_mut().zip(&mut other_pole).zip(&poles) {
+        u.set("controller.observer.regressor_filter", Value::Bool(false))
+            .unwrap();
+        o.set("controller.observer.filter_a", a * 1.5).unwrap();
+    }
+    for (what, variant) in [("the filter", unfiltered), ("its pole", other_pole)] {
+        let moved = batch::run_many(&variant, Isa::detect(), &rsmc_sim::Cancel::never());
+        for (i, (a, b)) in batched_all.iter().zip(&moved).enumerate() {
+            assert_ne!(
+                a.output.metrics, b.output.metrics,
+                "sample {i}: {what} changes nothing"
+            );
+        }
     }
 }

@@ -387,3 +387,63 @@ values = [3.0, 10.0, 28.0]
         "{e}"
     );
 }
+
+/// A `set` table applies whatever the order of its keys: switching a kind and setting the new
+/// kind's parameters (`controller.p` and `controller.mu` sort before `controller.reaching`),
+/// switching the controller's kind after a number of the old one would have been undone
+/// (`controller.eta` sorts before `controller.kind`), a shorter duration with its shorter tail;
+/// a key that cannot apply in any order is named.
+#[test]
+fn a_set_table_applies_whatever_the_order_of_its_keys() {
+    use rsmc_sim::Value;
+    let s = sweep(
+        r#"name = "order"
+scenario = "builtin:paper-step"
+metrics = ["iae"]
+[set]
+duration = 0.5
+"simulation.metrics_tail" = 0.2
+"controller.eta" = 3.5
+"controller.kind" = "smc"
+[[case]]
+name = "power"
+set = { "controller.p" = 0.4, "controller.mu" = 3.0, "controller.reaching" = "power" }
+[[axis]]
+path = "controller.lambda"
+values = [20.0]
+"#,
+    )
+    .unwrap();
+    let subject = s.scenario(0).unwrap();
+    let sc = subject.link().unwrap();
+    assert_eq!(
+        sc.get("controller.kind").unwrap(),
+        Value::Choice("smc".into())
+    );
+    assert_eq!(sc.get("controller.eta").unwrap(), Value::Float(3.5));
+    assert_eq!(
+        sc.get("controller.reaching").unwrap(),
+        Value::Choice("power".into())
+    );
+    assert_eq!(sc.get("controller.p").unwrap(), Value::Float(0.4));
+    assert_eq!(sc.get("controller.mu").unwrap(), Value::Float(3.0));
+    assert_eq!(sc.get("duration").unwrap(), Value::Float(0.5));
+    let err = sweep(
+        r#"name = "order"
+scenario = "builtin:paper-step"
+metrics = ["iae"]
+[set]
+"controller.p" = 0.4
+"controller.reaching" = "exponential"
+[[axis]]
+path = "controller.lambda"
+values = [20.0]
+"#,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("set.controller.p") && err.contains("does not apply with"),
+        "{err}"
+    );
+}

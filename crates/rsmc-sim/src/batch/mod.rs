@@ -3,9 +3,9 @@
 //! Carlo, sweeps, tuning and falsification.
 //!
 //! * **The same arithmetic as the scalar engine**, operation for operation — RK4 with the law
-//!   at the sample and u, σ(ỹ) held (docs/model.md §4), or for the RSMC in sampled-data mode
-//!   the firmware update (forward Euler or RK4 against the held sample) and the plant alone in
-//!   its RK4 substeps ([`Sampled`]), the grid-RBF factorisation, the
+//!   at the sample and u, σ(ỹ) held (docs/model.md §4), or in sampled-data mode the firmware
+//!   update (forward Euler or RK4 against the held sample) and the plant alone in its RK4
+//!   substeps ([`Sampled`]), the grid-RBF factorisation, the
 //!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin, tanh and
 //!   the power law's |s|^p come from [`crate::batch::vmath`] instead of libm. Tests hold every
 //!   metric to 1e-9 relative of the
@@ -22,14 +22,15 @@
 //! * **Two adaptive laws**: the published one of eq. (10) (the projection in its closed form),
 //!   and the general path of `AdaptiveObserver::derivative_with` for a batch with a robust
 //!   option (leakages towards the prior, dead zones, the smooth projection, composite
-//!   adaptation), operation for operation, its per-lane choices made by selects; with either,
-//!   η fixed or adapted (η̂ one more state). A batch is of one law ([`Shape`]).
+//!   adaptation, the regressor filter: h̄ N more states), operation for operation, its per-lane
+//!   choices made by selects; with either, η fixed or adapted (η̂ one more state). A batch is
+//!   of one law ([`Shape`]).
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
 //!   delay, the reference, the disturbance, the metrics) runs per lane with the scalar engine's
-//!   own types, so it is the same code. Scenarios the kernel does not support ([`supports`]) run
-//!   on the scalar engine.
+//!   own types, so it is the same code. Scenarios the kernel does not support ([`supports`]:
+//!   the adaptive solver) run on the scalar engine.
 //!
 //! The kernel records metrics, counters and the status, not traces. The files: this one, the
 //! RSMC's step (both laws) and the dispatch; [`baseline`], the classic SMC's and the PID's
@@ -142,9 +143,6 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
         let law = baseline::law_of(&sc.controller)?;
         return Ok(Group::Baseline(baseline::BaselineShape { law, sampled }));
     };
-    if c.observer.regressor_filter {
-        return Err("the batched kernel runs without the regressor filter".into());
-    }
     if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
         return Err(format!("{} nodes are not supported", c.rbf.nodes));
     }
@@ -177,6 +175,9 @@ struct Shape {
     general: bool,
     /// η of the reaching law adapted (η̂ a state, `EtaAdaptation`), else fixed.
     adaptive_eta: bool,
+    /// The regressor filter: h̄ (N more states, h̄̇ = h − a h̄) is the regressor φ of eq. (10)
+    /// (on the general path, whose projection keeps h as the core's does).
+    filtered: bool,
     /// Sampled-data mode (`Mode::Sampled`), else the continuous one.
     sampled: Option<Sampled>,
 }
@@ -206,8 +207,10 @@ fn shape_of(c: &RsmcSpec) -> Shape {
             || o.dead_zone1 != 0.0
             || o.dead_zone2 != 0.0
             || o.projection != ProjectionKind::Hard
-            || o.composite != 0.0,
+            || o.composite != 0.0
+            || o.regressor_filter,
         adaptive_eta: c.adaptive_eta,
+        filtered: o.regressor_filter,
         sampled: None,
     }
 }
@@ -414,6 +417,8 @@ struct Kernel<const N: usize, const L: usize> {
     band: V<L>,
     // composite adaptation's γ_c (0: none)
     composite: V<L>,
+    // the regressor filter's pole a (Shape::filtered)
+    filter_a: V<L>,
     // η's adaptation (Shape::adaptive_eta): γ, the band ε, η_min, η_max
     eta_gamma: V<L>,
     eta_band: V<L>,
@@ -428,13 +433,15 @@ struct Kernel<const N: usize, const L: usize> {
     shape: Shape,
 }
 
-/// The observer's state in lanes, and η̂ (η where it is not adapted).
+/// The observer's state in lanes, η̂ (η where it is not adapted) and the filtered regressor h̄
+/// (0 without the filter).
 struct ObserverLanes<const N: usize, const L: usize> {
     xh1: V<L>,
     xh2: V<L>,
     w1: [V<L>; N],
     w2: [V<L>; N],
     eta_hat: V<L>,
+    hb: [V<L>; N],
 }
 
 impl<const N: usize, const L: usize> ControllerLanes for ObserverLanes<N, L> {
@@ -442,10 +449,14 @@ impl<const N: usize, const L: usize> ControllerLanes for ObserverLanes<N, L> {
         self.xh1[l].is_finite()
             && self.xh2[l].is_finite()
             && self.eta_hat[l].is_finite()
-            && (0..N).all(|jn| self.w1[jn][l].is_finite() && self.w2[jn][l].is_finite())
+            && (0..N).all(|jn| {
+                self.w1[jn][l].is_finite()
+                    && self.w2[jn][l].is_finite()
+                    && self.hb[jn][l].is_finite()
+            })
     }
 
-    /// x̂ = 0, Ŵ = 0, η̂ = 0: inside the grid factorisation's range, so that a parked lane
+    /// x̂ = 0, Ŵ = 0, η̂ = 0, h̄ = 0: inside the grid factorisation's range, so that a parked lane
     /// never sends the batch down the direct-formula path.
     fn park(&mut self, l: usize) {
         self.xh1[l] = 0.0;
@@ -454,6 +465,7 @@ impl<const N: usize, const L: usize> ControllerLanes for ObserverLanes<N, L> {
         for jn in 0..N {
             self.w1[jn][l] = 0.0;
             self.w2[jn][l] = 0.0;
+            self.hb[jn][l] = 0.0;
         }
     }
 }
@@ -465,13 +477,14 @@ struct Held<const L: usize> {
 }
 
 /// The derivative of every lane's state: plant, x̂, Ŵ1, Ŵ2, η̂ (written only where η is
-/// adapted).
+/// adapted), h̄ (written only with the regressor filter).
 struct Deriv<const N: usize, const L: usize> {
     p: [V<L>; 2],
     o: [V<L>; 2],
     w1: [V<L>; N],
     w2: [V<L>; N],
     eta: V<L>,
+    hb: [V<L>; N],
 }
 
 impl<const N: usize, const L: usize> Deriv<N, L> {
@@ -483,6 +496,7 @@ impl<const N: usize, const L: usize> Deriv<N, L> {
             w1: [splat(0.0); N],
             w2: [splat(0.0); N],
             eta: splat(0.0),
+            hb: [splat(0.0); N],
         }
     }
 }
@@ -685,6 +699,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 w2: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w2[jn])),
                 // η̂(0) = η, as `setup::rsmc` starts it
                 eta_hat: std::array::from_fn(|l| c(l).reaching.eta()),
+                // h̄(0) = 0 (`ObserverState::with_g0`)
+                hb: [splat(0.0); N],
             },
             lambda: std::array::from_fn(|l| c(l).lambda),
             eta: std::array::from_fn(|l| eta_mu(l).0),
@@ -723,6 +739,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             g_max: std::array::from_fn(|l| c(l).observer.g_max),
             band: std::array::from_fn(|l| c(l).observer.projection_band),
             composite,
+            filter_a: std::array::from_fn(|l| c(l).observer.filter_a),
             eta_gamma: std::array::from_fn(|l| c(l).eta_gamma),
             eta_band: std::array::from_fn(|l| c(l).eta_band),
             eta_min: std::array::from_fn(|l| c(l).eta_min),
@@ -831,10 +848,12 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
     /// The observer derivative of lane `l` (`AdaptiveObserver::derivative_with`) into `out`:
     /// the published law, or with `G` the general one (a robust option in the batch's shape);
-    /// `r` = (x1d, ẋ1d) at the stage's time, for composite adaptation's s_y.
+    /// `r` = (x1d, ẋ1d) at the stage's time, for composite adaptation's s_y. With `F` (the
+    /// regressor filter, on the general path only) `phi` is h̄ at the stage, the regressor of
+    /// eq. (10), and h̄̇ = h − a h̄ is written too; without, `phi` is `h`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn obs_lane<const G: bool>(
+    fn obs_lane<const G: bool, const F: bool>(
         &self,
         l: usize,
         x1: f64,
@@ -842,6 +861,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         w1: &[f64; N],
         w2: &[f64; N],
         h: &[f64; N],
+        phi: &[f64; N],
         f_hat: f64,
         g_hat: f64,
         y: f64,
@@ -860,7 +880,12 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             // adaptation, as there)
             let s_y = self.lambda[l] * (y - r.0) + (x2 - r.1);
             let s_y = if self.composite[l] != 0.0 { s_y } else { 0.0 };
-            self.weights_general(l, yt, u, s_y, w1, w2, h, g_hat, out)
+            self.weights_general(l, yt, u, s_y, w1, w2, h, phi, g_hat, out);
+            if F {
+                for jn in 0..N {
+                    out.hb[jn][l] = h[jn] - self.filter_a[l] * phi[jn];
+                }
+            }
         } else {
             self.weights_published(l, yt, u, w1, w2, h, g_hat, out)
         }
@@ -871,7 +896,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// selects so that the loop over lanes stays one vector body: the dead zone on ỹ, the
     /// leakage towards the prior (e_zero's prior is 0, and w − 0 is w), switching σ's norm
     /// ‖Ŵ − W⁰‖, the hard or the smooth projection of ĝ, and composite adaptation's term
-    /// γ_c·s_y in Ŵ1's law.
+    /// γ_c·s_y in Ŵ1's law; `phi` the regressor of the rates (h, or h̄ with the filter), the
+    /// projection's h the network's.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn weights_general(
@@ -883,6 +909,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         w1: &[f64; N],
         w2: &[f64; N],
         h: &[f64; N],
+        phi: &[f64; N],
         g_hat: f64,
         out: &mut Deriv<N, L>,
     ) {
@@ -895,8 +922,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let (p1, p2) = (self.prior[0][l], self.prior[1][l]);
         let mut w2d = [0.0; N];
         for jn in 0..N {
-            out.w1[jn][l] = self.f1[l] * (h[jn] * a1 - b1 * (w1[jn] - p1));
-            w2d[jn] = self.f2[l] * (h[jn] * a2 - b2 * (w2[jn] - p2));
+            out.w1[jn][l] = self.f1[l] * (phi[jn] * a1 - b1 * (w1[jn] - p1));
+            w2d[jn] = self.f2[l] * (phi[jn] * a2 - b2 * (w2[jn] - p2));
         }
         // the projection: Σ Ŵ̇2_j h_j and hᵀF2h as the core sums them
         let mut p = [0.0; N];
@@ -997,7 +1024,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// factorisation was in range.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn stage_lane<const G: bool>(
+    fn stage_lane<const G: bool, const F: bool>(
         &self,
         l: usize,
         c: f64,
@@ -1016,6 +1043,12 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         for jn in 0..N {
             w1[jn] = self.st.w1[jn][l] + c * k.w1[jn][l];
             w2[jn] = self.st.w2[jn][l] + c * k.w2[jn][l];
+        }
+        let mut hb = [0.0; N];
+        if F {
+            for jn in 0..N {
+                hb[jn] = self.st.hb[jn][l] + c * k.hb[jn][l];
+            }
         }
         let y = if inputs.transparent[l] {
             q + inputs.noise[l]
@@ -1040,13 +1073,14 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let f = self.p.f_coef[l] * vmath::sin(q);
         out.p[0][l] = qd;
         out.p[1][l] = f + inputs.u_applied[l] * self.p.inv_j[l] + d;
-        self.obs_lane::<G>(
+        self.obs_lane::<G, F>(
             l,
             x1,
             x2,
             &w1,
             &w2,
             &h,
+            if F { &hb } else { &h },
             f_hat,
             g_hat,
             y,
@@ -1060,7 +1094,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
     /// A later RK4 stage of every lane, fused into one vectorised loop.
     #[inline(always)]
-    fn stage_fused<const G: bool>(
+    fn stage_fused<const G: bool, const F: bool>(
         &self,
         c: &V<L>,
         k: &Deriv<N, L>,
@@ -1070,10 +1104,10 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     ) {
         let mut all_ok = true;
         for l in 0..L {
-            all_ok &= self.stage_lane::<G>(l, c[l], k, d[l], inputs, out, false);
+            all_ok &= self.stage_lane::<G, F>(l, c[l], k, d[l], inputs, out, false);
         }
         if !all_ok {
-            self.stage_direct_where_needed::<G>(c, k, d, inputs, out);
+            self.stage_direct_where_needed::<G, F>(c, k, d, inputs, out);
         }
         if self.shape.adaptive_eta {
             for l in 0..L {
@@ -1102,7 +1136,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
     #[cold]
     #[inline(never)]
-    fn stage_direct_where_needed<const G: bool>(
+    fn stage_direct_where_needed<const G: bool, const F: bool>(
         &self,
         c: &V<L>,
         k: &Deriv<N, L>,
@@ -1114,7 +1148,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             let x1 = self.st.xh1[l] + c[l] * k.o[0][l];
             let x2 = self.st.xh2[l] + c[l] * k.o[1][l];
             if !self.h_lane(l, x1, x2).1 {
-                self.stage_lane::<G>(l, c[l], k, d[l], inputs, out, true);
+                self.stage_lane::<G, F>(l, c[l], k, d[l], inputs, out, true);
             }
         }
     }
@@ -1123,7 +1157,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// engine's inputs): the sensors' samples, the references and the disturbances of `io`;
     /// returns (u applied, floor flag, saturated, nonfinite).
     #[inline(always)]
-    fn step_body<const G: bool>(
+    fn step_body<const G: bool, const F: bool>(
         &mut self,
         io: &LaneIo<L>,
         scratch: &mut Scratch<N, L>,
@@ -1293,13 +1327,15 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             let w1: [f64; N] = std::array::from_fn(|jn| self.st.w1[jn][l]);
             let w2: [f64; N] = std::array::from_fn(|jn| self.st.w2[jn][l]);
             let hl: [f64; N] = std::array::from_fn(|jn| h[jn][l]);
-            self.obs_lane::<G>(
+            let hb: [f64; N] = std::array::from_fn(|jn| self.st.hb[jn][l]);
+            self.obs_lane::<G, F>(
                 l,
                 self.st.xh1[l],
                 self.st.xh2[l],
                 &w1,
                 &w2,
                 &hl,
+                if F { &hb } else { &hl },
                 f_hat[l],
                 g_hat[l],
                 y[l],
@@ -1320,14 +1356,14 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         }
         match shape.sampled {
             None => {
-                self.stage_fused::<G>(&half, k1, &d_stage[1], &inputs, k2);
-                self.stage_fused::<G>(&half, k2, &d_stage[1], &inputs, k3);
+                self.stage_fused::<G, F>(&half, k1, &d_stage[1], &inputs, k2);
+                self.stage_fused::<G, F>(&half, k2, &d_stage[1], &inputs, k3);
                 let inputs = StageInputs {
                     r: &io.r_stage[1],
                     r_dot: &io.r_dot_stage[1],
                     ..inputs
                 };
-                self.stage_fused::<G>(&dt, k3, &d_stage[2], &inputs, k4);
+                self.stage_fused::<G, F>(&dt, k3, &d_stage[2], &inputs, k4);
                 self.combine(k1, k2, k3, k4, true);
             }
             Some(Sampled { substeps, rk4 }) => {
@@ -1340,9 +1376,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                         transparent: &[false; L],
                         ..inputs
                     };
-                    self.stage_fused::<G>(&half, k1, &d_stage[1], &held_inputs, k2);
-                    self.stage_fused::<G>(&half, k2, &d_stage[1], &held_inputs, k3);
-                    self.stage_fused::<G>(&dt, k3, &d_stage[2], &held_inputs, k4);
+                    self.stage_fused::<G, F>(&half, k1, &d_stage[1], &held_inputs, k2);
+                    self.stage_fused::<G, F>(&half, k2, &d_stage[1], &held_inputs, k3);
+                    self.stage_fused::<G, F>(&dt, k3, &d_stage[2], &held_inputs, k4);
                     self.combine(k1, k2, k3, k4, false);
                 } else {
                     self.euler_controller(k1);
@@ -1356,7 +1392,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     }
 
     /// The RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4) of the controller state (x̂, η̂
-    /// where adapted, Ŵ1, Ŵ2) and, with `plant`, of the plant's, component by component as
+    /// where adapted, Ŵ1, Ŵ2, h̄ with the filter) and, with `plant`, of the plant's, component by component as
     /// `OdeState::rk4_combine`.
     #[inline(always)]
     fn combine(
@@ -1417,6 +1453,15 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 );
             }
         }
+        if self.shape.filtered {
+            for jn in 0..N {
+                for l in 0..L {
+                    let six = dt[l] / 6.0;
+                    let (a, b, c, d) = (k1.hb[jn][l], k2.hb[jn][l], k3.hb[jn][l], k4.hb[jn][l]);
+                    self.st.hb[jn][l] = rk4_comb(self.st.hb[jn][l], six, a, b, c, d);
+                }
+            }
+        }
     }
 
     /// The controller state's forward-Euler update x + dt·k1 (`OdeState::axpy`), the
@@ -1439,6 +1484,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 self.st.w2[jn][l] += dt[l] * k1.w2[jn][l];
             }
         }
+        if self.shape.filtered {
+            for jn in 0..N {
+                for l in 0..L {
+                    self.st.hb[jn][l] += dt[l] * k1.hb[jn][l];
+                }
+            }
+        }
     }
 
     /// Runs the batch's first `live` lanes; the padding is parked from the start.
@@ -1450,7 +1502,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     }
 
     #[inline(always)]
-    fn run_law<const G: bool>(&mut self) {
+    fn run_law<const G: bool, const F: bool>(&mut self) {
         let max_steps = self.p.max_steps();
         let mut io = LaneIo::default();
         let mut scratch = Scratch::<N, L>::new();
@@ -1458,7 +1510,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let mut done: [bool; L] = std::array::from_fn(|l| self.p.dts[l] == 0.0);
         for k in 0..max_steps {
             self.p.sample_lanes(k, &mut io);
-            let (u, floor, saturated, nonfinite) = self.step_body::<G>(&io, &mut scratch);
+            let (u, floor, saturated, nonfinite) = self.step_body::<G, F>(&io, &mut scratch);
             io.u = u;
             io.floor = floor;
             io.saturated = saturated;
@@ -1473,10 +1525,12 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 impl<const N: usize, const L: usize> LaneKernel for Kernel<N, L> {
     #[inline(always)]
     fn run_generic(&mut self) {
-        if self.shape.general {
-            self.run_law::<true>()
-        } else {
-            self.run_law::<false>()
+        // the regressor filter only on the general path (the published path's projection in
+        // closed form assumes φ = h)
+        match (self.shape.general, self.shape.filtered) {
+            (true, true) => self.run_law::<true, true>(),
+            (true, false) => self.run_law::<true, false>(),
+            _ => self.run_law::<false, false>(),
         }
     }
 }

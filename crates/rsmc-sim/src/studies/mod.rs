@@ -228,20 +228,46 @@ pub(crate) fn value_for(path: &str, v: &toml::Value) -> Result<crate::Value, Str
     })
 }
 
-/// Applies `set` to `sc`, in an order that lets a shorter duration follow its tail window;
-/// errors name `prefix.PATH` of study file `name`.
+/// Applies `set` to `sc` whatever the order of its keys: a table that switches a kind and
+/// sets a parameter of the new kind (`"controller.reaching" = "power"` with `"controller.p"`,
+/// which sorts first), or shortens the duration below the tail window it also shortens. The
+/// named choices (kinds, modes) go first, so that a kind that starts from its defaults
+/// (`controller.kind`) does not undo a number set before it; each `Scenario::set` validates
+/// the whole scenario and changes nothing when it fails, so a key that fails is retried after
+/// the others, round after round while one succeeds. Errors name `prefix.PATH` of study file
+/// `name` (the first key that fails in the last round).
 pub(crate) fn apply_set(
     sc: &mut Scenario,
     set: &BTreeMap<String, toml::Value>,
     name: &str,
     prefix: &str,
 ) -> Result<(), Error> {
-    let mut sets: Vec<_> = set.iter().collect();
-    sets.sort_by_key(|(p, _)| (p.as_str() == "duration", p.as_str()));
-    for (p, v) in sets {
+    let mut pending = Vec::with_capacity(set.len());
+    for (p, v) in set {
         let value = value_for(p, v).map_err(|m| study_error(name, &format!("{prefix}.{p}"), m))?;
-        sc.set(p, value)
-            .map_err(|e| study_error(name, &format!("{prefix}.{}", e.field), e.message.clone()))?;
+        pending.push((p.as_str(), value));
+    }
+    // (stable: in the table's order within each group)
+    pending.sort_by_key(|(_, v)| !matches!(v, crate::Value::Choice(_)));
+    while !pending.is_empty() {
+        let mut failed = Vec::new();
+        let mut first = None;
+        let before = pending.len();
+        for (p, value) in pending {
+            if let Err(e) = sc.set(p, value.clone()) {
+                first.get_or_insert(e);
+                failed.push((p, value));
+            }
+        }
+        if failed.len() == before {
+            let e = first.expect("a failed key left its error");
+            return Err(study_error(
+                name,
+                &format!("{prefix}.{}", e.field),
+                e.message,
+            ));
+        }
+        pending = failed;
     }
     Ok(())
 }
