@@ -1392,8 +1392,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     }
 
     /// The RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4) of the controller state (x̂, η̂
-    /// where adapted, Ŵ1, Ŵ2, h̄ with the filter) and, with `plant`, of the plant's, component by component as
-    /// `OdeState::rk4_combine`.
+    /// where adapted, Ŵ1, Ŵ2, h̄ with the filter) and, with `plant`, of the plant's, component
+    /// by component as `OdeState::rk4_combine`.
     #[inline(always)]
     fn combine(
         &mut self,
