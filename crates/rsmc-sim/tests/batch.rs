@@ -98,6 +98,16 @@ fn disturb_and_limit(sc: &mut Scenario, rng: &mut rand_pcg::Pcg64Mcg, i: u64) {
     }
 }
 
+/// A sine disturbance of 5–50 rad/s: it moves inside a step, so a sampled-data run reads it at
+/// each plant substep's stage times.
+fn moving_disturbance(sc: &mut Scenario, rng: &mut rand_pcg::Pcg64Mcg) {
+    sc.set("disturbance.kind", "sine").unwrap();
+    sc.set("disturbance.value", rng.random_range(-2.0..2.0))
+        .unwrap();
+    sc.set("disturbance.omega", rng.random_range(5.0..50.0))
+        .unwrap();
+}
+
 /// A random plant, gains, noise and disturbance around the paper's step case.
 fn random_scenario(i: u64) -> Scenario {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1000 + i);
@@ -315,11 +325,7 @@ fn random_baseline_variant(i: u64) -> Scenario {
         sc.set("simulation.plant_substeps", Value::Int(1 + (i / 4) % 4))
             .unwrap();
         if i % 5 == 2 {
-            sc.set("disturbance.kind", "sine").unwrap();
-            sc.set("disturbance.value", rng.random_range(-2.0..2.0))
-                .unwrap();
-            sc.set("disturbance.omega", rng.random_range(5.0..50.0))
-                .unwrap();
+            moving_disturbance(&mut sc, &mut rng);
         }
     }
     if i % 2 == 0 && i % 6 != 0 {
@@ -721,12 +727,7 @@ fn random_sampled_scenario(i: u64) -> Scenario {
     if i % 5 == 2 {
         disturb_and_limit(&mut sc, &mut rng, i);
     } else if i % 2 == 1 {
-        // a disturbance that moves inside the step, read at each substep's stage times
-        sc.set("disturbance.kind", "sine").unwrap();
-        sc.set("disturbance.value", rng.random_range(-2.0..2.0))
-            .unwrap();
-        sc.set("disturbance.omega", rng.random_range(5.0..50.0))
-            .unwrap();
+        moving_disturbance(&mut sc, &mut rng);
     }
     sc
 }

@@ -110,6 +110,20 @@ fn finish(raw: f64, u_max: f64, act_max: f64) -> (f64, f64, f64, bool, bool) {
     (cmd, uu, ua, uu != cmd || ua != uu, !raw.is_finite())
 }
 
+/// The RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4) of a two-component state of every
+/// lane (the plant's [q, q̇], the PID's [I, z]) from its four stages `k`, h = `dt`.
+#[inline(always)]
+fn combine2<const L: usize>(x: &[V<L>; 2], k: &[[V<L>; 2]; 4], dt: &V<L>) -> [V<L>; 2] {
+    let mut out = *x;
+    for c in 0..2 {
+        for l in 0..L {
+            let six = dt[l] / 6.0;
+            out[c][l] = rk4_comb(x[c][l], six, k[0][c][l], k[1][c][l], k[2][c][l], k[3][c][l]);
+        }
+    }
+    out
+}
+
 /// The per-lane parameters and state of a baseline batch.
 struct Baseline<const L: usize> {
     p: Lanes<L>,
@@ -344,25 +358,7 @@ impl<const L: usize> Baseline<L> {
                 kc[stage][1][l] = b;
             }
         }
-        for l in 0..L {
-            let six = dt[l] / 6.0;
-            self.st.i[l] = rk4_comb(
-                i0[l],
-                six,
-                kc[0][0][l],
-                kc[1][0][l],
-                kc[2][0][l],
-                kc[3][0][l],
-            );
-            self.st.z[l] = rk4_comb(
-                z0[l],
-                six,
-                kc[0][1][l],
-                kc[1][1][l],
-                kc[2][1][l],
-                kc[3][1][l],
-            );
-        }
+        [self.st.i, self.st.z] = combine2(&[i0, z0], &kc, &dt);
     }
 
     /// One step of every lane: the law at the sample, then in the continuous mode RK4 over the
@@ -458,25 +454,7 @@ impl<const L: usize> Baseline<L> {
                 (y, r)
             });
         }
-        for l in 0..L {
-            let six = dt[l] / 6.0;
-            self.p.q[l] = rk4_comb(
-                q0[l],
-                six,
-                kp[0][0][l],
-                kp[1][0][l],
-                kp[2][0][l],
-                kp[3][0][l],
-            );
-            self.p.qd[l] = rk4_comb(
-                qd0[l],
-                six,
-                kp[0][1][l],
-                kp[1][1][l],
-                kp[2][1][l],
-                kp[3][1][l],
-            );
-        }
+        [self.p.q, self.p.qd] = combine2(&[q0, qd0], &kp, &dt);
     }
 }
 
