@@ -43,6 +43,50 @@ fn defaults_are_the_core_constructors() {
 }
 
 #[test]
+fn set_all_judges_the_values_together_and_changes_nothing_when_it_refuses() {
+    let mut sc = minimal("rsmc_nq", "");
+    sc.set("duration", 5.0).unwrap();
+    sc.set("simulation.metrics_tail", 1.0).unwrap();
+    let before = sc.clone();
+    // one at a time, the shorter run is refused against the old tail window …
+    let e = sc.clone().set("duration", 0.5).unwrap_err();
+    assert!(
+        e.to_string().starts_with("simulation.metrics_tail: "),
+        "{e}"
+    );
+    // … together with a tail that fits, it is accepted
+    sc.set_all(&[
+        ("duration", Value::Float(0.5)),
+        ("simulation.metrics_tail", Value::Float(0.2)),
+    ])
+    .unwrap();
+    assert_eq!((sc.duration, sc.simulation.metrics_tail), (0.5, 0.2));
+    // a refusal names the path with the file's message, and changes nothing
+    let mut sc = before.clone();
+    let e = sc
+        .set_all(&[
+            ("plant.m", Value::Float(2.0)),
+            ("controller.observer.k1", Value::Float(0.0)),
+        ])
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "controller.observer.k1: = 0: must be > 0 (A − K Cᵀ is Hurwitz iff K1 > 0 and K2 > 0)"
+    );
+    let e = sc
+        .set_all(&[
+            ("plant.m", Value::Float(2.0)),
+            ("controller.kp", Value::Float(1.0)),
+        ])
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "controller.kp: does not apply with controller.kind = \"rsmc_nq\""
+    );
+    assert_eq!(sc, before, "a refused set_all changes nothing");
+}
+
+#[test]
 fn a_path_set_gives_the_files_message_and_leaves_the_scenario_unchanged() {
     let mut sc = minimal("rsmc_nq", "");
     let before = sc.clone();

@@ -77,6 +77,23 @@ impl Scenario {
         Ok(())
     }
 
+    /// Sets every `(path, value)` of `values`, in order, then checks the scenario once, with
+    /// the checks and messages of [`Self::set`]: the values are judged together (a study's
+    /// drawn sample), not each against the others' old values. On an error the scenario is
+    /// unchanged.
+    pub fn set_all(&mut self, values: &[(&str, Value)]) -> Result<(), ScenarioError> {
+        let mut next = self.clone();
+        for (path, value) in values {
+            let p = find(path).ok_or_else(|| ScenarioError::at_path(path, unknown_path(path)))?;
+            p.write(&mut next, value)
+                .map_err(|why| ScenarioError::at_path(path, why))?;
+        }
+        crate::scenario::validate::validate(&next)
+            .map_err(|e| ScenarioError::at_path(&e.path, e.message))?;
+        *self = next;
+        Ok(())
+    }
+
     /// As [`Self::set`], with the value given as text (`1e-3`, `inf`, `7`, `true`, `tanh`).
     pub fn set_text(&mut self, path: &str, text: &str) -> Result<(), ScenarioError> {
         let p = find(path).ok_or_else(|| ScenarioError::at_path(path, unknown_path(path)))?;

@@ -7,6 +7,7 @@
 //! `rsmc params` listing prints it, and studies, Python and the page change scenarios through
 //! [`Scenario::set`] without knowing the schema's shape.
 
+use std::borrow::Cow;
 use std::fmt;
 
 use rsmc_core::{ReachingLaw, Reference, Switching};
@@ -108,8 +109,10 @@ impl ParamType {
 /// The values a parameter may take, and how messages say so.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Range {
-    /// What messages say: `> 0`, `in (0, duration = 10) s`, `one of [3, 5, 7]`.
-    pub text: String,
+    /// What messages say: `> 0`, `in (0, duration = 10) s`, `one of [3, 5, 7]` (empty for a
+    /// choice, whose words [`Self::text`] forms from `names` when a message needs them:
+    /// validation builds every parameter's range and reads few of the texts).
+    text: Cow<'static, str>,
     /// Lower bound and whether it is excluded.
     pub min: Option<(f64, bool)>,
     /// Upper bound and whether it is excluded.
@@ -123,7 +126,7 @@ pub struct Range {
 }
 
 impl Range {
-    fn new(text: impl Into<String>) -> Self {
+    fn new(text: impl Into<Cow<'static, str>>) -> Self {
         Range {
             text: text.into(),
             min: None,
@@ -150,21 +153,21 @@ impl Range {
         Self::at_least(0.0, ">= 0")
     }
     /// `> lo`, said as `text`.
-    pub fn above(lo: f64, text: impl Into<String>) -> Self {
+    pub fn above(lo: f64, text: impl Into<Cow<'static, str>>) -> Self {
         Range {
             min: Some((lo, true)),
             ..Self::new(text)
         }
     }
     /// `>= lo`, said as `text`.
-    pub fn at_least(lo: f64, text: impl Into<String>) -> Self {
+    pub fn at_least(lo: f64, text: impl Into<Cow<'static, str>>) -> Self {
         Range {
             min: Some((lo, false)),
             ..Self::new(text)
         }
     }
     /// Between `lo` and `hi`, each bound excluded or not, said as `text`.
-    pub fn between(lo: (f64, bool), hi: (f64, bool), text: impl Into<String>) -> Self {
+    pub fn between(lo: (f64, bool), hi: (f64, bool), text: impl Into<Cow<'static, str>>) -> Self {
         Range {
             min: Some(lo),
             max: Some(hi),
@@ -181,15 +184,23 @@ impl Range {
     }
     /// One of `names`.
     pub fn names(names: &[&'static str]) -> Self {
-        let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
-        let text = match quoted.len() {
-            2 => format!("{} or {}", quoted[0], quoted[1]),
-            _ => format!("one of {}", quoted.join(", ")),
-        };
         Range {
             names: names.to_vec(),
-            ..Self::new(text)
+            ..Self::new("")
         }
+    }
+
+    /// What messages say the allowed values are: `> 0`, `"sign" or "tanh"`,
+    /// `one of "a", "b", "c"`.
+    pub fn text(&self) -> Cow<'static, str> {
+        if !self.text.is_empty() || self.names.is_empty() {
+            return self.text.clone();
+        }
+        let quoted: Vec<String> = self.names.iter().map(|n| format!("\"{n}\"")).collect();
+        Cow::Owned(match quoted.len() {
+            2 => format!("{} or {}", quoted[0], quoted[1]),
+            _ => format!("one of {}", quoted.join(", ")),
+        })
     }
 
     /// `true` when the number `v` is allowed.
@@ -223,15 +234,15 @@ impl Range {
                 return if self.text == "any finite value" {
                     format!("= {v}: must be a finite number")
                 } else {
-                    format!("= {v}: must be a finite number, {}", self.text)
+                    format!("= {v}: must be a finite number, {}", self.text())
                 };
             }
         }
-        format!("= {v}: must be {}", self.text)
+        format!("= {v}: must be {}", self.text())
     }
 }
 
-type Get<T> = fn(&mut Scenario) -> Result<&mut T, String>;
+type Get<T> = fn(&mut Scenario) -> Result<&mut T, NotHere>;
 
 /// A rule that involves several fields: `Err` says what is wrong.
 type Rule = fn(&Scenario) -> Result<(), String>;
@@ -247,7 +258,7 @@ enum Access {
     Bool(Get<bool>),
     Choice {
         names: &'static [&'static str],
-        get: fn(&Scenario) -> Result<&'static str, String>,
+        get: fn(&Scenario) -> Result<&'static str, NotHere>,
         set: fn(&mut Scenario, &str) -> Result<(), String>,
     },
 }
@@ -294,16 +305,22 @@ impl Param {
     /// The value in `sc`; `Err` (why) when the parameter does not apply to `sc`.
     pub fn get(&self, sc: &Scenario) -> Result<Value, String> {
         if let Access::Choice { get, .. } = self.access {
-            return get(sc).map(Value::from);
+            return get(sc).map(Value::from).map_err(String::from);
         }
-        let mut c = sc.clone();
+        self.read(&mut sc.clone())
+    }
+
+    /// The value in `c`, read through the accessor (which takes `&mut` and changes nothing):
+    /// [`Self::get`] without its copy of the scenario, for a caller that reads many
+    /// parameters of one copy.
+    fn read(&self, c: &mut Scenario) -> Result<Value, String> {
         Ok(match self.access {
-            Access::F64(a) => Value::Float(*a(&mut c)?),
-            Access::Limit(a) => Value::Float(a(&mut c)?.unwrap_or(f64::INFINITY)),
-            Access::Usize(a) => Value::Int(*a(&mut c)? as u64),
-            Access::U64(a) => Value::Int(*a(&mut c)?),
-            Access::Bool(a) => Value::Bool(*a(&mut c)?),
-            Access::Choice { .. } => unreachable!("handled above"),
+            Access::F64(a) => Value::Float(*a(c)?),
+            Access::Limit(a) => Value::Float(a(c)?.unwrap_or(f64::INFINITY)),
+            Access::Usize(a) => Value::Int(*a(c)? as u64),
+            Access::U64(a) => Value::Int(*a(c)?),
+            Access::Bool(a) => Value::Bool(*a(c)?),
+            Access::Choice { get, .. } => Value::from(get(c)?),
         })
     }
 
@@ -366,9 +383,10 @@ impl Param {
         }
     }
 
-    /// Checks the value of this parameter in `sc` (nothing when it does not apply).
-    pub(crate) fn check(&self, sc: &Scenario) -> Result<(), String> {
-        let Ok(v) = self.get(sc) else {
+    /// Checks the value of this parameter in `sc` (nothing when it does not apply); `copy` is
+    /// a copy of `sc` to read it through (one for all the parameters: [`Self::read`]).
+    pub(crate) fn check(&self, sc: &Scenario, copy: &mut Scenario) -> Result<(), String> {
+        let Ok(v) = self.read(copy) else {
             return Ok(());
         };
         let range = self.range(sc);
@@ -390,25 +408,40 @@ impl Param {
 
 // ---------------------------------------------------------------- accessors
 
-fn not_with(what: &str, value: &str) -> String {
-    format!("does not apply with {what} = \"{value}\"")
+/// Why a parameter does not apply: the choice `what` has the value `value`. Put into words
+/// only when a message needs it — validation asks every parameter, and most of those that do
+/// not apply are asked in silence.
+#[derive(Clone, Copy, Debug)]
+struct NotHere {
+    what: &'static str,
+    value: &'static str,
 }
 
-fn rsmc(s: &mut Scenario) -> Result<&mut RsmcSpec, String> {
+impl From<NotHere> for String {
+    fn from(n: NotHere) -> String {
+        format!("does not apply with {} = \"{}\"", n.what, n.value)
+    }
+}
+
+fn not_with(what: &'static str, value: &'static str) -> NotHere {
+    NotHere { what, value }
+}
+
+fn rsmc(s: &mut Scenario) -> Result<&mut RsmcSpec, NotHere> {
     match &mut s.controller {
         ControllerSpec::RsmcNq(c) => Ok(c),
         other => Err(not_with("controller.kind", other.kind().name())),
     }
 }
 
-fn smc(s: &mut Scenario) -> Result<&mut SmcSpec, String> {
+fn smc(s: &mut Scenario) -> Result<&mut SmcSpec, NotHere> {
     match &mut s.controller {
         ControllerSpec::Smc(c) => Ok(c),
         other => Err(not_with("controller.kind", other.kind().name())),
     }
 }
 
-fn pid(s: &mut Scenario) -> Result<&mut rsmc_core::Pid<f64>, String> {
+fn pid(s: &mut Scenario) -> Result<&mut rsmc_core::Pid<f64>, NotHere> {
     match &mut s.controller {
         ControllerSpec::Pid(c) => Ok(c),
         other => Err(not_with("controller.kind", other.kind().name())),
@@ -418,7 +451,7 @@ fn pid(s: &mut Scenario) -> Result<&mut rsmc_core::Pid<f64>, String> {
 /// λ, the reaching law and σ of the sliding-mode controllers.
 fn sliding(
     s: &mut Scenario,
-) -> Result<(&mut f64, &mut ReachingLaw<f64>, &mut Switching<f64>), String> {
+) -> Result<(&mut f64, &mut ReachingLaw<f64>, &mut Switching<f64>), NotHere> {
     match &mut s.controller {
         ControllerSpec::RsmcNq(c) => Ok((&mut c.lambda, &mut c.reaching, &mut c.switching)),
         ControllerSpec::Smc(c) => Ok((&mut c.lambda, &mut c.reaching, &mut c.switching)),
@@ -426,7 +459,7 @@ fn sliding(
     }
 }
 
-fn u_max(s: &mut Scenario) -> Result<&mut Option<f64>, String> {
+fn u_max(s: &mut Scenario) -> Result<&mut Option<f64>, NotHere> {
     Ok(match &mut s.controller {
         ControllerSpec::RsmcNq(c) => &mut c.u_max,
         ControllerSpec::Smc(c) => &mut c.u_max,
@@ -434,7 +467,7 @@ fn u_max(s: &mut Scenario) -> Result<&mut Option<f64>, String> {
     })
 }
 
-fn reach_eta(s: &mut Scenario) -> Result<&mut f64, String> {
+fn reach_eta(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     Ok(match sliding(s)?.1 {
         ReachingLaw::Constant { eta }
         | ReachingLaw::Exponential { eta, .. }
@@ -442,28 +475,28 @@ fn reach_eta(s: &mut Scenario) -> Result<&mut f64, String> {
     })
 }
 
-fn reach_mu(s: &mut Scenario) -> Result<&mut f64, String> {
+fn reach_mu(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     match sliding(s)?.1 {
         ReachingLaw::Exponential { mu, .. } | ReachingLaw::Power { mu, .. } => Ok(mu),
         ReachingLaw::Constant { .. } => Err(not_with("controller.reaching", "constant")),
     }
 }
 
-fn reach_p(s: &mut Scenario) -> Result<&mut f64, String> {
+fn reach_p(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     match sliding(s)?.1 {
         ReachingLaw::Power { p, .. } => Ok(p),
         r => Err(not_with("controller.reaching", reaching_kind(r).name())),
     }
 }
 
-fn switch_width(s: &mut Scenario) -> Result<&mut f64, String> {
+fn switch_width(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     match sliding(s)?.2 {
         Switching::Tanh { width } | Switching::Saturation { width } => Ok(width),
         Switching::Sign => Err(not_with("controller.switching", "sign")),
     }
 }
 
-fn nominal(s: &mut Scenario, which: usize) -> Result<&mut f64, String> {
+fn nominal(s: &mut Scenario, which: usize) -> Result<&mut f64, NotHere> {
     let c = smc(s)?;
     Ok(match which {
         0 => &mut c.nominal_j,
@@ -472,15 +505,15 @@ fn nominal(s: &mut Scenario, which: usize) -> Result<&mut f64, String> {
     })
 }
 
-fn observer(s: &mut Scenario) -> Result<&mut ObserverSpec, String> {
+fn observer(s: &mut Scenario) -> Result<&mut ObserverSpec, NotHere> {
     Ok(&mut rsmc(s)?.observer)
 }
 
-fn rbf(s: &mut Scenario) -> Result<&mut RbfSpec, String> {
+fn rbf(s: &mut Scenario) -> Result<&mut RbfSpec, NotHere> {
     Ok(&mut rsmc(s)?.rbf)
 }
 
-fn ref_amplitude(s: &mut Scenario) -> Result<&mut f64, String> {
+fn ref_amplitude(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     Ok(match &mut s.reference {
         Reference::Step { amplitude, .. }
         | Reference::Sine { amplitude, .. }
@@ -488,14 +521,14 @@ fn ref_amplitude(s: &mut Scenario) -> Result<&mut f64, String> {
     })
 }
 
-fn ref_t0(s: &mut Scenario) -> Result<&mut f64, String> {
+fn ref_t0(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     match &mut s.reference {
         Reference::Step { t0, .. } | Reference::QuinticStep { t0, .. } => Ok(t0),
         Reference::Sine { .. } => Err(not_with("reference.kind", "sine")),
     }
 }
 
-fn ref_sine(s: &mut Scenario, which: usize) -> Result<&mut f64, String> {
+fn ref_sine(s: &mut Scenario, which: usize) -> Result<&mut f64, NotHere> {
     let k = reference_kind(&s.reference);
     match &mut s.reference {
         Reference::Sine {
@@ -512,7 +545,7 @@ fn ref_sine(s: &mut Scenario, which: usize) -> Result<&mut f64, String> {
     }
 }
 
-fn ref_transition(s: &mut Scenario) -> Result<&mut f64, String> {
+fn ref_transition(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     let k = reference_kind(&s.reference);
     match &mut s.reference {
         Reference::QuinticStep { duration, .. } => Ok(duration),
@@ -520,7 +553,7 @@ fn ref_transition(s: &mut Scenario) -> Result<&mut f64, String> {
     }
 }
 
-fn dist_value(s: &mut Scenario) -> Result<&mut f64, String> {
+fn dist_value(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     match &mut s.disturbance {
         Shape::Constant { value } | Shape::Step { value, .. } | Shape::Sine { value, .. } => {
             Ok(value)
@@ -530,7 +563,7 @@ fn dist_value(s: &mut Scenario) -> Result<&mut f64, String> {
     }
 }
 
-fn dist_t0(s: &mut Scenario) -> Result<&mut f64, String> {
+fn dist_t0(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     let k = disturbance_kind(&s.disturbance);
     match &mut s.disturbance {
         Shape::Step { t0, .. } => Ok(t0),
@@ -538,7 +571,7 @@ fn dist_t0(s: &mut Scenario) -> Result<&mut f64, String> {
     }
 }
 
-fn dist_omega(s: &mut Scenario) -> Result<&mut f64, String> {
+fn dist_omega(s: &mut Scenario) -> Result<&mut f64, NotHere> {
     let k = disturbance_kind(&s.disturbance);
     match &mut s.disturbance {
         Shape::Sine { omega, .. } => Ok(omega),
@@ -546,7 +579,7 @@ fn dist_omega(s: &mut Scenario) -> Result<&mut f64, String> {
     }
 }
 
-fn dist_seed(s: &mut Scenario) -> Result<&mut u64, String> {
+fn dist_seed(s: &mut Scenario) -> Result<&mut u64, NotHere> {
     let k = disturbance_kind(&s.disturbance);
     match &mut s.disturbance {
         Shape::WhiteNoise { seed, .. } => Ok(seed),
@@ -564,7 +597,7 @@ fn set_controller_kind(s: &mut Scenario, name: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn get_reaching(s: &Scenario) -> Result<&'static str, String> {
+fn get_reaching(s: &Scenario) -> Result<&'static str, NotHere> {
     match &s.controller {
         ControllerSpec::RsmcNq(c) => Ok(reaching_kind(&c.reaching).name()),
         ControllerSpec::Smc(c) => Ok(reaching_kind(&c.reaching).name()),
@@ -587,7 +620,7 @@ fn set_reaching(s: &mut Scenario, name: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn get_switching(s: &Scenario) -> Result<&'static str, String> {
+fn get_switching(s: &Scenario) -> Result<&'static str, NotHere> {
     match &s.controller {
         ControllerSpec::RsmcNq(c) => Ok(switching_kind(&c.switching).name()),
         ControllerSpec::Smc(c) => Ok(switching_kind(&c.switching).name()),
@@ -602,7 +635,7 @@ fn set_switching(s: &mut Scenario, name: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn get_leakage1(s: &Scenario) -> Result<&'static str, String> {
+fn get_leakage1(s: &Scenario) -> Result<&'static str, NotHere> {
     match &s.controller {
         ControllerSpec::RsmcNq(c) => Ok(c.observer.leakage1.name()),
         other => Err(not_with("controller.kind", other.kind().name())),
@@ -614,7 +647,7 @@ fn set_leakage1(s: &mut Scenario, name: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn get_leakage2(s: &Scenario) -> Result<&'static str, String> {
+fn get_leakage2(s: &Scenario) -> Result<&'static str, NotHere> {
     match &s.controller {
         ControllerSpec::RsmcNq(c) => Ok(c.observer.leakage2.name()),
         other => Err(not_with("controller.kind", other.kind().name())),
@@ -626,7 +659,7 @@ fn set_leakage2(s: &mut Scenario, name: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn get_projection(s: &Scenario) -> Result<&'static str, String> {
+fn get_projection(s: &Scenario) -> Result<&'static str, NotHere> {
     match &s.controller {
         ControllerSpec::RsmcNq(c) => Ok(c.observer.projection.name()),
         other => Err(not_with("controller.kind", other.kind().name())),
@@ -638,7 +671,7 @@ fn set_projection(s: &mut Scenario, name: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn get_robust(s: &Scenario) -> Result<&'static str, String> {
+fn get_robust(s: &Scenario) -> Result<&'static str, NotHere> {
     match &s.controller {
         ControllerSpec::RsmcNq(c) => Ok(c.observer.robust_switch.name()),
         other => Err(not_with("controller.kind", other.kind().name())),
@@ -1756,7 +1789,7 @@ pub fn list(sc: &Scenario) -> Vec<ParamInfo> {
                 ty: p.ty(),
                 value,
                 default,
-                range: range.text,
+                range: range.text().into_owned(),
                 min: range.min.map(|b| b.0).filter(|x| x.is_finite()),
                 max: range.max.map(|b| b.0).filter(|x| x.is_finite()),
                 unit: p.unit,

@@ -10,8 +10,11 @@ pub fn validate(sc: &Scenario) -> Result<(), PathError> {
     if sc.name.trim().is_empty() {
         return Err(PathError::new("name", "must not be empty"));
     }
+    // the accessors take `&mut`: one copy to read every parameter through, not one each
+    let mut copy = sc.clone();
     for p in PARAMS {
-        p.check(sc).map_err(|m| PathError::new(p.path, m))?;
+        p.check(sc, &mut copy)
+            .map_err(|m| PathError::new(p.path, m))?;
     }
     Ok(())
 }

@@ -383,17 +383,16 @@ impl Study {
         let mut rng = Pcg64Mcg::seed_from_u64(mix(self.file.seed, index));
         let noise_seed = mix(self.file.seed ^ 0x5EED_5EED_5EED_5EED, index);
         let mut sc = self.base.clone();
-        let mut values = Vec::with_capacity(self.vary.len());
-        let mut invalid = None;
-        for (p, d) in &self.vary {
-            let x = d.draw(&mut rng);
-            values.push(x);
-            // the support lies in the path's range (checked at load); what is left is a rule
-            // that involves another field
-            if let Err(e) = sc.set_float(p, x) {
-                invalid.get_or_insert(e);
-            }
-        }
+        let values: Vec<f64> = self.vary.iter().map(|(_, d)| d.draw(&mut rng)).collect();
+        // the support lies in the path's range (checked at load); what is left is a rule that
+        // involves another field, checked once on the sample's values together
+        let set: Vec<(&str, f64)> = self
+            .vary
+            .iter()
+            .zip(&values)
+            .map(|((p, _), &x)| (p.as_str(), x))
+            .collect();
+        let invalid = sc.set_floats(&set).err();
         if let Subject::Link(sc) = &mut sc {
             if self.draw_seeds {
                 sc.sensor.seed = noise_seed;

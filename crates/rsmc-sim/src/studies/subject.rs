@@ -164,6 +164,29 @@ impl Subject {
             .map_err(|e| e.to_string())
     }
 
+    /// Sets each `(path, x)` (a drawn sample, a candidate's parameters), the whole checked
+    /// once after ([`Scenario::set_all`]; an arm's paths one by one, its cross-field rules
+    /// after each); the message when refused, and nothing changes.
+    pub fn set_floats(&mut self, values: &[(&str, f64)]) -> Result<(), String> {
+        match self {
+            Subject::Link(s) => {
+                let values: Vec<(&str, crate::Value)> = values
+                    .iter()
+                    .map(|&(p, x)| (p, crate::Value::Float(x)))
+                    .collect();
+                s.set_all(&values).map_err(|e| e.to_string())
+            }
+            Subject::Arm(_) => {
+                let mut next = self.clone();
+                for &(p, x) in values {
+                    next.set_float(p, x)?;
+                }
+                *self = next;
+                Ok(())
+            }
+        }
+    }
+
     /// Sets `path` to `v` (a swept value), the arm's cross-field rules checked after; nothing
     /// changes when refused.
     pub fn set_value(&mut self, path: &str, v: &crate::Value) -> Result<(), ScenarioError> {
@@ -207,7 +230,7 @@ impl Subject {
                         format!(
                             "draws values in [{lo}, {hi}], but {path} must be {}; give the \
                              distribution low/high inside that range",
-                            range.text
+                            range.text()
                         ),
                     ))
                 }

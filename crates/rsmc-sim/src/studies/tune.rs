@@ -302,7 +302,10 @@ pub(crate) fn check_params(
                     &field,
                     format!(
                         "[{}, {}] leaves the range of {}: must be {}",
-                        p.low, p.high, p.path, range.text
+                        p.low,
+                        p.high,
+                        p.path,
+                        range.text()
                     ),
                 ));
             }
@@ -562,9 +565,14 @@ impl Tuning {
     /// field (scored as failed).
     pub fn with_x(&self, sc: &Subject, x: &[f64]) -> Result<Subject, String> {
         let mut s = sc.clone();
-        for (p, &v) in self.file.param.iter().zip(x) {
-            s.set_float(&p.path, v)?;
-        }
+        let set: Vec<(&str, f64)> = self
+            .file
+            .param
+            .iter()
+            .zip(x)
+            .map(|(p, &v)| (p.path.as_str(), v))
+            .collect();
+        s.set_floats(&set)?;
         Ok(s)
     }
 
