@@ -200,6 +200,7 @@ impl<const L: usize> Baseline<L> {
         let mut p = Lanes::new(batch, cancel);
         // the PID reads x1d at each stage's time (in the continuous mode)
         p.stage_references = shape.law == BaselineLaw::Pid && shape.sampled.is_none();
+        p.stage_disturbance = shape.sampled.is_none();
         Baseline {
             p,
             shape,

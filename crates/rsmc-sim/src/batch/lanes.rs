@@ -62,7 +62,8 @@ pub(super) struct LaneIo<const L: usize> {
     /// inside the step: [`Lanes::stage_references`]).
     pub r_stage: [V<L>; 2],
     pub r_dot_stage: [V<L>; 2],
-    /// d at t, t + dt/2, t + dt.
+    /// d at t, t + dt/2, t + dt (sampled only for a continuous step: in sampled-data mode
+    /// [`Lanes::plant_substeps`] reads d at its own stage times).
     pub d_stage: [V<L>; 3],
     pub q_t: V<L>,
     pub qd_t: V<L>,
@@ -115,6 +116,9 @@ pub(super) struct Lanes<const L: usize> {
     pub dts: V<L>,
     /// Sample x1d and ẋ1d inside the step too ([`LaneIo::r_stage`]).
     pub stage_references: bool,
+    /// Sample d at the continuous step's stage times ([`LaneIo::d_stage`]); off in
+    /// sampled-data mode, where the plant's substeps read d themselves.
+    pub stage_disturbance: bool,
     sensors: Vec<Sensor>,
     disturbances: Vec<Disturbance>,
     references: Vec<Reference<f64>>,
@@ -146,6 +150,7 @@ impl<const L: usize> Lanes<L> {
             act_max: v(&|s| s.actuator_u_max.unwrap_or(f64::INFINITY)),
             dts: v(&|s| s.simulation.dt),
             stage_references: false,
+            stage_disturbance: true,
             sensors: (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect(),
             disturbances: (0..L)
                 .map(|l| Disturbance::new(lane(l).disturbance))
@@ -292,9 +297,11 @@ impl<const L: usize> Lanes<L> {
             }
             let dist = &mut self.disturbances[l];
             dist.begin_step();
-            io.d_stage[0][l] = dist.at(t);
-            io.d_stage[1][l] = dist.at(t + half);
-            io.d_stage[2][l] = dist.at(t + dt);
+            if self.stage_disturbance {
+                io.d_stage[0][l] = dist.at(t);
+                io.d_stage[1][l] = dist.at(t + half);
+                io.d_stage[2][l] = dist.at(t + dt);
+            }
             io.q_t[l] = self.q[l];
             io.qd_t[l] = self.qd[l];
         }

@@ -690,6 +690,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let mut p = Lanes::new(batch, cancel);
         // composite adaptation's s_y and η̂'s rate read x1d, ẋ1d at every stage's time
         p.stage_references = shape.adaptive_eta || composite.iter().any(|&g| g != 0.0);
+        // in sampled-data mode the stages' plant parts are dropped (d_stage stays 0) and the
+        // plant's substeps read d themselves
+        p.stage_disturbance = shape.sampled.is_none();
         Kernel {
             p,
             st: ObserverLanes {
