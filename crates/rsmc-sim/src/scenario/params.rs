@@ -307,13 +307,13 @@ impl Param {
         if let Access::Choice { get, .. } = self.access {
             return get(sc).map(Value::from).map_err(String::from);
         }
-        self.read(&mut sc.clone())
+        self.read(&mut sc.clone()).map_err(String::from)
     }
 
     /// The value in `c`, read through the accessor (which takes `&mut` and changes nothing):
-    /// [`Self::get`] without its copy of the scenario, for a caller that reads many
-    /// parameters of one copy.
-    fn read(&self, c: &mut Scenario) -> Result<Value, String> {
+    /// [`Self::get`] without its copy of the scenario and with why it does not apply left
+    /// unworded, for a caller that reads many parameters of one copy.
+    fn read(&self, c: &mut Scenario) -> Result<Value, NotHere> {
         Ok(match self.access {
             Access::F64(a) => Value::Float(*a(c)?),
             Access::Limit(a) => Value::Float(a(c)?.unwrap_or(f64::INFINITY)),
