@@ -98,6 +98,19 @@ pub fn run(
     if let Some(f) = format {
         sc.simulation.trace_format = f;
     }
+    if sc.simulation.precision == rsmc_sim::scenario::kinds::PrecisionKind::F32 {
+        // refused before anything is written: the scalar engine computes in f64
+        return Err(rsmc_sim::ScenarioError {
+            file: path.display().to_string(),
+            line: None,
+            field: "simulation.precision".into(),
+            message: "= \"f32\": f32 lanes are the batched engine's (rsmc montecarlo, sweep, \
+                      tune, falsify); rsmc run integrates one trajectory on the scalar engine, \
+                      in f64: use precision = \"f64\""
+                .into(),
+        }
+        .into());
+    }
     let mut dir = ResultDir::create(out, force, "run")?;
     let mut progress = Progress::new("rsmc run", sc.duration);
     let r = stream_run(&sc, dir.root(), plots, Some(&mut progress))?;

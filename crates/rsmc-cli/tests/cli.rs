@@ -409,6 +409,23 @@ fn run_streams_the_trace_in_the_chosen_format_with_progress() {
         "{}",
         text(&o)
     );
+    // f32 lanes are the batched engine's: `run` refuses them before it writes anything
+    let d = out.join("f32");
+    let o = rsmc(&[
+        "run",
+        file.to_str().unwrap(),
+        "--set",
+        "simulation.precision=f32",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("simulation.precision") && text(&o).contains("batched engine"),
+        "{}",
+        text(&o)
+    );
+    assert!(!d.exists(), "nothing written");
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -1,7 +1,8 @@
 //! `batch_speed [SAMPLES] [ISA|all] [SCENARIO.toml]`: the batched kernel (wide batches of
 //! `LANES`, and narrow ones of `NARROW_LANES`) against the scalar engine on the paper's step
 //! case (or SCENARIO, e.g. scenarios/robust-step.toml) at dt = 1e-3 for 5 s, m from 0.8 to
-//! 2 kg, one thread, side by side; prints ns per trajectory-step.
+//! 2 kg, one thread, side by side; prints ns per trajectory-step, in f64 lanes and in f32 lanes
+//! (`simulation.precision = "f32"`) with their ratio.
 use std::time::Instant;
 
 use rsmc_sim::batch::{self, Isa};
@@ -30,6 +31,18 @@ fn main() {
             s
         })
         .collect();
+    let f32s: Vec<_> = scs
+        .iter()
+        .map(|s| {
+            let mut s = s.clone();
+            s.set(
+                "simulation.precision",
+                rsmc_sim::Value::Choice("f32".into()),
+            )
+            .unwrap();
+            s
+        })
+        .collect();
     let steps = 5000.0 * n as f64;
     let only = std::env::args().nth(2).filter(|o| o != "all");
     for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
@@ -44,6 +57,16 @@ fn main() {
             "batched {:>8}: {:6.1} ns per trajectory-step",
             isa.name(),
             e / steps * 1e9
+        );
+        let t = Instant::now();
+        let r = batch::run_many(&f32s, isa, &rsmc_sim::Cancel::never());
+        let e32 = t.elapsed().as_secs_f64();
+        assert!(r.iter().all(|r| r.completed()));
+        println!(
+            "f32     {:>8}: {:6.1} ns per trajectory-step ({:.2}x the f64 lanes' speed)",
+            isa.name(),
+            e32 / steps * 1e9,
+            e / e32
         );
     }
     if only.is_some() {

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::scenario::kinds::{SolverKind, SwitchKind};
+use crate::scenario::kinds::{PrecisionKind, SolverKind, SwitchKind};
 use crate::scenario::nodes::{self, WithNodes};
 use crate::scenario::setup;
 use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
@@ -261,6 +261,22 @@ pub fn run(sc: &Scenario) -> RunResult {
 /// `cancel` is polled as the run goes; a triggered token ends it as interrupted.
 pub fn run_into(sc: &Scenario, rec: &mut dyn Recorder, cancel: &Cancel) -> RunResult {
     let mut notes = Vec::new();
+    if sc.simulation.precision == PrecisionKind::F32 {
+        // the scalar engine computes in f64: running it here would give f64 results to a
+        // scenario that asked for f32 lanes
+        let output = failed_output(
+            "simulation.precision = \"f32\" runs on the batched engine only (rsmc montecarlo, \
+             sweep, tune, falsify); this run is on the scalar engine, which computes in f64: \
+             set simulation.precision = \"f64\""
+                .into(),
+        );
+        return RunResult {
+            scenario: sc.clone(),
+            controller: sc.controller.display_name().to_string(),
+            notes: status_note(&output.status).into_iter().collect(),
+            output,
+        };
+    }
     let output = match &sc.controller {
         ControllerSpec::RsmcNq(c) => {
             let obs = &c.observer;

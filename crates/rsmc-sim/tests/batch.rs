@@ -2,6 +2,10 @@
 //! relative, the counters equal, on the paper's scenarios and on random samples; and the
 //! batched results bit-identical whatever the batch, the lane and the instruction set.
 
+// the f32 lanes against the f64 lanes
+#[path = "batch/f32_lanes.rs"]
+mod f32_lanes;
+
 use rand::{Rng, SeedableRng};
 use rsmc_sim::batch::{self, Isa, LANES};
 use rsmc_sim::paper::Experiment;

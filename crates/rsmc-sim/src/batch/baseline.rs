@@ -19,11 +19,14 @@
 use rsmc_core::{ReachingLaw, Switching};
 
 use super::lanes::{ControllerLanes, LaneIo, Lanes};
-use super::{finite_or_zero, rk4_comb, run_on, sign, splat, vmath, Isa, LaneKernel, Sampled, V};
+use super::{finite_or_zero, rk4_comb, run_on, sign, splat, vmath, Isa, LaneKernel, Sampled};
 use crate::scenario::kinds::SwitchKind;
 use crate::scenario::spec::{ControllerSpec, Scenario};
 use crate::sim::cancel::Cancel;
 use crate::sim::engine::RunOutput;
+
+/// The baselines run in f64 lanes.
+type V<const L: usize> = super::V<f64, L>;
 
 /// What a baseline's batch shares: the controller's law and the mode (chosen outside the lane
 /// loops).
@@ -126,7 +129,7 @@ fn combine2<const L: usize>(x: &[V<L>; 2], k: &[[V<L>; 2]; 4], dt: &V<L>) -> [V<
 
 /// The per-lane parameters and state of a baseline batch.
 struct Baseline<const L: usize> {
-    p: Lanes<L>,
+    p: Lanes<f64, L>,
     shape: BaselineShape,
     u_max: V<L>,
     // SMC: λ, η, μ, the power law's p, the switching width, Ĵ, m̂·g·l̂ and 2Ĵ of the nominal f
@@ -252,7 +255,7 @@ impl<const L: usize> Baseline<L> {
     #[inline(always)]
     fn smc_law(
         &self,
-        io: &LaneIo<L>,
+        io: &LaneIo<f64, L>,
         switching: SwitchKind,
         exponential: bool,
         power: bool,
@@ -303,7 +306,7 @@ impl<const L: usize> Baseline<L> {
 
     /// The PID's law at the sample (`Pid::output`): the raw u of every lane.
     #[inline(always)]
-    fn pid_law(&self, io: &LaneIo<L>) -> V<L> {
+    fn pid_law(&self, io: &LaneIo<f64, L>) -> V<L> {
         let mut raw: V<L> = splat(0.0);
         for l in 0..L {
             let e = io.r[l] - io.y[l];
@@ -326,7 +329,7 @@ impl<const L: usize> Baseline<L> {
 
     /// The PID's rate at the sample (k1 of its integration), on the sample's y and x1d.
     #[inline(always)]
-    fn pid_k1(&self, io: &LaneIo<L>, u: &V<L>, cmd: &V<L>) -> [V<L>; 2] {
+    fn pid_k1(&self, io: &LaneIo<f64, L>, u: &V<L>, cmd: &V<L>) -> [V<L>; 2] {
         let mut k1 = [splat(0.0); 2];
         for l in 0..L {
             let (a, b) = self.pid_rate(l, self.st.z[l], io.y[l], io.r[l], u[l], cmd[l]);
@@ -366,7 +369,7 @@ impl<const L: usize> Baseline<L> {
     /// plant (and the PID's state) with u held, in sampled-data mode the PID's update against
     /// the sample and the plant alone in its substeps.
     #[inline(always)]
-    fn step(&mut self, io: &mut LaneIo<L>) {
+    fn step(&mut self, io: &mut LaneIo<f64, L>) {
         let raw = match self.shape.law {
             BaselineLaw::Smc {
                 switching,
@@ -415,7 +418,7 @@ impl<const L: usize> Baseline<L> {
     /// dt/2, dt) with the disturbance at t + c, then the PID's, its measurement following the
     /// plant's stage (a transparent sensor) and x1d at t + c.
     #[inline(always)]
-    fn continuous(&mut self, io: &LaneIo<L>, u: &V<L>, cmd: &V<L>, pid: bool) {
+    fn continuous(&mut self, io: &LaneIo<f64, L>, u: &V<L>, cmd: &V<L>, pid: bool) {
         let dt = self.p.dts;
         let (q0, qd0) = (self.p.q, self.p.qd);
         let mut kp: [[V<L>; 2]; 4] = [[splat(0.0); 2]; 4];

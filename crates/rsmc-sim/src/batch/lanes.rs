@@ -6,6 +6,7 @@
 use rsmc_core::controller::Measurement;
 use rsmc_core::Reference;
 
+use super::precision::Lane;
 use super::{rk4_comb, splat, V};
 use crate::scenario::spec::Scenario;
 use crate::sim::cancel::Cancel;
@@ -46,51 +47,53 @@ pub(super) trait ControllerLanes {
 }
 
 /// The per-lane values passed between the lane bookkeeping and the vector step.
-pub(super) struct LaneIo<const L: usize> {
-    pub t: V<L>,
+pub(super) struct LaneIo<T, const L: usize> {
+    /// The sample's time (the bookkeeping's, in f64).
+    pub t: [f64; L],
     /// y and the measured q̇ of the sample.
-    pub y: V<L>,
-    pub y_dot: V<L>,
+    pub y: V<T, L>,
+    pub y_dot: V<T, L>,
     /// The noise sample on y, held over the step.
-    pub noise: V<L>,
+    pub noise: V<T, L>,
     /// The sensor has no quantisation or delay: y follows the plant inside the step.
     pub transparent: [bool; L],
-    pub r: V<L>,
-    pub r_dot: V<L>,
-    pub r_ddot: V<L>,
+    pub r: V<T, L>,
+    pub r_dot: V<T, L>,
+    pub r_ddot: V<T, L>,
     /// x1d and ẋ1d at t + dt/2 and t + dt (sampled only for a controller that reads them
     /// inside the step: [`Lanes::stage_references`]).
-    pub r_stage: [V<L>; 2],
-    pub r_dot_stage: [V<L>; 2],
+    pub r_stage: [V<T, L>; 2],
+    pub r_dot_stage: [V<T, L>; 2],
     /// d at t, t + dt/2, t + dt (sampled only for a continuous step: in sampled-data mode
     /// [`Lanes::plant_substeps`] reads d at its own stage times).
-    pub d_stage: [V<L>; 3],
-    pub q_t: V<L>,
-    pub qd_t: V<L>,
+    pub d_stage: [V<T, L>; 3],
+    /// q and q̇ at the sample, for the metrics and the monitor.
+    pub q_t: [f64; L],
+    pub qd_t: [f64; L],
     /// What the step returns: u applied, ĝ at its floor, saturated, non-finite.
-    pub u: V<L>,
+    pub u: V<T, L>,
     pub floor: [bool; L],
     pub saturated: [bool; L],
     pub nonfinite: [bool; L],
 }
 
-impl<const L: usize> Default for LaneIo<L> {
+impl<T: Lane, const L: usize> Default for LaneIo<T, L> {
     fn default() -> Self {
         LaneIo {
-            t: splat(0.0),
-            y: splat(0.0),
-            y_dot: splat(0.0),
-            noise: splat(0.0),
+            t: [0.0; L],
+            y: splat(T::zero()),
+            y_dot: splat(T::zero()),
+            noise: splat(T::zero()),
             transparent: [true; L],
-            r: splat(0.0),
-            r_dot: splat(0.0),
-            r_ddot: splat(0.0),
-            r_stage: [splat(0.0); 2],
-            r_dot_stage: [splat(0.0); 2],
-            d_stage: [splat(0.0); 3],
-            q_t: splat(0.0),
-            qd_t: splat(0.0),
-            u: splat(0.0),
+            r: splat(T::zero()),
+            r_dot: splat(T::zero()),
+            r_ddot: splat(T::zero()),
+            r_stage: [splat(T::zero()); 2],
+            r_dot_stage: [splat(T::zero()); 2],
+            d_stage: [splat(T::zero()); 3],
+            q_t: [0.0; L],
+            qd_t: [0.0; L],
+            u: splat(T::zero()),
             floor: [false; L],
             saturated: [false; L],
             nonfinite: [false; L],
@@ -100,20 +103,22 @@ impl<const L: usize> Default for LaneIo<L> {
 
 /// The plant and the bookkeeping of an `L`-lane batch (padded with copies of its last
 /// scenario).
-pub(super) struct Lanes<const L: usize> {
+pub(super) struct Lanes<T, const L: usize> {
     // plant: J (for the checks), and f(q) = f_coef·sin q, u/J = u·inv_j with the two constants
     // formed once (a division per stage is the slowest instruction in the loop; this differs
     // from the scalar engine's −(mgl sin q)/(2J) and u/J by rounding only)
-    pub j: V<L>,
-    pub f_coef: V<L>,
-    pub inv_j: V<L>,
-    pub x0: [V<L>; 2],
-    pub q: V<L>,
-    pub qd: V<L>,
+    pub j: [f64; L],
+    pub f_coef: V<T, L>,
+    pub inv_j: V<T, L>,
+    pub x0: [V<T, L>; 2],
+    pub q: V<T, L>,
+    pub qd: V<T, L>,
     /// The actuator's limit (∞: none).
-    pub act_max: V<L>,
+    pub act_max: V<T, L>,
     /// dt; 0 for a parked lane.
-    pub dts: V<L>,
+    pub dts: V<T, L>,
+    /// dt in f64, for the bookkeeping's time; 0 for a parked lane.
+    pub dt64: [f64; L],
     /// Sample x1d and ẋ1d inside the step too ([`LaneIo::r_stage`]).
     pub stage_references: bool,
     /// Sample d at the continuous step's stage times ([`LaneIo::d_stage`]); off in
@@ -127,18 +132,22 @@ pub(super) struct Lanes<const L: usize> {
     status: Vec<Status>,
     cancel: Cancel,
     steps: Vec<u64>,
-    bounds: V<L>,
+    bounds: [f64; L],
     // a requirement's monitor per lane, fed the lane's rows ([`ROW_SIGNALS`])
     monitors: Vec<Option<LaneMonitor>>,
 }
 
-impl<const L: usize> Lanes<L> {
+impl<T: Lane, const L: usize> Lanes<T, L> {
     pub fn new(batch: &[Scenario], cancel: Cancel) -> Self {
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
-        let v = |f: &dyn Fn(&Scenario) -> f64| -> V<L> { std::array::from_fn(|l| f(lane(l))) };
-        let x0: [V<L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
+        let v = |f: &dyn Fn(&Scenario) -> f64| -> V<T, L> {
+            std::array::from_fn(|l| T::lit(f(lane(l))))
+        };
+        let v64 =
+            |f: &dyn Fn(&Scenario) -> f64| -> [f64; L] { std::array::from_fn(|l| f(lane(l))) };
+        let x0: [V<T, L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
         Lanes {
-            j: v(&|s| s.plant.model.j),
+            j: v64(&|s| s.plant.model.j),
             f_coef: v(&|s| {
                 let p = &s.plant.model;
                 -(p.m * p.gravity * p.l) / (2.0 * p.j)
@@ -149,6 +158,7 @@ impl<const L: usize> Lanes<L> {
             qd: x0[1],
             act_max: v(&|s| s.actuator_u_max.unwrap_or(f64::INFINITY)),
             dts: v(&|s| s.simulation.dt),
+            dt64: v64(&|s| s.simulation.dt),
             stage_references: false,
             stage_disturbance: true,
             sensors: (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect(),
@@ -175,7 +185,7 @@ impl<const L: usize> Lanes<L> {
                     (s.duration / s.simulation.dt).round().max(1.0) as u64
                 })
                 .collect(),
-            bounds: v(&|s| s.simulation.state_bound),
+            bounds: v64(&|s| s.simulation.state_bound),
             monitors: (0..L).map(|_| None).collect(),
         }
     }
@@ -212,9 +222,16 @@ impl<const L: usize> Lanes<L> {
 
     /// `ẋ` of the plant: `[q̇, f(q) + u/J + d]`.
     #[inline(always)]
-    pub fn plant_derivative(&self, q: &V<L>, qd: &V<L>, d: &V<L>, u: &V<L>, out: &mut [V<L>; 2]) {
+    pub fn plant_derivative(
+        &self,
+        q: &V<T, L>,
+        qd: &V<T, L>,
+        d: &V<T, L>,
+        u: &V<T, L>,
+        out: &mut [V<T, L>; 2],
+    ) {
         for l in 0..L {
-            let f = self.f_coef[l] * super::vmath::sin(q[l]);
+            let f = self.f_coef[l] * T::v_sin(q[l]);
             out[0][l] = qd[l];
             out[1][l] = f + u[l] * self.inv_j[l] + d[l];
         }
@@ -224,23 +241,34 @@ impl<const L: usize> Lanes<L> {
     /// dt/`substeps` each, the disturbance at each stage's time (sampled-data mode, as
     /// `simulate_into` integrates it); `k` is scratch for the four stages.
     #[inline(always)]
-    pub fn plant_substeps(&mut self, substeps: usize, t: &V<L>, u: &V<L>, k: [&mut [V<L>; 2]; 4]) {
+    pub fn plant_substeps(
+        &mut self,
+        substeps: usize,
+        t: &[f64; L],
+        u: &V<T, L>,
+        k: [&mut [V<T, L>; 2]; 4],
+    ) {
         let [k1, k2, k3, k4] = k;
-        let mut h: V<L> = splat(0.0);
-        let mut half: V<L> = splat(0.0);
+        // the substep and its half in f64 for the disturbance's times, rounded once to T for
+        // the arithmetic (the same bits in f64)
+        let mut h64 = [0.0; L];
+        let mut h: V<T, L> = splat(T::zero());
+        let mut half: V<T, L> = splat(T::zero());
         for l in 0..L {
-            h[l] = self.dts[l] / substeps as f64;
-            half[l] = h[l] * 0.5;
+            h64[l] = self.dt64[l] / substeps as f64;
+            h[l] = T::lit(h64[l]);
+            half[l] = T::lit(h64[l] * 0.5);
         }
-        let (mut d1, mut d2, mut d4): (V<L>, V<L>, V<L>) = (splat(0.0), splat(0.0), splat(0.0));
-        let (mut q, mut qd): (V<L>, V<L>) = (splat(0.0), splat(0.0));
+        let (mut d1, mut d2, mut d4): (V<T, L>, V<T, L>, V<T, L>) =
+            (splat(T::zero()), splat(T::zero()), splat(T::zero()));
+        let (mut q, mut qd): (V<T, L>, V<T, L>) = (splat(T::zero()), splat(T::zero()));
         for i in 0..substeps {
             for l in 0..L {
-                let ts = t[l] + i as f64 * h[l];
+                let ts = t[l] + i as f64 * h64[l];
                 let dist = &self.disturbances[l];
-                d1[l] = dist.at(ts);
-                d2[l] = dist.at(ts + half[l]);
-                d4[l] = dist.at(ts + h[l]);
+                d1[l] = T::lit(dist.at(ts));
+                d2[l] = T::lit(dist.at(ts + h64[l] * 0.5));
+                d4[l] = T::lit(dist.at(ts + h64[l]));
             }
             self.plant_derivative(&self.q, &self.qd, &d1, u, k1);
             for l in 0..L {
@@ -259,7 +287,7 @@ impl<const L: usize> Lanes<L> {
             }
             self.plant_derivative(&q, &qd, &d4, u, k4);
             for l in 0..L {
-                let six = h[l] / 6.0;
+                let six = h[l] / T::lit(6.0);
                 self.q[l] = rk4_comb(self.q[l], six, k1[0][l], k2[0][l], k3[0][l], k4[0][l]);
                 self.qd[l] = rk4_comb(self.qd[l], six, k1[1][l], k2[1][l], k3[1][l], k4[1][l]);
             }
@@ -269,41 +297,42 @@ impl<const L: usize> Lanes<L> {
     /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
     /// times (the scalar engine's own types, lane by lane).
     #[inline(never)]
-    pub fn sample_lanes(&mut self, k: u64, io: &mut LaneIo<L>) {
+    pub fn sample_lanes(&mut self, k: u64, io: &mut LaneIo<T, L>) {
         for l in 0..L {
-            let dt = self.dts[l];
+            let dt = self.dt64[l];
             if dt == 0.0 {
                 // parked (finished, or padding): its inputs stay as they were, finite
                 continue;
             }
             let t = k as f64 * dt;
             io.t[l] = t;
-            let m: Measurement<f64> = self.sensors[l].sample([self.q[l], self.qd[l]]);
-            io.y[l] = m.y;
-            io.y_dot[l] = m.q_dot;
-            io.noise[l] = self.sensors[l].noise()[0];
+            let (q, qd) = (self.q[l].to_f64_lossless(), self.qd[l].to_f64_lossless());
+            let m: Measurement<f64> = self.sensors[l].sample([q, qd]);
+            io.y[l] = T::lit(m.y);
+            io.y_dot[l] = T::lit(m.q_dot);
+            io.noise[l] = T::lit(self.sensors[l].noise()[0]);
             io.transparent[l] = self.sensors[l].is_transparent();
             let rs = self.references[l].sample(t);
-            io.r[l] = rs.r;
-            io.r_dot[l] = rs.r_dot;
-            io.r_ddot[l] = rs.r_ddot;
+            io.r[l] = T::lit(rs.r);
+            io.r_dot[l] = T::lit(rs.r_dot);
+            io.r_ddot[l] = T::lit(rs.r_ddot);
             let half = dt * 0.5;
             if self.stage_references {
                 for (i, ts) in [t + half, t + dt].into_iter().enumerate() {
                     let rs = self.references[l].sample(ts);
-                    io.r_stage[i][l] = rs.r;
-                    io.r_dot_stage[i][l] = rs.r_dot;
+                    io.r_stage[i][l] = T::lit(rs.r);
+                    io.r_dot_stage[i][l] = T::lit(rs.r_dot);
                 }
             }
             let dist = &mut self.disturbances[l];
             dist.begin_step();
             if self.stage_disturbance {
-                io.d_stage[0][l] = dist.at(t);
-                io.d_stage[1][l] = dist.at(t + half);
-                io.d_stage[2][l] = dist.at(t + dt);
+                io.d_stage[0][l] = T::lit(dist.at(t));
+                io.d_stage[1][l] = T::lit(dist.at(t + half));
+                io.d_stage[2][l] = T::lit(dist.at(t + dt));
             }
-            io.q_t[l] = self.q[l];
-            io.qd_t[l] = self.qd[l];
+            io.q_t[l] = q;
+            io.qd_t[l] = qd;
         }
     }
 
@@ -313,7 +342,7 @@ impl<const L: usize> Lanes<L> {
     pub fn record_lanes(
         &mut self,
         k: u64,
-        io: &LaneIo<L>,
+        io: &LaneIo<T, L>,
         done: &mut [bool; L],
         ctl: &mut impl ControllerLanes,
     ) -> bool {
@@ -326,29 +355,31 @@ impl<const L: usize> Lanes<L> {
             c.g_floor_steps += io.floor[l] as u64;
             c.saturated_steps += io.saturated[l] as u64;
             c.nonfinite_steps += io.nonfinite[l] as u64;
-            self.accs[l].push(io.t[l], io.q_t[l], io.r[l], io.u[l]);
+            let (r, u) = (io.r[l].to_f64_lossless(), io.u[l].to_f64_lossless());
+            self.accs[l].push(io.t[l], io.q_t[l], r, u);
             if let Some(m) = &mut self.monitors[l] {
                 if k % m.every == 0 {
                     // the row of the sample at t: the state before the step (engine::row)
                     m.push([
                         io.t[l],
                         io.q_t[l],
-                        io.r[l],
-                        io.r[l] - io.q_t[l],
+                        r,
+                        r - io.q_t[l],
                         io.qd_t[l],
-                        io.r_dot[l],
+                        io.r_dot[l].to_f64_lossless(),
                     ]);
                 }
             }
             let steps = self.steps[l];
-            let t_next = io.t[l] + self.dts[l];
+            let t_next = io.t[l] + self.dt64[l];
             let full = (k + 1) % crate::sim::engine::FULL_CHECK_EVERY == 0 || k + 1 == steps;
             if full && (k + 1) % crate::sim::engine::POLL_EVERY == 0 && self.cancel.is_cancelled() {
                 self.status[l] = Status::Interrupted { t: t_next };
                 done[l] = true;
                 continue;
             }
-            let quick = self.q[l].abs() <= self.bounds[l] && self.qd[l].abs() <= self.bounds[l];
+            let (q, qd) = (self.q[l].to_f64_lossless(), self.qd[l].to_f64_lossless());
+            let quick = q.abs() <= self.bounds[l] && qd.abs() <= self.bounds[l];
             if full || !quick {
                 if let Some(reason) = self.full_check(l, ctl.finite(l)) {
                     self.status[l] = Status::Failed { t: t_next, reason };
@@ -358,18 +389,18 @@ impl<const L: usize> Lanes<L> {
             }
             if k + 1 == steps {
                 // the final instant, with the u held over the last step
-                let tf = steps as f64 * self.dts[l];
+                let tf = steps as f64 * self.dt64[l];
                 let rf = self.references[l].sample(tf);
-                self.accs[l].push(tf, self.q[l], rf.r, io.u[l]);
+                self.accs[l].push(tf, q, rf.r, u);
                 if let Some(m) = &mut self.monitors[l] {
-                    m.push([tf, self.q[l], rf.r, rf.r - self.q[l], self.qd[l], rf.r_dot]);
+                    m.push([tf, q, rf.r, rf.r - q, qd, rf.r_dot]);
                 }
                 done[l] = true;
             }
         }
         // park finished lanes (their results are recorded)
         for l in 0..L {
-            if done[l] && self.dts[l] != 0.0 {
+            if done[l] && self.dt64[l] != 0.0 {
                 self.park(l, ctl);
             }
         }
@@ -384,7 +415,8 @@ impl<const L: usize> Lanes<L> {
     pub fn park(&mut self, l: usize, ctl: &mut impl ControllerLanes) {
         self.q[l] = self.x0[0][l];
         self.qd[l] = self.x0[1][l];
-        self.dts[l] = 0.0;
+        self.dts[l] = T::zero();
+        self.dt64[l] = 0.0;
         ctl.park(l);
     }
 
@@ -397,7 +429,8 @@ impl<const L: usize> Lanes<L> {
             gravity: 0.0,
         };
         let xc = [if controller_finite { 0.0 } else { f64::NAN }];
-        crate::sim::engine::check(&plant, &[self.q[l], self.qd[l]], &xc, self.bounds[l])
+        let x = [self.q[l].to_f64_lossless(), self.qd[l].to_f64_lossless()];
+        crate::sim::engine::check(&plant, &x, &xc, self.bounds[l])
     }
 
     /// The first `n` lanes' results, with ρ of their monitors.

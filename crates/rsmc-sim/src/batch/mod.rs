@@ -25,6 +25,11 @@
 //!   adaptation, the regressor filter: h̄ N more states), operation for operation, its per-lane
 //!   choices made by selects; with either, η fixed or adapted (η̂ one more state). A batch is
 //!   of one law ([`Shape`]).
+//! * **Two precisions** for the RSMC: f64 lanes (the default, all of the above) and f32 lanes
+//!   (`simulation.precision = "f32"`): the same kernel written once over `precision::Lane`,
+//!   with [`vmath32`]'s maths, the bookkeeping in f64 around it; bit-reproducible as the f64
+//!   lanes are, and within the agreement docs/performance.md states ("f32 lanes") of them.
+//!   The baselines run in f64 lanes only.
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
@@ -35,24 +40,28 @@
 //! The kernel records metrics, counters and the status, not traces. The files: this one, the
 //! RSMC's step (both laws) and the dispatch; [`baseline`], the classic SMC's and the PID's
 //! step; [`lanes`], the plant and the per-lane bookkeeping every controller's kernel shares;
-//! [`vmath`], the lane-wise maths (exp, sin, tanh) they are written in.
+//! [`vmath`] and [`vmath32`], the lane-wise maths (exp, sin, tanh) they are written in;
+//! [`precision`], the lanes' scalar.
 
 // Index loops over lanes and nodes read like the equations they implement (as in the core).
 #![allow(clippy::needless_range_loop)]
 
 mod baseline;
 mod lanes;
+mod precision;
 pub mod vmath;
+pub mod vmath32;
 
 pub use lanes::ROW_SIGNALS;
 use lanes::{ControllerLanes, LaneIo, Lanes};
+use precision::Lane;
 
 use rsmc_core::controller::Discretization;
 use rsmc_core::observer::ObserverState;
 use rsmc_core::{Rbf, ReachingLaw, Switching};
 
 use crate::run::outcome_notes;
-use crate::scenario::kinds::{LeakageKind, ProjectionKind, SolverKind, SwitchKind};
+use crate::scenario::kinds::{LeakageKind, PrecisionKind, ProjectionKind, SolverKind, SwitchKind};
 use crate::scenario::nodes::{self, WithNodes};
 use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
 use crate::sim::cancel::Cancel;
@@ -71,7 +80,7 @@ pub const LANES: usize = 32;
 pub const NARROW_LANES: usize = 4;
 
 /// A quantity of every lane of an `L`-lane batch.
-type V<const L: usize> = [f64; L];
+type V<T, const L: usize> = [T; L];
 
 /// How many of `n` scenarios each of `tasks` parallel tasks should take: enough to keep every
 /// task busy; a share of at most half of [`LANES`] goes in batches of [`NARROW_LANES`], which
@@ -140,6 +149,9 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
         rk4: sc.simulation.discretization == Discretization::Rk4,
     });
     let ControllerSpec::RsmcNq(c) = &sc.controller else {
+        if sc.simulation.precision != PrecisionKind::F64 {
+            return Err("f32 lanes are the RSMC kernel's only".into());
+        }
         let law = baseline::law_of(&sc.controller)?;
         return Ok(Group::Baseline(baseline::BaselineShape { law, sampled }));
     };
@@ -148,6 +160,7 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
     }
     Ok(Group::Rsmc(Shape {
         sampled,
+        f32: sc.simulation.precision == PrecisionKind::F32,
         ..shape_of(c)
     }))
 }
@@ -180,6 +193,8 @@ struct Shape {
     filtered: bool,
     /// Sampled-data mode (`Mode::Sampled`), else the continuous one.
     sampled: Option<Sampled>,
+    /// f32 lanes (`simulation.precision = "f32"`), else f64.
+    f32: bool,
 }
 
 /// Sampled-data mode as the engine runs it: the controller's firmware update
@@ -212,6 +227,7 @@ fn shape_of(c: &RsmcSpec) -> Shape {
         adaptive_eta: c.adaptive_eta,
         filtered: o.regressor_filter,
         sampled: None,
+        f32: false,
     }
 }
 
@@ -359,17 +375,18 @@ struct Job<'a> {
 impl WithNodes for Job<'_> {
     type Output = Vec<(RunOutput, Option<f64>)>;
     fn call<const N: usize, const M: usize>(self) -> Self::Output {
-        if self.batch.len() <= NARROW_LANES {
-            self.run::<N, NARROW_LANES>()
-        } else {
-            self.run::<N, LANES>()
+        match (self.shape.f32, self.batch.len() <= NARROW_LANES) {
+            (false, true) => self.run::<f64, N, NARROW_LANES>(),
+            (false, false) => self.run::<f64, N, LANES>(),
+            (true, true) => self.run::<f32, N, NARROW_LANES>(),
+            (true, false) => self.run::<f32, N, LANES>(),
         }
     }
 }
 
 impl Job<'_> {
-    fn run<const N: usize, const L: usize>(self) -> Vec<(RunOutput, Option<f64>)> {
-        let mut k = Kernel::<N, L>::new(self.batch, self.shape, self.cancel.clone());
+    fn run<T: Lane, const N: usize, const L: usize>(self) -> Vec<(RunOutput, Option<f64>)> {
+        let mut k = Kernel::<T, N, L>::new(self.batch, self.shape, self.cancel.clone());
         if let Some(f) = self.f {
             k.p.monitor(self.batch, f);
         }
@@ -380,71 +397,71 @@ impl Job<'_> {
 
 /// An RSMC batch: its per-lane parameters and observer state, around the shared plant and
 /// bookkeeping ([`Lanes`]).
-struct Kernel<const N: usize, const L: usize> {
+struct Kernel<T, const N: usize, const L: usize> {
     /// The plant and the bookkeeping.
-    p: Lanes<L>,
+    p: Lanes<T, L>,
     /// x̂, Ŵ1, Ŵ2.
-    st: ObserverLanes<N, L>,
+    st: ObserverLanes<T, N, L>,
     // controller
-    lambda: V<L>,
-    eta: V<L>,
-    mu: V<L>,
+    lambda: V<T, L>,
+    eta: V<T, L>,
+    mu: V<T, L>,
     /// The power reaching law's exponent p (1 for the other laws, unused there).
-    p_exp: V<L>,
-    width: V<L>,
-    u_max: V<L>,
-    k1: V<L>,
-    k2: V<L>,
-    dsum: V<L>,
-    f1: V<L>,
-    f2: V<L>,
-    kappa1: V<L>,
-    kappa2: V<L>,
-    g_min: V<L>,
-    robust_eps: V<L>,
+    p_exp: V<T, L>,
+    width: V<T, L>,
+    u_max: V<T, L>,
+    k1: V<T, L>,
+    k2: V<T, L>,
+    dsum: V<T, L>,
+    f1: V<T, L>,
+    f2: V<T, L>,
+    kappa1: V<T, L>,
+    kappa2: V<T, L>,
+    g_min: V<T, L>,
+    robust_eps: V<T, L>,
     // the general adaptive law (Shape::general), per weight vector: the dead zone's d₀, the
     // leakage's coefficient (κ, σ, σ₀ or ν), 1 where it scales with |ε| (e_zero, e_prior), 1
     // for switching σ, its M₀, the prior W⁰ (uniform over the nodes; 0 for e_zero); and the
     // projection: 1 for the smooth one, its g_max and band δ
-    dz: [V<L>; 2],
-    leak_c: [V<L>; 2],
-    leak_scaled: [V<L>; 2],
-    leak_switching: [V<L>; 2],
-    m0: [V<L>; 2],
-    prior: [V<L>; 2],
-    smooth: V<L>,
-    g_max: V<L>,
-    band: V<L>,
+    dz: [V<T, L>; 2],
+    leak_c: [V<T, L>; 2],
+    leak_scaled: [V<T, L>; 2],
+    leak_switching: [V<T, L>; 2],
+    m0: [V<T, L>; 2],
+    prior: [V<T, L>; 2],
+    smooth: V<T, L>,
+    g_max: V<T, L>,
+    band: V<T, L>,
     // composite adaptation's γ_c (0: none)
-    composite: V<L>,
+    composite: V<T, L>,
     // the regressor filter's pole a (Shape::filtered)
-    filter_a: V<L>,
+    filter_a: V<T, L>,
     // η's adaptation (Shape::adaptive_eta): γ, the band ε, η_min, η_max
-    eta_gamma: V<L>,
-    eta_band: V<L>,
-    eta_min: V<L>,
-    eta_max: V<L>,
+    eta_gamma: V<T, L>,
+    eta_band: V<T, L>,
+    eta_min: V<T, L>,
+    eta_max: V<T, L>,
     // the grid RBF: k = 1/(2b²), first centre, spacing, γ_j = exp(−2k c_j²)
-    rk: V<L>,
-    c0: V<L>,
-    delta: V<L>,
-    gamma: [V<L>; N],
-    rbf: Vec<Rbf<f64, N>>,
+    rk: V<T, L>,
+    c0: V<T, L>,
+    delta: V<T, L>,
+    gamma: [V<T, L>; N],
+    rbf: Vec<Rbf<T, N>>,
     shape: Shape,
 }
 
 /// The observer's state in lanes, η̂ (η where it is not adapted) and the filtered regressor h̄
 /// (0 without the filter).
-struct ObserverLanes<const N: usize, const L: usize> {
-    xh1: V<L>,
-    xh2: V<L>,
-    w1: [V<L>; N],
-    w2: [V<L>; N],
-    eta_hat: V<L>,
-    hb: [V<L>; N],
+struct ObserverLanes<T, const N: usize, const L: usize> {
+    xh1: V<T, L>,
+    xh2: V<T, L>,
+    w1: [V<T, L>; N],
+    w2: [V<T, L>; N],
+    eta_hat: V<T, L>,
+    hb: [V<T, L>; N],
 }
 
-impl<const N: usize, const L: usize> ControllerLanes for ObserverLanes<N, L> {
+impl<T: Lane, const N: usize, const L: usize> ControllerLanes for ObserverLanes<T, N, L> {
     fn finite(&self, l: usize) -> bool {
         self.xh1[l].is_finite()
             && self.xh2[l].is_finite()
@@ -459,99 +476,104 @@ impl<const N: usize, const L: usize> ControllerLanes for ObserverLanes<N, L> {
     /// x̂ = 0, Ŵ = 0, η̂ = 0, h̄ = 0: inside the grid factorisation's range, so that a parked lane
     /// never sends the batch down the direct-formula path.
     fn park(&mut self, l: usize) {
-        self.xh1[l] = 0.0;
-        self.xh2[l] = 0.0;
-        self.eta_hat[l] = 0.0;
+        self.xh1[l] = T::zero();
+        self.xh2[l] = T::zero();
+        self.eta_hat[l] = T::zero();
         for jn in 0..N {
-            self.w1[jn][l] = 0.0;
-            self.w2[jn][l] = 0.0;
-            self.hb[jn][l] = 0.0;
+            self.w1[jn][l] = T::zero();
+            self.w2[jn][l] = T::zero();
+            self.hb[jn][l] = T::zero();
         }
     }
 }
 
 /// Everything of the law at the sample that the stages hold.
-struct Held<const L: usize> {
-    u: V<L>,
-    sigma_y: V<L>,
+struct Held<T, const L: usize> {
+    u: V<T, L>,
+    sigma_y: V<T, L>,
 }
 
 /// The derivative of every lane's state: plant, x̂, Ŵ1, Ŵ2, η̂ (written only where η is
 /// adapted), h̄ (written only with the regressor filter).
-struct Deriv<const N: usize, const L: usize> {
-    p: [V<L>; 2],
-    o: [V<L>; 2],
-    w1: [V<L>; N],
-    w2: [V<L>; N],
-    eta: V<L>,
-    hb: [V<L>; N],
+struct Deriv<T, const N: usize, const L: usize> {
+    p: [V<T, L>; 2],
+    o: [V<T, L>; 2],
+    w1: [V<T, L>; N],
+    w2: [V<T, L>; N],
+    eta: V<T, L>,
+    hb: [V<T, L>; N],
 }
 
-impl<const N: usize, const L: usize> Deriv<N, L> {
+impl<T: Lane, const N: usize, const L: usize> Deriv<T, N, L> {
     #[inline(always)]
     fn zero() -> Self {
         Deriv {
-            p: [splat(0.0); 2],
-            o: [splat(0.0); 2],
-            w1: [splat(0.0); N],
-            w2: [splat(0.0); N],
-            eta: splat(0.0),
-            hb: [splat(0.0); N],
+            p: [splat(T::zero()); 2],
+            o: [splat(T::zero()); 2],
+            w1: [splat(T::zero()); N],
+            w2: [splat(T::zero()); N],
+            eta: splat(T::zero()),
+            hb: [splat(T::zero()); N],
         }
     }
 }
 
 /// Buffers the step writes in full before it reads them, kept across steps (zeroing them at
 /// every step cost an eighth of the instructions).
-struct Scratch<const N: usize, const L: usize> {
-    k1: Deriv<N, L>,
-    k2: Deriv<N, L>,
-    k3: Deriv<N, L>,
-    k4: Deriv<N, L>,
-    h0: [V<L>; N],
+struct Scratch<T, const N: usize, const L: usize> {
+    k1: Deriv<T, N, L>,
+    k2: Deriv<T, N, L>,
+    k3: Deriv<T, N, L>,
+    k4: Deriv<T, N, L>,
+    h0: [V<T, L>; N],
 }
 
-impl<const N: usize, const L: usize> Scratch<N, L> {
+impl<T: Lane, const N: usize, const L: usize> Scratch<T, N, L> {
     fn new() -> Box<Self> {
         Box::new(Scratch {
             k1: Deriv::zero(),
             k2: Deriv::zero(),
             k3: Deriv::zero(),
             k4: Deriv::zero(),
-            h0: [splat(0.0); N],
+            h0: [splat(T::zero()); N],
         })
     }
 }
 
 /// What the later stages read from the sample, and x1d, ẋ1d at the stage's time (read by
 /// composite adaptation and η's adaptation).
-struct StageInputs<'a, const L: usize> {
-    r: &'a V<L>,
-    r_dot: &'a V<L>,
-    y: &'a V<L>,
-    noise: &'a V<L>,
+struct StageInputs<'a, T, const L: usize> {
+    r: &'a V<T, L>,
+    r_dot: &'a V<T, L>,
+    y: &'a V<T, L>,
+    noise: &'a V<T, L>,
     transparent: &'a [bool; L],
-    u_applied: &'a V<L>,
-    held: &'a Held<L>,
+    u_applied: &'a V<T, L>,
+    held: &'a Held<T, L>,
 }
 
 #[inline(always)]
-fn splat<const L: usize>(x: f64) -> V<L> {
+fn splat<T: Copy, const L: usize>(x: T) -> V<T, L> {
     [x; L]
+}
+
+/// A lane vector of `f(l)` for every lane, rounded to the lanes' precision (exact in f64).
+fn lanes<T: Lane, const L: usize>(f: impl Fn(usize) -> f64) -> V<T, L> {
+    std::array::from_fn(|l| T::lit(f(l)))
 }
 
 /// One component of the RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4), `six` = h/6, in the
 /// order of `OdeState::rk4_combine`.
 #[inline(always)]
-fn rk4_comb(x: f64, six: f64, a: f64, b: f64, c: f64, d: f64) -> f64 {
-    x + six * (a + 2.0 * (b + c) + d)
+fn rk4_comb<T: Lane>(x: T, six: T, a: T, b: T, c: T, d: T) -> T {
+    x + six * (a + T::lit(2.0) * (b + c) + d)
 }
 
 /// Pairwise sum over `N` lane vectors, in the order of `rsmc_core::rbf::tree_sum`.
 #[inline(always)]
-fn tree_sum<const N: usize, const L: usize>(mut v: [V<L>; N]) -> V<L> {
+fn tree_sum<T: Lane, const N: usize, const L: usize>(mut v: [V<T, L>; N]) -> V<T, L> {
     if N == 0 {
-        return splat(0.0);
+        return splat(T::zero());
     }
     let mut len = N;
     while len > 1 {
@@ -570,23 +592,23 @@ fn tree_sum<const N: usize, const L: usize>(mut v: [V<L>; N]) -> V<L> {
 }
 
 #[inline(always)]
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
+fn sign<T: Lane>(x: T) -> T {
+    if x > T::zero() {
+        T::one()
+    } else if x < T::zero() {
+        -T::one()
     } else {
-        0.0
+        T::zero()
     }
 }
 
 /// `rsmc_core::observer::dead_zone`: the continuous dead zone of width `d0` (none for 0).
 #[inline(always)]
-fn dead_zone(e: f64, d0: f64) -> f64 {
+fn dead_zone<T: Lane>(e: T, d0: T) -> T {
     let (above, below) = (e - d0, e + d0);
-    let lower = if e < -d0 { below } else { 0.0 };
+    let lower = if e < -d0 { below } else { T::zero() };
     let outside = if e > d0 { above } else { lower };
-    if d0 > 0.0 {
+    if d0 > T::zero() {
         outside
     } else {
         e
@@ -604,21 +626,21 @@ fn gain(o: &crate::scenario::spec::ObserverSpec, f: f64) -> f64 {
 
 /// `rsmc_core::real::finite_or_zero`.
 #[inline(always)]
-fn finite_or_zero(x: f64) -> f64 {
+fn finite_or_zero<T: Lane>(x: T) -> T {
     if x.is_nan() {
-        0.0
+        T::zero()
     } else if x.is_infinite() {
-        if x > 0.0 {
-            f64::MAX
+        if x > T::zero() {
+            T::max_value()
         } else {
-            f64::MIN
+            T::min_value()
         }
     } else {
         x
     }
 }
 
-impl<const N: usize, const L: usize> Kernel<N, L> {
+impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
     fn new(batch: &[Scenario], shape: Shape, cancel: Cancel) -> Self {
         // pad to L with copies of the last scenario
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
@@ -629,15 +651,15 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 Rbf::<f64, N>::grid(b.centre_min, b.centre_max, b.b)
             })
             .collect();
-        let rk = std::array::from_fn(|l| {
+        let rk: V<f64, L> = std::array::from_fn(|l| {
             let b = c(l).rbf.b;
             1.0 / (2.0 * b * b)
         });
-        let delta: V<L> = std::array::from_fn(|l| {
+        let delta: V<f64, L> = std::array::from_fn(|l| {
             let b = &c(l).rbf;
             (b.centre_max - b.centre_min) / (N as f64 - 1.0)
         });
-        let gamma: [V<L>; N] = std::array::from_fn(|jn| {
+        let gamma: [V<f64, L>; N] = std::array::from_fn(|jn| {
             std::array::from_fn(|l| {
                 let cj = rbf[l].centres[jn][0];
                 (-2.0 * rk[l] * cj * cj).exp()
@@ -680,13 +702,17 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 LeakageKind::EPrior => (sigma, 1.0, 0.0, m0, prior),
             }
         };
-        let per_w = |f: &dyn Fn(usize, usize) -> f64| -> [V<L>; 2] {
-            [
-                std::array::from_fn(|l| f(l, 0)),
-                std::array::from_fn(|l| f(l, 1)),
-            ]
+        let per_w = |f: &dyn Fn(usize, usize) -> f64| -> [V<T, L>; 2] {
+            [lanes(|l| f(l, 0)), lanes(|l| f(l, 1))]
         };
-        let composite: V<L> = std::array::from_fn(|l| c(l).observer.composite);
+        let composite: V<f64, L> = std::array::from_fn(|l| c(l).observer.composite);
+        // the direct formula's network (the fallback) in the lanes' precision
+        let rbf_t: Vec<Rbf<T, N>> = (0..L)
+            .map(|l| {
+                let b = &c(l).rbf;
+                Rbf::<T, N>::grid(T::lit(b.centre_min), T::lit(b.centre_max), T::lit(b.b))
+            })
+            .collect();
         let mut p = Lanes::new(batch, cancel);
         // composite adaptation's s_y and η̂'s rate read x1d, ẋ1d at every stage's time
         p.stage_references = shape.adaptive_eta || composite.iter().any(|&g| g != 0.0);
@@ -696,33 +722,33 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         Kernel {
             p,
             st: ObserverLanes {
-                xh1: std::array::from_fn(|l| initial[l].x_hat[0]),
-                xh2: std::array::from_fn(|l| initial[l].x_hat[1]),
-                w1: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w1[jn])),
-                w2: std::array::from_fn(|jn| std::array::from_fn(|l| initial[l].w2[jn])),
+                xh1: lanes(|l| initial[l].x_hat[0]),
+                xh2: lanes(|l| initial[l].x_hat[1]),
+                w1: std::array::from_fn(|jn| lanes(|l| initial[l].w1[jn])),
+                w2: std::array::from_fn(|jn| lanes(|l| initial[l].w2[jn])),
                 // η̂(0) = η, as `setup::rsmc` starts it
-                eta_hat: std::array::from_fn(|l| c(l).reaching.eta()),
+                eta_hat: lanes(|l| c(l).reaching.eta()),
                 // h̄(0) = 0 (`ObserverState::with_g0`)
-                hb: [splat(0.0); N],
+                hb: [splat(T::zero()); N],
             },
-            lambda: std::array::from_fn(|l| c(l).lambda),
-            eta: std::array::from_fn(|l| eta_mu(l).0),
-            mu: std::array::from_fn(|l| eta_mu(l).1),
-            p_exp: std::array::from_fn(|l| match c(l).reaching {
+            lambda: lanes(|l| c(l).lambda),
+            eta: lanes(|l| eta_mu(l).0),
+            mu: lanes(|l| eta_mu(l).1),
+            p_exp: lanes(|l| match c(l).reaching {
                 ReachingLaw::Power { p, .. } => p,
                 _ => 1.0,
             }),
-            width: std::array::from_fn(width),
-            u_max: std::array::from_fn(|l| c(l).u_max.unwrap_or(f64::INFINITY)),
-            k1: std::array::from_fn(|l| c(l).observer.k1),
-            k2: std::array::from_fn(|l| c(l).observer.k2),
-            dsum: std::array::from_fn(|l| c(l).observer.d1 + c(l).observer.d2),
-            f1: std::array::from_fn(|l| gain(&c(l).observer, c(l).observer.f1)),
-            f2: std::array::from_fn(|l| gain(&c(l).observer, c(l).observer.f2)),
-            kappa1: std::array::from_fn(|l| c(l).observer.kappa1),
-            kappa2: std::array::from_fn(|l| c(l).observer.kappa2),
-            g_min: std::array::from_fn(|l| c(l).observer.g_min),
-            robust_eps: std::array::from_fn(|l| c(l).observer.robust_eps),
+            width: lanes(width),
+            u_max: lanes(|l| c(l).u_max.unwrap_or(f64::INFINITY)),
+            k1: lanes(|l| c(l).observer.k1),
+            k2: lanes(|l| c(l).observer.k2),
+            dsum: lanes(|l| c(l).observer.d1 + c(l).observer.d2),
+            f1: lanes(|l| gain(&c(l).observer, c(l).observer.f1)),
+            f2: lanes(|l| gain(&c(l).observer, c(l).observer.f2)),
+            kappa1: lanes(|l| c(l).observer.kappa1),
+            kappa2: lanes(|l| c(l).observer.kappa2),
+            g_min: lanes(|l| c(l).observer.g_min),
+            robust_eps: lanes(|l| c(l).observer.robust_eps),
             dz: per_w(&|l, i| {
                 let o = &c(l).observer;
                 if i == 0 {
@@ -736,22 +762,20 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             leak_switching: per_w(&|l, i| leak(l, i).2),
             m0: per_w(&|l, i| leak(l, i).3),
             prior: per_w(&|l, i| leak(l, i).4),
-            smooth: std::array::from_fn(|l| {
-                (c(l).observer.projection == ProjectionKind::Smooth) as u8 as f64
-            }),
-            g_max: std::array::from_fn(|l| c(l).observer.g_max),
-            band: std::array::from_fn(|l| c(l).observer.projection_band),
-            composite,
-            filter_a: std::array::from_fn(|l| c(l).observer.filter_a),
-            eta_gamma: std::array::from_fn(|l| c(l).eta_gamma),
-            eta_band: std::array::from_fn(|l| c(l).eta_band),
-            eta_min: std::array::from_fn(|l| c(l).eta_min),
-            eta_max: std::array::from_fn(|l| c(l).eta_max),
-            rk,
-            c0: std::array::from_fn(|l| c(l).rbf.centre_min),
-            delta,
-            gamma,
-            rbf,
+            smooth: lanes(|l| (c(l).observer.projection == ProjectionKind::Smooth) as u8 as f64),
+            g_max: lanes(|l| c(l).observer.g_max),
+            band: lanes(|l| c(l).observer.projection_band),
+            composite: composite.map(T::lit),
+            filter_a: lanes(|l| c(l).observer.filter_a),
+            eta_gamma: lanes(|l| c(l).eta_gamma),
+            eta_band: lanes(|l| c(l).eta_band),
+            eta_min: lanes(|l| c(l).eta_min),
+            eta_max: lanes(|l| c(l).eta_max),
+            rk: rk.map(T::lit),
+            c0: lanes(|l| c(l).rbf.centre_min),
+            delta: delta.map(T::lit),
+            gamma: gamma.map(|g| g.map(T::lit)),
+            rbf: rbf_t,
             shape,
         }
     }
@@ -759,23 +783,24 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// h(x̂) for every lane: the grid factorisation of `rsmc_core::rbf::Rbf::h`, with its
     /// fallback to the direct formula where the factors could overflow.
     #[inline(always)]
-    fn h(&self, x1: &V<L>, x2: &V<L>, out: &mut [V<L>; N]) {
+    fn h(&self, x1: &V<T, L>, x2: &V<T, L>, out: &mut [V<T, L>; N]) {
         let mut direct = false;
-        let mut a: V<L> = splat(0.0);
-        let mut rho: V<L> = splat(0.0);
+        let mut a: V<T, L> = splat(T::lit(0.0));
+        let mut rho: V<T, L> = splat(T::lit(0.0));
         for l in 0..L {
             let k = self.rk[l];
             let s = x1[l] + x2[l];
             let two_k = k + k;
             let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + two_k * self.c0[l] * s;
             let rho_arg = two_k * self.delta[l] * s;
-            let ok = a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0;
+            let ok =
+                a_arg.abs() < T::lit(60.0) && (rho_arg * T::lit(N as f64)).abs() < T::lit(60.0);
             direct |= !ok;
-            a[l] = vmath::exp_in_range(if ok { a_arg } else { 0.0 });
-            rho[l] = vmath::exp_in_range(if ok { rho_arg } else { 0.0 });
+            a[l] = T::v_exp_in_range(if ok { a_arg } else { T::lit(0.0) });
+            rho[l] = T::v_exp_in_range(if ok { rho_arg } else { T::lit(0.0) });
         }
         // ρ^j by the product tree of the core, built in `out`, then scaled by A·γ_j
-        out[0] = splat(1.0);
+        out[0] = splat(T::lit(1.0));
         if N > 1 {
             out[1] = rho;
         }
@@ -795,13 +820,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     }
 
     #[cold]
-    fn h_direct_where_needed(&self, x1: &V<L>, x2: &V<L>, out: &mut [V<L>; N]) {
+    fn h_direct_where_needed(&self, x1: &V<T, L>, x2: &V<T, L>, out: &mut [V<T, L>; N]) {
         for l in 0..L {
             let k = self.rk[l];
             let s = x1[l] + x2[l];
             let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + (k + k) * self.c0[l] * s;
             let rho_arg = (k + k) * self.delta[l] * s;
-            if !(a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0) {
+            if !(a_arg.abs() < T::lit(60.0) && (rho_arg * T::lit(N as f64)).abs() < T::lit(60.0)) {
                 let h = self.rbf[l].h_direct([x1[l], x2[l]]);
                 for jn in 0..N {
                     out[jn][l] = h[jn];
@@ -812,9 +837,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
     /// f̂ and ĝ: `rsmc_core::rbf::dot2`.
     #[inline(always)]
-    fn dot2(w1: &[V<L>; N], w2: &[V<L>; N], h: &[V<L>; N]) -> (V<L>, V<L>) {
-        let mut pa = [splat(0.0); N];
-        let mut pb = [splat(0.0); N];
+    fn dot2(w1: &[V<T, L>; N], w2: &[V<T, L>; N], h: &[V<T, L>; N]) -> (V<T, L>, V<T, L>) {
+        let mut pa = [splat(T::lit(0.0)); N];
+        let mut pb = [splat(T::lit(0.0)); N];
         for jn in 0..N {
             for l in 0..L {
                 pa[jn][l] = w1[jn][l] * h[jn][l];
@@ -827,16 +852,16 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// h(x̂) of lane `l` at (x1, x2): the grid factorisation, and whether it was in range
     /// (else the caller redoes the lane with the direct formula).
     #[inline(always)]
-    fn h_lane(&self, l: usize, x1: f64, x2: f64) -> ([f64; N], bool) {
+    fn h_lane(&self, l: usize, x1: T, x2: T) -> ([T; N], bool) {
         let k = self.rk[l];
         let s = x1 + x2;
         let two_k = k + k;
         let a_arg = -k * (x1 * x1 + x2 * x2) + two_k * self.c0[l] * s;
         let rho_arg = two_k * self.delta[l] * s;
-        let ok = a_arg.abs() < 60.0 && (rho_arg * N as f64).abs() < 60.0;
-        let a = vmath::exp_in_range(if ok { a_arg } else { 0.0 });
-        let rho = vmath::exp_in_range(if ok { rho_arg } else { 0.0 });
-        let mut h = [1.0; N];
+        let ok = a_arg.abs() < T::lit(60.0) && (rho_arg * T::lit(N as f64)).abs() < T::lit(60.0);
+        let a = T::v_exp_in_range(if ok { a_arg } else { T::lit(0.0) });
+        let rho = T::v_exp_in_range(if ok { rho_arg } else { T::lit(0.0) });
+        let mut h = [T::lit(1.0); N];
         if N > 1 {
             h[1] = rho;
         }
@@ -859,19 +884,19 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     fn obs_lane<const G: bool, const F: bool>(
         &self,
         l: usize,
-        x1: f64,
-        x2: f64,
-        w1: &[f64; N],
-        w2: &[f64; N],
-        h: &[f64; N],
-        phi: &[f64; N],
-        f_hat: f64,
-        g_hat: f64,
-        y: f64,
-        r: (f64, f64),
-        u: f64,
-        sigma_y: f64,
-        out: &mut Deriv<N, L>,
+        x1: T,
+        x2: T,
+        w1: &[T; N],
+        w2: &[T; N],
+        h: &[T; N],
+        phi: &[T; N],
+        f_hat: T,
+        g_hat: T,
+        y: T,
+        r: (T, T),
+        u: T,
+        sigma_y: T,
+        out: &mut Deriv<T, N, L>,
     ) {
         // eq. (8), with −v1 − v2 = (D1 + D2) σ(ỹ) from eq. (9)
         let yt = y - x1;
@@ -882,7 +907,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             // s on the measured angle, s + λỹ (`RsmcNq::stage`; 0 without composite
             // adaptation, as there)
             let s_y = self.lambda[l] * (y - r.0) + (x2 - r.1);
-            let s_y = if self.composite[l] != 0.0 { s_y } else { 0.0 };
+            let s_y = if self.composite[l] != T::lit(0.0) {
+                s_y
+            } else {
+                T::lit(0.0)
+            };
             self.weights_general(l, yt, u, s_y, w1, w2, h, phi, g_hat, out);
             if F {
                 for jn in 0..N {
@@ -906,15 +935,15 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     fn weights_general(
         &self,
         l: usize,
-        yt: f64,
-        u: f64,
-        s_y: f64,
-        w1: &[f64; N],
-        w2: &[f64; N],
-        h: &[f64; N],
-        phi: &[f64; N],
-        g_hat: f64,
-        out: &mut Deriv<N, L>,
+        yt: T,
+        u: T,
+        s_y: T,
+        w1: &[T; N],
+        w2: &[T; N],
+        h: &[T; N],
+        phi: &[T; N],
+        g_hat: T,
+        out: &mut Deriv<T, N, L>,
     ) {
         let e1 = dead_zone(yt, self.dz[0][l]);
         let e2 = dead_zone(yt, self.dz[1][l]);
@@ -923,19 +952,19 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let b1 = self.leak_coefficient(l, 0, e1.abs(), w1);
         let b2 = self.leak_coefficient(l, 1, e2.abs(), w2);
         let (p1, p2) = (self.prior[0][l], self.prior[1][l]);
-        let mut w2d = [0.0; N];
+        let mut w2d = [T::lit(0.0); N];
         for jn in 0..N {
             out.w1[jn][l] = self.f1[l] * (phi[jn] * a1 - b1 * (w1[jn] - p1));
             w2d[jn] = self.f2[l] * (phi[jn] * a2 - b2 * (w2[jn] - p2));
         }
         // the projection: Σ Ŵ̇2_j h_j and hᵀF2h as the core sums them
-        let mut p = [0.0; N];
+        let mut p = [T::lit(0.0); N];
         for jn in 0..N {
             p[jn] = w2d[jn] * h[jn];
         }
         let g_rate = rsmc_core::rbf::tree_sum(p);
         let f2 = self.f2[l];
-        let mut hfh = 0.0;
+        let mut hfh = T::lit(0.0);
         for jn in 0..N {
             hfh += h[jn] * f2 * h[jn];
         }
@@ -944,12 +973,12 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         // each branch, in half the divisions)
         let lo = g_min + band - g_hat;
         let hi = g_hat - self.g_max[l] + band;
-        let f = (if g_rate < 0.0 { lo } else { hi }) / band;
-        let smooth = self.smooth[l] != 0.0;
+        let f = (if g_rate < T::lit(0.0) { lo } else { hi }) / band;
+        let smooth = self.smooth[l] != T::lit(0.0);
         // `&`, not `&&`: no branch in the lane loop
-        let act_smooth = (f > 0.0) & (g_rate != 0.0);
-        let act_hard = (g_hat <= g_min) & (g_rate < 0.0);
-        let act = (hfh > 0.0) & if smooth { act_smooth } else { act_hard };
+        let act_smooth = (f > T::lit(0.0)) & (g_rate != T::lit(0.0));
+        let act_hard = (g_hat <= g_min) & (g_rate < T::lit(0.0));
+        let act = (hfh > T::lit(0.0)) & if smooth { act_smooth } else { act_hard };
         let c = (if smooth { g_rate * f } else { g_rate }) / hfh;
         for jn in 0..N {
             let moved = w2d[jn] - c * f2 * h[jn];
@@ -959,25 +988,25 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
 
     /// `observer::leakage_coefficient` of weight vector `i` of lane `l` at |ε| = `abs_e`.
     #[inline(always)]
-    fn leak_coefficient(&self, l: usize, i: usize, abs_e: f64, w: &[f64; N]) -> f64 {
+    fn leak_coefficient(&self, l: usize, i: usize, abs_e: T, w: &[T; N]) -> T {
         let (c, m0, prior) = (self.leak_c[i][l], self.m0[i][l], self.prior[i][l]);
-        let mut r2 = 0.0;
+        let mut r2 = T::lit(0.0);
         for jn in 0..N {
             let d = w[jn] - prior;
             r2 += d * d;
         }
         let r = r2.sqrt();
         // every value first, then selects (a branch here keeps the lane loop scalar)
-        let ramp = c * (r / m0 - 1.0);
+        let ramp = c * (r / m0 - T::lit(1.0));
         let scaled = c * abs_e;
         let outer = if r <= m0 + m0 { ramp } else { c };
-        let switching = if r <= m0 { 0.0 } else { outer };
-        let fixed = if self.leak_scaled[i][l] != 0.0 {
+        let switching = if r <= m0 { T::lit(0.0) } else { outer };
+        let fixed = if self.leak_scaled[i][l] != T::lit(0.0) {
             scaled
         } else {
             c
         };
-        if self.leak_switching[i][l] != 0.0 {
+        if self.leak_switching[i][l] != T::lit(0.0) {
             switching
         } else {
             fixed
@@ -991,13 +1020,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     fn weights_published(
         &self,
         l: usize,
-        yt: f64,
-        u: f64,
-        w1: &[f64; N],
-        w2: &[f64; N],
-        h: &[f64; N],
-        g_hat: f64,
-        out: &mut Deriv<N, L>,
+        yt: T,
+        u: T,
+        w1: &[T; N],
+        w2: &[T; N],
+        h: &[T; N],
+        g_hat: T,
+        out: &mut Deriv<T, N, L>,
     ) {
         let ay = yt.abs();
         let (a1, b1) = (yt, self.kappa1[l] * ay);
@@ -1007,13 +1036,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         // corrected rate F2 (h_j a2 − b2 Ŵ2_j) − c F2 h_j is F2 (h_j a2' − b2 Ŵ2_j) with
         // a2' = a2 − c = b2·ĝ/hh. The same law as `AdaptiveObserver::derivative_with`, in a
         // third of its operations; it differs from it by rounding only.
-        let mut hh = 0.0;
+        let mut hh = T::lit(0.0);
         for jn in 0..N {
             hh += h[jn] * h[jn];
         }
         let f2 = self.f2[l];
         let g_rate = f2 * (a2 * hh - b2 * g_hat);
-        let active = g_hat <= self.g_min[l] && g_rate < 0.0 && f2 * hh > 0.0;
+        let active = g_hat <= self.g_min[l] && g_rate < T::lit(0.0) && f2 * hh > T::lit(0.0);
         let a2 = if active { b2 * g_hat / hh } else { a2 };
         for jn in 0..N {
             out.w1[jn][l] = self.f1[l] * (h[jn] * a1 - b1 * w1[jn]);
@@ -1030,24 +1059,24 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     fn stage_lane<const G: bool, const F: bool>(
         &self,
         l: usize,
-        c: f64,
-        k: &Deriv<N, L>,
-        d: f64,
-        inputs: &StageInputs<'_, L>,
-        out: &mut Deriv<N, L>,
+        c: T,
+        k: &Deriv<T, N, L>,
+        d: T,
+        inputs: &StageInputs<'_, T, L>,
+        out: &mut Deriv<T, N, L>,
         direct: bool,
     ) -> bool {
         let q = self.p.q[l] + c * k.p[0][l];
         let qd = self.p.qd[l] + c * k.p[1][l];
         let x1 = self.st.xh1[l] + c * k.o[0][l];
         let x2 = self.st.xh2[l] + c * k.o[1][l];
-        let mut w1 = [0.0; N];
-        let mut w2 = [0.0; N];
+        let mut w1 = [T::lit(0.0); N];
+        let mut w2 = [T::lit(0.0); N];
         for jn in 0..N {
             w1[jn] = self.st.w1[jn][l] + c * k.w1[jn][l];
             w2[jn] = self.st.w2[jn][l] + c * k.w2[jn][l];
         }
-        let mut hb = [0.0; N];
+        let mut hb = [T::lit(0.0); N];
         if F {
             for jn in 0..N {
                 hb[jn] = self.st.hb[jn][l] + c * k.hb[jn][l];
@@ -1064,8 +1093,8 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             self.h_lane(l, x1, x2)
         };
         // f̂, ĝ: the core's pairwise sums
-        let mut pa = [0.0; N];
-        let mut pb = [0.0; N];
+        let mut pa = [T::lit(0.0); N];
+        let mut pb = [T::lit(0.0); N];
         for jn in 0..N {
             pa[jn] = w1[jn] * h[jn];
             pb[jn] = w2[jn] * h[jn];
@@ -1073,7 +1102,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let f_hat = rsmc_core::rbf::tree_sum(pa);
         let g_hat = rsmc_core::rbf::tree_sum(pb);
         // the plant
-        let f = self.p.f_coef[l] * vmath::sin(q);
+        let f = self.p.f_coef[l] * T::v_sin(q);
         out.p[0][l] = qd;
         out.p[1][l] = f + inputs.u_applied[l] * self.p.inv_j[l] + d;
         self.obs_lane::<G, F>(
@@ -1099,11 +1128,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     #[inline(always)]
     fn stage_fused<const G: bool, const F: bool>(
         &self,
-        c: &V<L>,
-        k: &Deriv<N, L>,
-        d: &V<L>,
-        inputs: &StageInputs<'_, L>,
-        out: &mut Deriv<N, L>,
+        c: &V<T, L>,
+        k: &Deriv<T, N, L>,
+        d: &V<T, L>,
+        inputs: &StageInputs<'_, T, L>,
+        out: &mut Deriv<T, N, L>,
     ) {
         let mut all_ok = true;
         for l in 0..L {
@@ -1126,12 +1155,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// `EtaAdaptation::rate` of lane `l`: η̂̇ at sliding variable `s` and gain `eta`, zero
     /// where it would leave [η_min, η_max] (selects, so that the lane loop vectorises).
     #[inline(always)]
-    fn eta_rate(&self, l: usize, s: f64, eta: f64) -> f64 {
+    fn eta_rate(&self, l: usize, s: T, eta: T) -> T {
         let (g, a) = (self.eta_gamma[l], s.abs());
         let r = if a > self.eta_band[l] { g * a } else { -g * a };
-        let stop = ((r > 0.0) & (eta >= self.eta_max[l])) | ((r < 0.0) & (eta <= self.eta_min[l]));
+        let stop = ((r > T::lit(0.0)) & (eta >= self.eta_max[l]))
+            | ((r < T::lit(0.0)) & (eta <= self.eta_min[l]));
         if stop {
-            0.0
+            T::lit(0.0)
         } else {
             r
         }
@@ -1141,11 +1171,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     #[inline(never)]
     fn stage_direct_where_needed<const G: bool, const F: bool>(
         &self,
-        c: &V<L>,
-        k: &Deriv<N, L>,
-        d: &V<L>,
-        inputs: &StageInputs<'_, L>,
-        out: &mut Deriv<N, L>,
+        c: &V<T, L>,
+        k: &Deriv<T, N, L>,
+        d: &V<T, L>,
+        inputs: &StageInputs<'_, T, L>,
+        out: &mut Deriv<T, N, L>,
     ) {
         for l in 0..L {
             let x1 = self.st.xh1[l] + c[l] * k.o[0][l];
@@ -1162,9 +1192,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     #[inline(always)]
     fn step_body<const G: bool, const F: bool>(
         &mut self,
-        io: &LaneIo<L>,
-        scratch: &mut Scratch<N, L>,
-    ) -> (V<L>, [bool; L], [bool; L], [bool; L]) {
+        io: &LaneIo<T, L>,
+        scratch: &mut Scratch<T, N, L>,
+    ) -> (V<T, L>, [bool; L], [bool; L], [bool; L]) {
         let (y, noise, transparent) = (&io.y, &io.noise, &io.transparent);
         let (r, r_dot, r_ddot, d_stage) = (&io.r, &io.r_dot, &io.r_ddot, &io.d_stage);
         let dt = self.p.dts;
@@ -1180,7 +1210,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         let (f_hat, mut g_hat) = Self::dot2(&self.st.w1, &self.st.w2, h);
         let mut projected = [false; L];
         {
-            let mut hfh: V<L> = splat(0.0);
+            let mut hfh: V<T, L> = splat(T::lit(0.0));
             for jn in 0..N {
                 for l in 0..L {
                     hfh[l] += h[jn][l] * self.f2[l] * h[jn][l];
@@ -1189,12 +1219,12 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             for l in 0..L {
                 // the per-sample reset of the hard projection (the smooth one has none)
                 let act = g_hat[l] < self.g_min[l]
-                    && self.smooth[l] == 0.0
-                    && !(hfh[l].is_nan() || hfh[l] <= 0.0 || !g_hat[l].is_finite());
+                    && self.smooth[l] == T::lit(0.0)
+                    && !(hfh[l].is_nan() || hfh[l] <= T::lit(0.0) || !g_hat[l].is_finite());
                 let c = if act {
                     (self.g_min[l] - g_hat[l]) / hfh[l]
                 } else {
-                    0.0
+                    T::lit(0.0)
                 };
                 for jn in 0..N {
                     let moved = self.st.w2[jn][l] + c * self.f2[l] * h[jn][l];
@@ -1204,9 +1234,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 projected[l] = act;
             }
         }
-        let mut u: V<L> = splat(0.0);
-        let mut u_applied: V<L> = splat(0.0);
-        let mut sigma_y: V<L> = splat(0.0);
+        let mut u: V<T, L> = splat(T::lit(0.0));
+        let mut u_applied: V<T, L> = splat(T::lit(0.0));
+        let mut sigma_y: V<T, L> = splat(T::lit(0.0));
         let mut floor = [false; L];
         let mut saturated = [false; L];
         let mut nonfinite = [false; L];
@@ -1214,11 +1244,11 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         // outside it, so that every loop here vectorises (a `match` inside a lane loop keeps it
         // scalar)
         let shape = self.shape;
-        let mut sy: V<L> = splat(0.0);
+        let mut sy: V<T, L> = splat(T::lit(0.0));
         match shape.robust {
             SwitchKind::Tanh => {
                 for l in 0..L {
-                    sy[l] = vmath::tanh((y[l] - self.st.xh1[l]) / self.robust_eps[l]);
+                    sy[l] = T::v_tanh((y[l] - self.st.xh1[l]) / self.robust_eps[l]);
                 }
             }
             _ => {
@@ -1227,7 +1257,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 }
             }
         }
-        let mut s: V<L> = splat(0.0);
+        let mut s: V<T, L> = splat(T::lit(0.0));
         for l in 0..L {
             s[l] = self.lambda[l] * (self.st.xh1[l] - r[l]) + (self.st.xh2[l] - r_dot[l]);
         }
@@ -1241,7 +1271,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 eta[l] = e;
             }
         }
-        let mut sw: V<L> = splat(0.0);
+        let mut sw: V<T, L> = splat(T::lit(0.0));
         match shape.switching {
             SwitchKind::Sign => {
                 for l in 0..L {
@@ -1250,24 +1280,24 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             }
             SwitchKind::Tanh => {
                 for l in 0..L {
-                    sw[l] = vmath::tanh(s[l] / self.width[l]);
+                    sw[l] = T::v_tanh(s[l] / self.width[l]);
                 }
             }
             SwitchKind::Saturation => {
                 for l in 0..L {
                     // max/min, not clamp: the core's NaN behaviour (NaN → −1 … 1, never a panic)
                     #[allow(clippy::manual_clamp)]
-                    let v = (s[l] / self.width[l]).max(-1.0).min(1.0);
+                    let v = (s[l] / self.width[l]).max(-T::lit(1.0)).min(T::lit(1.0));
                     sw[l] = v;
                 }
             }
         }
         let exponential = shape.exponential;
         // the power law's |s|^p (`ReachingLaw::rate`), in its own loop
-        let mut pw: V<L> = splat(1.0);
+        let mut pw: V<T, L> = splat(T::lit(1.0));
         if shape.power {
             for l in 0..L {
-                pw[l] = vmath::pow_nonneg(s[l].abs(), self.p_exp[l]);
+                pw[l] = T::v_pow_nonneg(s[l].abs(), self.p_exp[l]);
             }
         }
         for l in 0..L {
@@ -1294,13 +1324,13 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
             let raw = numerator / g_eff;
             let cmd = finite_or_zero(raw);
             let lim = self.u_max[l];
-            let uu = if lim == f64::INFINITY {
+            let uu = if lim == T::infinity() {
                 cmd
             } else {
                 cmd.max(-lim).min(lim)
             };
             let act = self.p.act_max[l];
-            let ua = if act == f64::INFINITY {
+            let ua = if act == T::infinity() {
                 uu
             } else {
                 uu.clamp(-act, act)
@@ -1327,10 +1357,10 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         self.p
             .plant_derivative(&self.p.q, &self.p.qd, &d_stage[0], &u_applied, &mut k1.p);
         for l in 0..L {
-            let w1: [f64; N] = std::array::from_fn(|jn| self.st.w1[jn][l]);
-            let w2: [f64; N] = std::array::from_fn(|jn| self.st.w2[jn][l]);
-            let hl: [f64; N] = std::array::from_fn(|jn| h[jn][l]);
-            let hb: [f64; N] = std::array::from_fn(|jn| self.st.hb[jn][l]);
+            let w1: [T; N] = std::array::from_fn(|jn| self.st.w1[jn][l]);
+            let w2: [T; N] = std::array::from_fn(|jn| self.st.w2[jn][l]);
+            let hl: [T; N] = std::array::from_fn(|jn| h[jn][l]);
+            let hb: [T; N] = std::array::from_fn(|jn| self.st.hb[jn][l]);
             self.obs_lane::<G, F>(
                 l,
                 self.st.xh1[l],
@@ -1353,9 +1383,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
                 k1.eta[l] = self.eta_rate(l, s[l], self.st.eta_hat[l]);
             }
         }
-        let mut half: V<L> = splat(0.0);
+        let mut half: V<T, L> = splat(T::lit(0.0));
         for l in 0..L {
-            half[l] = dt[l] * 0.5;
+            half[l] = dt[l] * T::lit(0.5);
         }
         match shape.sampled {
             None => {
@@ -1400,16 +1430,16 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     #[inline(always)]
     fn combine(
         &mut self,
-        k1: &Deriv<N, L>,
-        k2: &Deriv<N, L>,
-        k3: &Deriv<N, L>,
-        k4: &Deriv<N, L>,
+        k1: &Deriv<T, N, L>,
+        k2: &Deriv<T, N, L>,
+        k3: &Deriv<T, N, L>,
+        k4: &Deriv<T, N, L>,
         plant: bool,
     ) {
         let dt = self.p.dts;
         for l in 0..L {
-            let six = dt[l] / 6.0;
-            let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| rk4_comb(x, six, a, b, c, d);
+            let six = dt[l] / T::lit(6.0);
+            let comb = |x: T, a: T, b: T, c: T, d: T| rk4_comb(x, six, a, b, c, d);
             if plant {
                 self.p.q[l] = comb(self.p.q[l], k1.p[0][l], k2.p[0][l], k3.p[0][l], k4.p[0][l]);
                 self.p.qd[l] = comb(self.p.qd[l], k1.p[1][l], k2.p[1][l], k3.p[1][l], k4.p[1][l]);
@@ -1431,15 +1461,15 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         }
         if self.shape.adaptive_eta {
             for l in 0..L {
-                let six = dt[l] / 6.0;
+                let six = dt[l] / T::lit(6.0);
                 let (a, b, c, d) = (k1.eta[l], k2.eta[l], k3.eta[l], k4.eta[l]);
                 self.st.eta_hat[l] = rk4_comb(self.st.eta_hat[l], six, a, b, c, d);
             }
         }
         for jn in 0..N {
             for l in 0..L {
-                let six = dt[l] / 6.0;
-                let comb = |x: f64, a: f64, b: f64, c: f64, d: f64| rk4_comb(x, six, a, b, c, d);
+                let six = dt[l] / T::lit(6.0);
+                let comb = |x: T, a: T, b: T, c: T, d: T| rk4_comb(x, six, a, b, c, d);
                 self.st.w1[jn][l] = comb(
                     self.st.w1[jn][l],
                     k1.w1[jn][l],
@@ -1459,7 +1489,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
         if self.shape.filtered {
             for jn in 0..N {
                 for l in 0..L {
-                    let six = dt[l] / 6.0;
+                    let six = dt[l] / T::lit(6.0);
                     let (a, b, c, d) = (k1.hb[jn][l], k2.hb[jn][l], k3.hb[jn][l], k4.hb[jn][l]);
                     self.st.hb[jn][l] = rk4_comb(self.st.hb[jn][l], six, a, b, c, d);
                 }
@@ -1470,7 +1500,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     /// The controller state's forward-Euler update x + dt·k1 (`OdeState::axpy`), the
     /// firmware's default discretisation.
     #[inline(always)]
-    fn euler_controller(&mut self, k1: &Deriv<N, L>) {
+    fn euler_controller(&mut self, k1: &Deriv<T, N, L>) {
         let dt = self.p.dts;
         for l in 0..L {
             self.st.xh1[l] += dt[l] * k1.o[0][l];
@@ -1508,9 +1538,9 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     fn run_law<const G: bool, const F: bool>(&mut self) {
         let max_steps = self.p.max_steps();
         let mut io = LaneIo::default();
-        let mut scratch = Scratch::<N, L>::new();
+        let mut scratch = Scratch::<T, N, L>::new();
         // the padding (parked by run) does no bookkeeping
-        let mut done: [bool; L] = std::array::from_fn(|l| self.p.dts[l] == 0.0);
+        let mut done: [bool; L] = std::array::from_fn(|l| self.p.dts[l] == T::lit(0.0));
         for k in 0..max_steps {
             self.p.sample_lanes(k, &mut io);
             let (u, floor, saturated, nonfinite) = self.step_body::<G, F>(&io, &mut scratch);
@@ -1525,7 +1555,7 @@ impl<const N: usize, const L: usize> Kernel<N, L> {
     }
 }
 
-impl<const N: usize, const L: usize> LaneKernel for Kernel<N, L> {
+impl<T: Lane, const N: usize, const L: usize> LaneKernel for Kernel<T, N, L> {
     #[inline(always)]
     fn run_generic(&mut self) {
         // the regressor filter only on the general path (the published path's projection in

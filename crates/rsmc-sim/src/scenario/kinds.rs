@@ -151,6 +151,17 @@ kind_enum!(
 );
 
 kind_enum!(
+    /// The batched engine's arithmetic (docs/performance.md, "f32 lanes").
+    PrecisionKind {
+        /// f64 lanes: the scalar engine's arithmetic, operation for operation.
+        F64 = "f64",
+        /// f32 lanes: twice the lanes per instruction, for studies where f32 suffices (the
+        /// RSMC's kernel; the scalar engine computes in f64 and refuses it).
+        F32 = "f32",
+    }
+);
+
+kind_enum!(
     /// The files `rsmc run` writes the trace to (library runs keep it in memory).
     TraceFormatKind {
         /// `trace.csv`: ten significant digits, a header line.

@@ -725,6 +725,24 @@ pub(crate) fn show(x: f64) -> String {
     }
 }
 
+/// f32 lanes exist for the RSMC's kernel, on the fixed-step solver.
+fn precision_rule(s: &Scenario) -> Result<(), String> {
+    if s.simulation.precision != PrecisionKind::F32 {
+        return Ok(());
+    }
+    if s.controller_kind() != ControllerKind::RsmcNq {
+        return Err(
+            "= \"f32\": f32 lanes are available for controller kind = \"rsmc_nq\" only \
+             (the smc and pid baselines run in f64; use precision = \"f64\")"
+                .into(),
+        );
+    }
+    if s.simulation.solver != SolverKind::Rk4 {
+        return Err("= \"f32\": needs solver = \"rk4\" (the adaptive solver runs in f64)".into());
+    }
+    Ok(())
+}
+
 fn adaptive_rule(s: &Scenario) -> Result<(), String> {
     if s.simulation.solver != SolverKind::Adaptive {
         return Ok(());
@@ -1691,6 +1709,22 @@ pub static PARAMS: &[Param] = &[
         },
         |_| Range::names(SolverKind::NAMES),
         adaptive_rule
+    ),
+    param!(
+        "simulation.precision",
+        "",
+        "the batched engine's lanes: f64, or f32 (twice the lanes, RSMC only)",
+        OURS,
+        Access::Choice {
+            names: PrecisionKind::NAMES,
+            get: |s| Ok(s.simulation.precision.name()),
+            set: |s, n| {
+                s.simulation.precision = PrecisionKind::from_name(n).ok_or("precision")?;
+                Ok(())
+            }
+        },
+        |_| Range::names(PrecisionKind::NAMES),
+        precision_rule
     ),
 ];
 

@@ -391,6 +391,9 @@ pub struct SimulationCfg {
     /// rk4 | adaptive.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solver: Option<SolverKind>,
+    /// The batched engine's lanes: f64 | f32.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precision: Option<PrecisionKind>,
     /// RK4 step (continuous) or controller period (sampled) (s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,

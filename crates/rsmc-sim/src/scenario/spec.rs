@@ -253,6 +253,8 @@ pub struct SimulationSpec {
     pub mode: Mode,
     /// rk4 | adaptive.
     pub solver: SolverKind,
+    /// The batched engine's lanes: f64 | f32.
+    pub precision: PrecisionKind,
     /// Step (continuous) or controller period (sampled) (s).
     pub dt: f64,
     /// Plant RK4 steps per controller period (sampled).
@@ -533,6 +535,7 @@ impl SimulationSpec {
         SimulationSpec {
             mode: Mode::Continuous,
             solver: SolverKind::Rk4,
+            precision: PrecisionKind::F64,
             dt: defaults::DT,
             plant_substeps: defaults::PLANT_SUBSTEPS,
             discretization: Discretization::default(),
@@ -661,6 +664,7 @@ impl Scenario {
         sc.simulation = SimulationSpec {
             mode: s.mode.map(mode_of).unwrap_or(d.mode),
             solver: s.solver.unwrap_or(d.solver),
+            precision: s.precision.unwrap_or(d.precision),
             dt: s.dt.unwrap_or(d.dt),
             plant_substeps: s.plant_substeps.unwrap_or(d.plant_substeps),
             discretization: s
@@ -1092,6 +1096,9 @@ impl Scenario {
             simulation: SimulationCfg {
                 mode: Some(mode_kind(m.mode)),
                 solver: Some(m.solver),
+                // written where it is not the default, so that an f64 scenario's file stays
+                // as it was
+                precision: (m.precision != PrecisionKind::F64).then_some(m.precision),
                 dt: Some(m.dt),
                 plant_substeps: Some(m.plant_substeps),
                 discretization: Some(discretization_kind(m.discretization)),

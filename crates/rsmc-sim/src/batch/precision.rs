@@ -1,0 +1,56 @@
+//! The lanes' scalar: f64 (the default, the scalar engine's arithmetic operation for
+//! operation) or f32 (`simulation.precision = "f32"`: twice the lanes per instruction, for
+//! studies where f32 suffices). The kernels are written once over [`Lane`]; the lane-wise maths
+//! is [`crate::batch::vmath`]'s or [`crate::batch::vmath32`]'s.
+
+use rsmc_core::Real;
+
+/// A lane's scalar: the core's [`Real`] with the vector maths of its width.
+pub(super) trait Lane: Real + core::ops::AddAssign + core::ops::MulAssign {
+    /// e^x for |x| ≤ 80 (`vmath::exp_in_range`).
+    fn v_exp_in_range(x: Self) -> Self;
+    /// sin x (`vmath::sin`).
+    fn v_sin(x: Self) -> Self;
+    /// tanh x (`vmath::tanh`).
+    fn v_tanh(x: Self) -> Self;
+    /// a^p for a ≥ 0 (`vmath::pow_nonneg`).
+    fn v_pow_nonneg(a: Self, p: Self) -> Self;
+}
+
+impl Lane for f64 {
+    #[inline(always)]
+    fn v_exp_in_range(x: f64) -> f64 {
+        super::vmath::exp_in_range(x)
+    }
+    #[inline(always)]
+    fn v_sin(x: f64) -> f64 {
+        super::vmath::sin(x)
+    }
+    #[inline(always)]
+    fn v_tanh(x: f64) -> f64 {
+        super::vmath::tanh(x)
+    }
+    #[inline(always)]
+    fn v_pow_nonneg(a: f64, p: f64) -> f64 {
+        super::vmath::pow_nonneg(a, p)
+    }
+}
+
+impl Lane for f32 {
+    #[inline(always)]
+    fn v_exp_in_range(x: f32) -> f32 {
+        super::vmath32::exp_in_range(x)
+    }
+    #[inline(always)]
+    fn v_sin(x: f32) -> f32 {
+        super::vmath32::sin(x)
+    }
+    #[inline(always)]
+    fn v_tanh(x: f32) -> f32 {
+        super::vmath32::tanh(x)
+    }
+    #[inline(always)]
+    fn v_pow_nonneg(a: f32, p: f32) -> f32 {
+        super::vmath32::pow_nonneg(a, p)
+    }
+}
