@@ -63,9 +63,9 @@ fn short(e: Experiment, duration: f64) -> Scenario {
     sc
 }
 
-#[test]
-fn batched_agrees_with_scalar_on_the_paper_scenarios() {
-    let scs: Vec<Scenario> = [
+/// The paper's seven scenarios, 3 s each.
+fn paper_scenarios() -> Vec<Scenario> {
+    [
         Experiment::Step,
         Experiment::StepSmooth,
         Experiment::Sine,
@@ -76,7 +76,12 @@ fn batched_agrees_with_scalar_on_the_paper_scenarios() {
     ]
     .iter()
     .map(|&e| short(e, 3.0))
-    .collect();
+    .collect()
+}
+
+#[test]
+fn batched_agrees_with_scalar_on_the_paper_scenarios() {
+    let scs = paper_scenarios();
     for sc in &scs {
         batch::supports(sc).unwrap();
     }

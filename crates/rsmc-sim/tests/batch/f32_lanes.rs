@@ -8,7 +8,7 @@ use rsmc_sim::batch::{self, Isa, LANES};
 use rsmc_sim::paper::Experiment;
 use rsmc_sim::{Scenario, Value};
 
-use super::{bits, from_file_short, isas, metrics_vec, short};
+use super::{bits, from_file_short, isas, metrics_vec, paper_scenarios, short};
 
 fn f32_of(sc: &Scenario) -> Scenario {
     let mut s = sc.clone();
@@ -68,21 +68,6 @@ fn f32_against_f64(scs: &[Scenario]) -> Vec<(&'static str, f64)> {
         }
     }
     worst
-}
-
-fn paper_scenarios() -> Vec<Scenario> {
-    [
-        Experiment::Step,
-        Experiment::StepSmooth,
-        Experiment::Sine,
-        Experiment::StepM2,
-        Experiment::SineM2,
-        Experiment::StepNoise,
-        Experiment::SineNoise,
-    ]
-    .iter()
-    .map(|&e| short(e, 3.0))
-    .collect()
 }
 
 #[test]
