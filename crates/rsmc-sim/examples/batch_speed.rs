@@ -1,5 +1,5 @@
 //! `batch_speed [SAMPLES] [ISA|all] [SCENARIO.toml]`: the batched kernel (wide batches of
-//! `LANES`, and narrow ones of `NARROW_LANES`) against the scalar engine on the paper's step
+//! `LANES`, and narrow ones of `NARROW_LANES`, in f64 and f32) against the scalar engine on the paper's step
 //! case (or SCENARIO, e.g. scenarios/robust-step.toml) at dt = 1e-3 for 5 s, m from 0.8 to
 //! 2 kg, one thread, side by side; prints ns per trajectory-step, in f64 lanes and in f32 lanes
 //! (`simulation.precision = "f32"`) with their ratio.
@@ -73,17 +73,20 @@ fn main() {
         return;
     }
     let isa = Isa::detect();
-    let t = Instant::now();
-    for chunk in scs.chunks(batch::NARROW_LANES) {
-        std::hint::black_box(batch::run_many(chunk, isa, &rsmc_sim::Cancel::never()));
+    // f32 has the wide kernel only: each of its short batches runs padded to LANES
+    for (label, set) in [("f64", &scs), ("f32, each padded to 32", &f32s)] {
+        let t = Instant::now();
+        for chunk in set.chunks(batch::NARROW_LANES) {
+            std::hint::black_box(batch::run_many(chunk, isa, &rsmc_sim::Cancel::never()));
+        }
+        let e = t.elapsed().as_secs_f64();
+        println!(
+            "narrow  {:>8}: {:6.1} ns per trajectory-step (batches of {}, {label})",
+            isa.name(),
+            e / steps * 1e9,
+            batch::NARROW_LANES
+        );
     }
-    let e = t.elapsed().as_secs_f64();
-    println!(
-        "narrow  {:>8}: {:6.1} ns per trajectory-step (batches of {})",
-        isa.name(),
-        e / steps * 1e9,
-        batch::NARROW_LANES
-    );
     let k = n.min(200);
     let t = Instant::now();
     for s in &scs[..k] {

@@ -17,6 +17,7 @@
 //!   padded with copies of its last scenario.
 //! * **Two widths**: [`LANES`] = 32 for large batches, [`NARROW_LANES`] = 4 for short ones
 //!   ([`chunk_len`] shares a study out between them); the same generic code, so the same bits.
+//!   f32 lanes have the wide kernel only: a short f32 batch is padded to [`LANES`].
 //!   A lane that has finished (or pads a short batch) is parked: at a cheap finite state with
 //!   dt = 0, doing no bookkeeping, until its batch ends.
 //! * **Two adaptive laws**: the published one of eq. (10) (the projection in its closed form),
@@ -85,14 +86,20 @@ type V<T, const L: usize> = [T; L];
 /// How many of `n` scenarios each of `tasks` parallel tasks should take: enough to keep every
 /// task busy; a share of at most half of [`LANES`] goes in batches of [`NARROW_LANES`], which
 /// run on the narrow kernel at about the wide one's cost per trajectory (docs/performance.md),
-/// rather than in one wide batch padded to [`LANES`].
-pub fn chunk_len(n: usize, tasks: usize) -> usize {
+/// rather than in one wide batch padded to [`LANES`]. In f32 lanes (`f32_lanes`, which have
+/// the wide kernel only) such a share is one batch, padded once.
+pub fn chunk_len(n: usize, tasks: usize, f32_lanes: bool) -> usize {
     let share = n.div_ceil(tasks.max(1)).max(1);
-    if share <= LANES / 2 {
-        share.min(NARROW_LANES)
-    } else {
-        LANES
+    match (share <= LANES / 2, f32_lanes) {
+        (true, false) => share.min(NARROW_LANES),
+        (true, true) => share,
+        (false, _) => LANES,
     }
+}
+
+/// Whether `sc` runs in f32 lanes (`simulation.precision = "f32"`), for [`chunk_len`].
+pub fn f32_lanes(sc: &Scenario) -> bool {
+    sc.simulation.precision == PrecisionKind::F32
 }
 
 /// The instruction set the step runs on.
@@ -239,9 +246,9 @@ fn rsmc_of(sc: &Scenario) -> &RsmcSpec {
 }
 
 /// Runs `scenarios` on the batched kernel, [`LANES`] at a time (a short run of them in
-/// batches of [`NARROW_LANES`]) on the given instruction set, in order; a scenario it does not
-/// support runs on the scalar engine. Results carry metrics, counters, status and notes, and
-/// an empty trace.
+/// batches of [`NARROW_LANES`]; f32 lanes always [`LANES`] at a time) on the given
+/// instruction set, in order; a scenario it does not support runs on the scalar engine.
+/// Results carry metrics, counters, status and notes, and an empty trace.
 ///
 /// `cancel` is polled as the lanes go; a triggered token ends the remaining runs as
 /// interrupted.
@@ -284,7 +291,8 @@ pub fn run_many_monitored(
             end += 1;
         }
         // a short run in narrow batches, as chunk_len shares out a study
-        for chunk in scenarios[i..end].chunks(chunk_len(end - i, 1)) {
+        let f32_group = matches!(group, Group::Rsmc(shape) if shape.f32);
+        for chunk in scenarios[i..end].chunks(chunk_len(end - i, 1, f32_group)) {
             out.extend(run_batch(chunk, group, f, isa, cancel));
         }
         i = end;
@@ -378,8 +386,9 @@ impl WithNodes for Job<'_> {
         match (self.shape.f32, self.batch.len() <= NARROW_LANES) {
             (false, true) => self.run::<f64, N, NARROW_LANES>(),
             (false, false) => self.run::<f64, N, LANES>(),
-            (true, true) => self.run::<f32, N, NARROW_LANES>(),
-            (true, false) => self.run::<f32, N, LANES>(),
+            // a short batch of f32 lanes runs padded to LANES: a narrow f32 kernel took the
+            // crate's debug build from 367 to 586 s (docs/performance.md, "f32 lanes")
+            (true, _) => self.run::<f32, N, LANES>(),
         }
     }
 }

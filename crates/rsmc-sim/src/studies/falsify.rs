@@ -321,7 +321,11 @@ impl Falsification {
     /// the requirement's signals, else one scalar run per candidate over the cores.
     pub fn evaluate_many(&self, xs: &[Vec<f64>], cancel: &Cancel) -> Vec<(f64, RunStatus, String)> {
         use rayon::prelude::*;
-        let chunk = crate::batch::chunk_len(xs.len(), rayon::current_num_threads());
+        let chunk = crate::batch::chunk_len(
+            xs.len(),
+            rayon::current_num_threads(),
+            crate::batch::f32_lanes(&self.base),
+        );
         // a batch of one costs the narrow kernel's whole width: the scalar engine is cheaper
         if chunk >= 2 && self.requirement.batched() {
             xs.par_chunks(chunk)

@@ -94,7 +94,8 @@ fn f32_lanes_agree_with_f64_on_the_robust_preset_and_in_sampled_mode() {
 
 #[test]
 fn f32_lanes_do_not_depend_on_batch_lane_or_instruction_set() {
-    // LANES + 3 plants around the paper's step case (the wide kernel and the narrow one)
+    // LANES + 3 plants around the paper's step case (a full batch, then 3 lanes padded to
+    // LANES: f32 has the wide kernel only)
     let scs: Vec<Scenario> = (0..(LANES + 3))
         .map(|i| {
             let mut sc = f32_of(&short(Experiment::StepNoise, 1.0));
@@ -167,4 +168,18 @@ fn f32_is_refused_where_it_cannot_run() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("\"f64\"") && e.contains("\"f32\""), "{e}");
+}
+
+#[test]
+fn a_short_f32_share_is_one_batch_per_task() {
+    // f64: a share of at most LANES / 2 goes in narrow batches; f32 has no narrow kernel, so
+    // the share is one batch (padded once); a long share is wide batches either way
+    assert_eq!(batch::chunk_len(24, 2, false), batch::NARROW_LANES);
+    assert_eq!(batch::chunk_len(24, 2, true), 12);
+    assert_eq!(batch::chunk_len(3, 2, true), 2);
+    assert_eq!(batch::chunk_len(1000, 2, false), LANES);
+    assert_eq!(batch::chunk_len(1000, 2, true), LANES);
+    let sc = short(Experiment::Step, 1.0);
+    assert!(!batch::f32_lanes(&sc));
+    assert!(batch::f32_lanes(&f32_of(&sc)));
 }
