@@ -1,8 +1,8 @@
 //! `batch_speed [SAMPLES] [ISA|all] [SCENARIO.toml]`: the batched kernel (wide batches of
-//! `LANES`, and narrow ones of `NARROW_LANES`, in f64 and f32) against the scalar engine on the paper's step
-//! case (or SCENARIO, e.g. scenarios/robust-step.toml) at dt = 1e-3 for 5 s, m from 0.8 to
-//! 2 kg, one thread, side by side; prints ns per trajectory-step, in f64 lanes and in f32 lanes
-//! (`simulation.precision = "f32"`) with their ratio.
+//! `LANES`, and narrow ones of `NARROW_LANES`, in f64 and f32) against the scalar engine on
+//! the paper's step case (or SCENARIO, e.g. scenarios/robust-step.toml) at dt = 1e-3 for 5 s,
+//! m from 0.8 to 2 kg, one thread, side by side; prints ns per trajectory-step, in f64 lanes
+//! and in f32 lanes (`simulation.precision = "f32"`) with their ratio.
 use std::time::Instant;
 
 use rsmc_sim::batch::{self, Isa};

@@ -488,7 +488,7 @@ pub fn run_range(study: &Study, range: std::ops::Range<u64>, cancel: &Cancel) ->
         .par_chunks(crate::batch::chunk_len(
             indices.len(),
             rayon::current_num_threads(),
-            matches!(&study.base, Subject::Link(s) if crate::batch::f32_lanes(s)),
+            study.base.f32_lanes(),
         ))
         .flat_map_iter(|chunk| {
             if cancel.is_cancelled() {

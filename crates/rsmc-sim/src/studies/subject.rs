@@ -32,6 +32,12 @@ pub enum SubjectRun {
 }
 
 impl Subject {
+    /// Whether it runs in f32 lanes (a single link with `simulation.precision = "f32"`; an
+    /// arm never does), for [`crate::batch::chunk_len`].
+    pub fn f32_lanes(&self) -> bool {
+        matches!(self, Subject::Link(s) if crate::batch::f32_lanes(s))
+    }
+
     /// A paper scenario by the name of its file (`builtin:paper-step`), or a scenario file
     /// relative to `dir` — an arm's when it has an `[arm]` table; `name` and `field` name the
     /// study file and its key in errors.

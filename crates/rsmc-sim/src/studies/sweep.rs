@@ -495,9 +495,7 @@ impl Sweep {
         idx.par_chunks(crate::batch::chunk_len(
             idx.len(),
             rayon::current_num_threads(),
-            self.cases
-                .iter()
-                .any(|(_, b)| matches!(b, Subject::Link(s) if crate::batch::f32_lanes(s))),
+            self.cases.iter().any(|(_, b)| b.f32_lanes()),
         ))
         .flat_map_iter(|chunk| {
             let scs: Vec<_> = chunk.iter().map(|&i| self.scenario(i)).collect();
