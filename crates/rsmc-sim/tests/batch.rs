@@ -148,10 +148,18 @@ fn batched_agrees_with_scalar_on_random_samples() {
     eprintln!("random samples: worst relative difference {worst:e}");
 }
 
+/// Every metric's bits and the counters.
 fn bits(r: &RunResult) -> Vec<u64> {
+    let c = &r.output.counters;
     metrics_vec(&r.output.metrics)
         .into_iter()
         .map(|(_, x)| x.to_bits())
+        .chain([
+            c.steps,
+            c.g_floor_steps,
+            c.saturated_steps,
+            c.nonfinite_steps,
+        ])
         .collect()
 }
 
