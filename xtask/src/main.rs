@@ -5,6 +5,10 @@
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
+/// The test stage's build without running it: fresh after `cargo xtask test`, and it leaves
+/// target/debug/rsmc built with the same features as the binary the tests ran.
+const TEST_BUILD: &[&str] = &["cargo", "test", "-q", "--workspace", "--no-run"];
+
 /// (name, what it checks, the commands it runs).
 const STAGES: &[(&str, &str, &[&[&str]])] = &[
     (
@@ -38,7 +42,10 @@ const STAGES: &[(&str, &str, &[&[&str]])] = &[
         "slurm",
         "a 4-shard Monte Carlo as a job array on a local single-node Slurm",
         &[
-            &["cargo", "build", "-q", "-p", "rsmc-cli"],
+            // the test stage's build (target/debug/rsmc): `cargo build -p rsmc-cli` would
+            // resolve features without the dev-dependencies (criterion turns on serde's
+            // `alloc`, rsmc-wasm serde_json's `float_roundtrip`) and rebuild the simulator
+            TEST_BUILD,
             &[
                 "bash",
                 "tools/slurm/test-local-cluster.sh",
@@ -50,7 +57,7 @@ const STAGES: &[(&str, &str, &[&[&str]])] = &[
         "python",
         "the Python package: pip install, the abi3 wheel without Rust, pytest, the notebook",
         &[
-            &["cargo", "build", "-q", "-p", "rsmc-cli"],
+            TEST_BUILD,
             &["bash", "tools/python/test.sh", "target/debug/rsmc"],
         ],
     ),
