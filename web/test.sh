@@ -12,6 +12,12 @@ if [ ! -x /usr/bin/chromium ]; then
 fi
 npm ci --no-audit --no-fund >/dev/null
 bash build.sh
-(cd .. && cargo build -q --profile "$profile" -p rsmc-cli)
+if [ "$profile" = dev ]; then
+  # the test suite's build: `cargo build -p rsmc-cli` would resolve features without the
+  # dev-dependencies and rebuild the simulator (10+ minutes on 2 cores) for the same code
+  (cd .. && cargo test -q --workspace --no-run)
+else
+  (cd .. && cargo build -q --profile "$profile" -p rsmc-cli)
+fi
 dir=debug; [ "$profile" = dev ] || dir=$profile
 node test/page.test.mjs "../target/$dir/rsmc"
