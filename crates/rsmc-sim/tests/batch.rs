@@ -149,18 +149,14 @@ fn batched_agrees_with_scalar_on_random_samples() {
 }
 
 /// Every metric's bits and the counters.
-fn bits(r: &RunResult) -> Vec<u64> {
-    let c = &r.output.counters;
-    metrics_vec(&r.output.metrics)
+/// Every metric's bits and the whole of the run's counters (all of `Counters`, so a counter
+/// added later is compared too).
+fn bits(r: &RunResult) -> (Vec<u64>, impl PartialEq + std::fmt::Debug) {
+    let metrics = metrics_vec(&r.output.metrics)
         .into_iter()
         .map(|(_, x)| x.to_bits())
-        .chain([
-            c.steps,
-            c.g_floor_steps,
-            c.saturated_steps,
-            c.nonfinite_steps,
-        ])
-        .collect()
+        .collect();
+    (metrics, r.output.counters)
 }
 
 #[test]
