@@ -10,7 +10,9 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$root"
 bin=${1:-target/debug/rsmc}
-[ -x "$bin" ] || cargo build -q -p rsmc-cli
+# (the test suite's build, as `cargo xtask python` makes it: `cargo build -p rsmc-cli` would
+# resolve other features and rebuild the simulator)
+[ -x "$bin" ] || cargo test -q --workspace --no-run
 bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
 deps=(numpy pytest control matplotlib nbclient nbformat ipykernel pin mujoco rtamt)
 pip_q=(-q --disable-pip-version-check)

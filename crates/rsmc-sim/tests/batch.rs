@@ -148,7 +148,6 @@ fn batched_agrees_with_scalar_on_random_samples() {
     eprintln!("random samples: worst relative difference {worst:e}");
 }
 
-/// Every metric's bits and the counters.
 /// Every metric's bits and the whole of the run's counters (all of `Counters`, so a counter
 /// added later is compared too).
 fn bits(r: &RunResult) -> (Vec<u64>, impl PartialEq + std::fmt::Debug) {
