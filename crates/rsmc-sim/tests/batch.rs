@@ -197,7 +197,8 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
 
 #[test]
 fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
-    // the adaptive solver (the RSMC's only) is the one thing the lanes do not run
+    // the adaptive solver (the RSMC's only) and node counts other than the paper's are what
+    // the lanes do not run
     let adaptive = |mut sc: Scenario| {
         sc.set(
             "simulation.solver",
@@ -214,10 +215,21 @@ fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
             rsmc_sim::Value::Bool(true),
         )
         .unwrap();
+    // a node count other than the one the kernel is compiled for (BATCH_NODES), on the
+    // published and the general law
+    let nodes = |mut sc: Scenario, n: u64| {
+        sc.set("controller.rbf.nodes", rsmc_sim::Value::Int(n))
+            .unwrap();
+        assert!(batch::supports(&sc).is_err(), "{}", sc.name);
+        sc
+    };
+    assert_eq!(rsmc_sim::scenario::nodes::BATCH_NODES, 7);
     let scs = [
         adaptive(short(Experiment::Step, 1.0)),
         adaptive(from_file_short("robust-step.toml", 1.0)),
         adaptive(filtered),
+        nodes(short(Experiment::Sine, 1.0), 5),
+        nodes(from_file_short("robust-step.toml", 1.0), 9),
     ];
     let r = batch::run_many(&scs, Isa::detect(), &rsmc_sim::Cancel::never());
     for (sc, r) in scs.iter().zip(&r) {

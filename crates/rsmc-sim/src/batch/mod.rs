@@ -36,7 +36,8 @@
 //! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
 //!   delay, the reference, the disturbance, the metrics) runs per lane with the scalar engine's
 //!   own types, so it is the same code. Scenarios the kernel does not support ([`supports`]:
-//!   the adaptive solver) run on the scalar engine.
+//!   the adaptive solver, an RBF node count other than the paper's [`BATCH_NODES`], the one
+//!   the RSMC's kernel is compiled for) run on the scalar engine.
 //!
 //! The kernel records metrics, counters and the status, not traces. The files: this one, the
 //! RSMC's step (both laws) and the dispatch; [`baseline`], the classic SMC's and the PID's
@@ -63,7 +64,7 @@ use rsmc_core::{Rbf, ReachingLaw, Switching};
 
 use crate::run::outcome_notes;
 use crate::scenario::kinds::{LeakageKind, PrecisionKind, ProjectionKind, SolverKind, SwitchKind};
-use crate::scenario::nodes::{self, WithNodes};
+use crate::scenario::nodes::BATCH_NODES;
 use crate::scenario::spec::{ControllerSpec, RsmcSpec, Scenario};
 use crate::sim::cancel::Cancel;
 use crate::sim::engine::{Mode, RunOutput};
@@ -162,8 +163,11 @@ fn group_of(sc: &Scenario) -> Result<Group, String> {
         let law = baseline::law_of(&sc.controller)?;
         return Ok(Group::Baseline(baseline::BaselineShape { law, sampled }));
     };
-    if !nodes::SUPPORTED_NODES.contains(&c.rbf.nodes) {
-        return Err(format!("{} nodes are not supported", c.rbf.nodes));
+    if c.rbf.nodes != BATCH_NODES {
+        return Err(format!(
+            "the batched kernel is compiled for {BATCH_NODES} RBF nodes, not {}",
+            c.rbf.nodes
+        ));
     }
     Ok(Group::Rsmc(Shape {
         sampled,
@@ -342,7 +346,7 @@ fn run_batch(
                 shape,
                 cancel,
             };
-            nodes::dispatch(shape.nodes, false, job).unwrap_or_default()
+            job.call()
         }
         Group::Baseline(shape) if batch.len() <= NARROW_LANES => {
             baseline::run::<NARROW_LANES>(batch, shape, f, isa, cancel)
@@ -380,9 +384,9 @@ struct Job<'a> {
     cancel: &'a Cancel,
 }
 
-impl WithNodes for Job<'_> {
-    type Output = Vec<(RunOutput, Option<f64>)>;
-    fn call<const N: usize, const M: usize>(self) -> Self::Output {
+impl Job<'_> {
+    fn call(self) -> Vec<(RunOutput, Option<f64>)> {
+        const N: usize = BATCH_NODES;
         match (self.shape.f32, self.batch.len() <= NARROW_LANES) {
             (false, true) => self.run::<f64, N, NARROW_LANES>(),
             (false, false) => self.run::<f64, N, LANES>(),
@@ -391,9 +395,7 @@ impl WithNodes for Job<'_> {
             (true, _) => self.run::<f32, N, LANES>(),
         }
     }
-}
 
-impl Job<'_> {
     fn run<T: Lane, const N: usize, const L: usize>(self) -> Vec<(RunOutput, Option<f64>)> {
         let mut k = Kernel::<T, N, L>::new(self.batch, self.shape, self.cancel.clone());
         if let Some(f) = self.f {

@@ -32,6 +32,14 @@ macro_rules! node_counts {
 
 node_counts!(3, 5, 7, 9, 11, 13, 15, 21);
 
+/// The one node count the batched kernel (`crate::batch`) is compiled for: the paper's
+/// (eq. 5, docs/model.md). Each count compiles that kernel again for every precision, width,
+/// adaptive law and instruction set — 27 copies a count, 216 for all of [`SUPPORTED_NODES`],
+/// most of the crate's build — and no test ran it with another. A scenario with another count
+/// runs on the scalar engine (`batch::supports` says why), and f32 lanes, which only the
+/// batched kernel has, need this count (the rule on `simulation.precision`).
+pub const BATCH_NODES: usize = 7;
+
 #[cfg(test)]
 mod tests {
     use super::*;

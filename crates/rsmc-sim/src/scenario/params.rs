@@ -740,6 +740,16 @@ fn precision_rule(s: &Scenario) -> Result<(), String> {
     if s.simulation.solver != SolverKind::Rk4 {
         return Err("= \"f32\": needs solver = \"rk4\" (the adaptive solver runs in f64)".into());
     }
+    if let ControllerSpec::RsmcNq(c) = &s.controller {
+        let n = crate::scenario::nodes::BATCH_NODES;
+        if c.rbf.nodes != n {
+            return Err(format!(
+                "= \"f32\": needs controller.rbf.nodes = {n} (f32 lanes are compiled for the \
+                 paper's node count; this scenario has {}; use precision = \"f64\")",
+                c.rbf.nodes
+            ));
+        }
+    }
     Ok(())
 }
 

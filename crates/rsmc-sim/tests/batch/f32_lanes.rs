@@ -162,6 +162,31 @@ fn f32_is_refused_where_it_cannot_run() {
         why.contains("simulation.precision") && why.contains("batched engine"),
         "{why}"
     );
+    // f32 lanes are compiled for the paper's node count: another one is refused either way
+    // round, naming both fields
+    let mut sc = f32_of(&short(Experiment::Step, 0.1));
+    let e = sc
+        .set("controller.rbf.nodes", Value::Int(9))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("simulation.precision") && e.contains("controller.rbf.nodes = 7"),
+        "{e}"
+    );
+    assert_eq!(sc.simulation.precision.name(), "f32", "unchanged");
+    let nodes = |sc: &Scenario| sc.get("controller.rbf.nodes").unwrap().as_f64().unwrap();
+    assert_eq!(nodes(&sc), 7.0, "unchanged");
+    let mut sc = short(Experiment::Step, 0.1);
+    sc.set("controller.rbf.nodes", Value::Int(5)).unwrap();
+    let e = sc
+        .set("simulation.precision", Value::Choice("f32".into()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("has 5") && e.contains("precision = \"f64\""),
+        "{e}"
+    );
+    assert_eq!(sc.simulation.precision.name(), "f64", "unchanged");
     // an unknown precision names the choices
     let e = short(Experiment::Step, 0.1)
         .set("simulation.precision", Value::Choice("f16".into()))
