@@ -186,7 +186,6 @@ enum Group {
 /// What the vector code must share across the lanes of a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Shape {
-    nodes: usize,
     /// The reaching law has the −μs term (exponential or power).
     exponential: bool,
     /// The power reaching law: −η|s|^p σ(s) − μs.
@@ -220,7 +219,6 @@ struct Sampled {
 fn shape_of(c: &RsmcSpec) -> Shape {
     let o = &c.observer;
     Shape {
-        nodes: c.rbf.nodes,
         exponential: matches!(
             c.reaching,
             ReachingLaw::Exponential { .. } | ReachingLaw::Power { .. }
@@ -386,18 +384,17 @@ struct Job<'a> {
 
 impl Job<'_> {
     fn call(self) -> Vec<(RunOutput, Option<f64>)> {
-        const N: usize = BATCH_NODES;
         match (self.shape.f32, self.batch.len() <= NARROW_LANES) {
-            (false, true) => self.run::<f64, N, NARROW_LANES>(),
-            (false, false) => self.run::<f64, N, LANES>(),
+            (false, true) => self.run::<f64, NARROW_LANES>(),
+            (false, false) => self.run::<f64, LANES>(),
             // a short batch of f32 lanes runs padded to LANES: a narrow f32 kernel took the
             // crate's debug build from 367 to 586 s (docs/performance.md, "f32 lanes")
-            (true, _) => self.run::<f32, N, LANES>(),
+            (true, _) => self.run::<f32, LANES>(),
         }
     }
 
-    fn run<T: Lane, const N: usize, const L: usize>(self) -> Vec<(RunOutput, Option<f64>)> {
-        let mut k = Kernel::<T, N, L>::new(self.batch, self.shape, self.cancel.clone());
+    fn run<T: Lane, const L: usize>(self) -> Vec<(RunOutput, Option<f64>)> {
+        let mut k = Kernel::<T, BATCH_NODES, L>::new(self.batch, self.shape, self.cancel.clone());
         if let Some(f) = self.f {
             k.p.monitor(self.batch, f);
         }

@@ -14,7 +14,7 @@ use rsmc_core::{ReachingLaw, Reference, Switching};
 use serde::Serialize;
 
 use crate::scenario::kinds::*;
-use crate::scenario::nodes::SUPPORTED_NODES;
+use crate::scenario::nodes::{BATCH_NODES, SUPPORTED_NODES};
 use crate::scenario::spec::*;
 use crate::sim::disturbance::Shape;
 
@@ -741,7 +741,7 @@ fn precision_rule(s: &Scenario) -> Result<(), String> {
         return Err("= \"f32\": needs solver = \"rk4\" (the adaptive solver runs in f64)".into());
     }
     if let ControllerSpec::RsmcNq(c) = &s.controller {
-        let n = crate::scenario::nodes::BATCH_NODES;
+        let n = BATCH_NODES;
         if c.rbf.nodes != n {
             return Err(format!(
                 "= \"f32\": needs controller.rbf.nodes = {n} (f32 lanes are compiled for the \
