@@ -64,7 +64,7 @@ impl<T: Real, P: Plant<T>> LoopInputs<T, P::State> for (IdealInputs<T>, &P) {
 ///   the reference and the disturbance are evaluated at each stage's time.
 ///
 /// Returns the law's output at the sample and the torque that was applied.
-#[inline]
+#[inline(always)]
 pub fn closed_loop_rk4_step<T: Real, P: Plant<T>, C: Controller<T>, I: LoopInputs<T, P::State>>(
     plant: &P,
     ctl: &C,
@@ -78,6 +78,7 @@ pub fn closed_loop_rk4_step<T: Real, P: Plant<T>, C: Controller<T>, I: LoopInput
     let u = inputs.actuate(out.u);
     let k1 = (plant.derivative(&x.0, u, inputs.disturbance(t)), dc1);
     *x = rk4_step_with_k1(
+        #[inline(always)]
         |ts: T, s: &(P::State, C::State)| {
             (
                 plant.derivative(&s.0, u, inputs.disturbance(ts)),

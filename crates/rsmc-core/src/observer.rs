@@ -257,7 +257,7 @@ impl<T: Real, const N: usize, const M: usize> ObserverState<T, N, M> {
 }
 
 impl<T: Real, const N: usize, const M: usize> OdeState<T> for ObserverState<T, N, M> {
-    #[inline]
+    #[inline(always)]
     fn axpy(&self, h: T, k: &Self) -> Self {
         Self {
             x_hat: self.x_hat.axpy(h, &k.x_hat),
@@ -267,7 +267,7 @@ impl<T: Real, const N: usize, const M: usize> OdeState<T> for ObserverState<T, N
             eta_hat: self.eta_hat + h * k.eta_hat,
         }
     }
-    #[inline]
+    #[inline(always)]
     fn rk4_combine(&self, h: T, k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
         Self {
             x_hat: self

@@ -25,7 +25,7 @@ pub trait OdeState<T: Real>: Copy {
 }
 
 impl<T: Real, const N: usize> OdeState<T> for [T; N] {
-    #[inline]
+    #[inline(always)]
     fn axpy(&self, h: T, k: &Self) -> Self {
         let mut out = *self;
         for (o, ki) in out.iter_mut().zip(k.iter()) {
@@ -33,7 +33,7 @@ impl<T: Real, const N: usize> OdeState<T> for [T; N] {
         }
         out
     }
-    #[inline]
+    #[inline(always)]
     fn rk4_combine(&self, h: T, k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
         let two = T::lit(2.0);
         let sixth = h / T::lit(6.0);
@@ -57,11 +57,11 @@ impl<T: Real> OdeState<T> for () {
 }
 
 impl<T: Real, A: OdeState<T>, B: OdeState<T>> OdeState<T> for (A, B) {
-    #[inline]
+    #[inline(always)]
     fn axpy(&self, h: T, k: &Self) -> Self {
         (self.0.axpy(h, &k.0), self.1.axpy(h, &k.1))
     }
-    #[inline]
+    #[inline(always)]
     fn rk4_combine(&self, h: T, k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
         (
             self.0.rk4_combine(h, &k1.0, &k2.0, &k3.0, &k4.0),
@@ -86,7 +86,7 @@ pub fn rk4_step<T: Real, S: OdeState<T>>(f: impl Fn(T, &S) -> S, t: T, x: &S, h:
 
 /// As [`rk4_step`], with the first stage `k1 = f(t, x)` already computed by the caller
 /// (a controller that evaluated its law at `x` shares that work with the first stage).
-#[inline]
+#[inline(always)]
 pub fn rk4_step_with_k1<T: Real, S: OdeState<T>>(
     f: impl Fn(T, &S) -> S,
     t: T,

@@ -186,7 +186,7 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
         self.law_and_first_stage(x, &self.observer.estimates(x), m, r)
     }
 
-    #[inline]
+    #[inline(always)]
     fn begin_step(
         &self,
         x: &mut Self::State,
@@ -203,7 +203,7 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
         (out, d)
     }
 
-    #[inline]
+    #[inline(always)]
     fn derivative(
         &self,
         x: &Self::State,
@@ -219,7 +219,7 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
 impl<T: Real, const N: usize, const M: usize> RsmcNq<T, N, M> {
     /// The law and the observer derivative at `x`, sharing the network outputs `est`
     /// (h(x̂) evaluated once for both).
-    #[inline]
+    #[inline(always)]
     fn law_and_first_stage(
         &self,
         x: &ObserverState<T, N, M>,
@@ -269,7 +269,7 @@ impl<T: Real, const N: usize, const M: usize> RsmcNq<T, N, M> {
     }
 
     /// The control law (eq. 38) with the network outputs already evaluated at `x`.
-    #[inline]
+    #[inline(always)]
     pub fn output_with(
         &self,
         x: &ObserverState<T, N, M>,

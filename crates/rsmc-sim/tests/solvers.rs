@@ -150,3 +150,88 @@ fn step_disturbance_is_rejected() {
         .fold(0.0, f64::max);
     assert!(e_after < 1e-4, "max |e| after the disturbance {e_after:e}");
 }
+
+/// Runs `sc` through the dispatched engine (the AVX2 + FMA copy on a CPU that has them) and
+/// through the baseline copy, and returns both outputs as text (`{:?}` of an f64 is its
+/// shortest round-trip form, so equal text is equal bits).
+fn both_copies(sc: &Scenario) -> (String, String) {
+    use rsmc_sim::scenario::setup;
+    use rsmc_sim::scenario::spec::ControllerSpec;
+    use rsmc_sim::sim::engine::{simulate_into, simulate_into_portable};
+    use rsmc_sim::sim::trace::Trace;
+    let plant = setup::plant(sc);
+    let cfg = setup::loop_config(sc);
+    let mut out = Vec::new();
+    for portable in [false, true] {
+        let mut env = setup::environment(sc);
+        let mut trace = Trace::default();
+        let x0 = setup::plant_x0(sc);
+        let o = match &sc.controller {
+            ControllerSpec::RsmcNq(c) => {
+                let ctl = setup::rsmc::<7, 0>(c);
+                if portable {
+                    simulate_into_portable(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
+                } else {
+                    simulate_into(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
+                }
+            }
+            ControllerSpec::Smc(c) => {
+                let ctl = setup::smc(c, plant.gravity);
+                if portable {
+                    simulate_into_portable(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
+                } else {
+                    simulate_into(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
+                }
+            }
+            ControllerSpec::Pid(c) => {
+                if portable {
+                    simulate_into_portable(&plant, x0, c, &mut env, &cfg, &mut trace)
+                } else {
+                    simulate_into(&plant, x0, c, &mut env, &cfg, &mut trace)
+                }
+            }
+        };
+        assert!(trace.rows.len() > 100, "{} rows", trace.rows.len());
+        out.push(format!(
+            "{:?}\n{:?}\n{:?}",
+            o.metrics, o.counters, trace.rows
+        ));
+    }
+    (out.remove(0), out.remove(0))
+}
+
+/// The engine's instruction-set copies compute the same operations in the same order, so
+/// every row and metric is the same to the bit — for the paper's step with noise and a
+/// torque step, the robust preset on a sine, the sampled-data mode (Euler and RK4), the
+/// classic SMC and the PID. (On a CPU without AVX2 both calls run the baseline copy and the
+/// test checks only that the loop is deterministic.)
+#[test]
+fn the_engines_instruction_set_copies_agree_to_the_bit() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let load = |f: &str| {
+        let mut sc = Scenario::from_file(&root.join(f)).unwrap();
+        sc.set("duration", 2.0).unwrap();
+        sc
+    };
+    let mut noisy = load("paper-step-noise.toml");
+    noisy.set("disturbance.kind", "step").unwrap();
+    noisy.set("disturbance.value", 1.0).unwrap();
+    noisy.set("disturbance.t0", 1.0).unwrap();
+    let mut cases = vec![
+        ("paper step, noise, torque step", noisy),
+        ("robust sine", load("robust-sine.toml")),
+        ("classic SMC", load("paper-step-smc.toml")),
+        ("PID", load("pid-step.toml")),
+    ];
+    for disc in ["euler", "rk4"] {
+        let mut s = load("paper-step.toml");
+        s.set("simulation.mode", "sampled").unwrap();
+        s.set("simulation.dt", 1e-3).unwrap();
+        s.set("simulation.discretization", disc).unwrap();
+        cases.push(("sampled", s));
+    }
+    for (tag, sc) in &cases {
+        let (dispatched, portable) = both_copies(sc);
+        assert!(dispatched == portable, "{tag}: the two copies differ");
+    }
+}

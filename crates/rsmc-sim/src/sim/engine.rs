@@ -278,7 +278,45 @@ pub const POLL_EVERY: u64 = 4096;
 
 /// [`simulate`] with the rows handed to `rec` as they are computed (the output's trace is
 /// empty). A recorder that refuses a row stops the run as failed ([`crate::sim::record::REFUSED`]).
+///
+/// On an x86-64 with AVX2 and FMA the loop runs compiled for them (three-operand and 256-bit
+/// instructions for the same operations in the same order: the same bits, as no product and
+/// sum is ever fused without an explicit `mul_add`); elsewhere for the target's baseline.
 pub fn simulate_into<P: Plant<f64>, C: Controller<f64>>(
+    plant: &P,
+    x0: P::State,
+    ctl: &C,
+    env: &mut Environment,
+    cfg: &LoopConfig,
+    rec: &mut dyn Recorder,
+) -> RunOutput {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the running CPU has AVX2 and FMA, checked just above.
+        return unsafe { simulate_into_avx2(plant, x0, ctl, env, cfg, rec) };
+    }
+    simulate_into_portable(plant, x0, ctl, env, cfg, rec)
+}
+
+/// [`simulate_into_portable`] compiled for AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn simulate_into_avx2<P: Plant<f64>, C: Controller<f64>>(
+    plant: &P,
+    x0: P::State,
+    ctl: &C,
+    env: &mut Environment,
+    cfg: &LoopConfig,
+    rec: &mut dyn Recorder,
+) -> RunOutput {
+    simulate_into_portable(plant, x0, ctl, env, cfg, rec)
+}
+
+/// [`simulate_into`] compiled for the target's baseline whatever the CPU (SSE2 on x86-64): the
+/// copy a CPU without AVX2 runs, for comparing the two copies in tests and benchmarks. It is
+/// the loop's body, inlined into each instruction set's copy.
+#[inline(always)]
+pub fn simulate_into_portable<P: Plant<f64>, C: Controller<f64>>(
     plant: &P,
     x0: P::State,
     ctl: &C,
