@@ -125,7 +125,7 @@ fn whole_run(c: &mut Criterion) {
     // the engine's two instruction-set copies side by side on the same loop (the dispatched
     // one is the AVX2 + FMA copy on a CPU that has them)
     use rsmc_sim::scenario::{setup, spec::ControllerSpec};
-    use rsmc_sim::sim::engine::{simulate_into, simulate_into_portable};
+    use rsmc_sim::sim::engine::{rows_of, simulate_into, simulate_into_portable};
     let ControllerSpec::RsmcNq(spec) = &sc.controller else {
         unreachable!("paper-step.toml is the RSMC")
     };
@@ -139,7 +139,7 @@ fn whole_run(c: &mut Criterion) {
         g.bench_function(format!("engine/{name}"), |b| {
             b.iter(|| {
                 let mut env = setup::environment(&sc);
-                let mut trace = rsmc_sim::sim::trace::Trace::with_capacity(100_002);
+                let mut trace = rsmc_sim::sim::trace::Trace::with_capacity(rows_of(&cfg));
                 let x0 = setup::plant_x0(&sc);
                 if portable {
                     simulate_into_portable(&plant, x0, &ctl, &mut env, &cfg, &mut trace)

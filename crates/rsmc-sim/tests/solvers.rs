@@ -151,53 +151,47 @@ fn step_disturbance_is_rejected() {
     assert!(e_after < 1e-4, "max |e| after the disturbance {e_after:e}");
 }
 
-/// Runs `sc` through the dispatched engine (the AVX2 + FMA copy on a CPU that has them) and
-/// through the baseline copy, and returns both outputs as text (`{:?}` of an f64 is its
-/// shortest round-trip form, so equal text is equal bits).
-fn both_copies(sc: &Scenario) -> (String, String) {
+/// One run of `ctl` on `sc` through the dispatched engine (the AVX2 + FMA copy on a CPU that
+/// has them) or the baseline copy, as text (`{:?}` of an f64 is its shortest round-trip form,
+/// so equal text is equal bits).
+fn copy_output<C: rsmc_core::controller::Controller<f64>>(
+    sc: &Scenario,
+    ctl: &C,
+    portable: bool,
+) -> String {
     use rsmc_sim::scenario::setup;
-    use rsmc_sim::scenario::spec::ControllerSpec;
     use rsmc_sim::sim::engine::{simulate_into, simulate_into_portable};
     use rsmc_sim::sim::trace::Trace;
-    let plant = setup::plant(sc);
-    let cfg = setup::loop_config(sc);
-    let mut out = Vec::new();
-    for portable in [false, true] {
-        let mut env = setup::environment(sc);
-        let mut trace = Trace::default();
-        let x0 = setup::plant_x0(sc);
-        let o = match &sc.controller {
-            ControllerSpec::RsmcNq(c) => {
-                let ctl = setup::rsmc::<7, 0>(c);
-                if portable {
-                    simulate_into_portable(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
-                } else {
-                    simulate_into(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
-                }
-            }
-            ControllerSpec::Smc(c) => {
-                let ctl = setup::smc(c, plant.gravity);
-                if portable {
-                    simulate_into_portable(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
-                } else {
-                    simulate_into(&plant, x0, &ctl, &mut env, &cfg, &mut trace)
-                }
-            }
-            ControllerSpec::Pid(c) => {
-                if portable {
-                    simulate_into_portable(&plant, x0, c, &mut env, &cfg, &mut trace)
-                } else {
-                    simulate_into(&plant, x0, c, &mut env, &cfg, &mut trace)
-                }
-            }
-        };
-        assert!(trace.rows.len() > 100, "{} rows", trace.rows.len());
-        out.push(format!(
-            "{:?}\n{:?}\n{:?}",
-            o.metrics, o.counters, trace.rows
-        ));
+    let (plant, cfg, x0) = (
+        setup::plant(sc),
+        setup::loop_config(sc),
+        setup::plant_x0(sc),
+    );
+    let mut env = setup::environment(sc);
+    let mut trace = Trace::default();
+    let o = if portable {
+        simulate_into_portable(&plant, x0, ctl, &mut env, &cfg, &mut trace)
+    } else {
+        simulate_into(&plant, x0, ctl, &mut env, &cfg, &mut trace)
+    };
+    assert!(trace.rows.len() > 100, "{} rows", trace.rows.len());
+    format!("{:?}\n{:?}\n{:?}", o.metrics, o.counters, trace.rows)
+}
+
+/// `sc`'s controller through both copies of the engine.
+fn both_copies(sc: &Scenario) -> (String, String) {
+    use rsmc_sim::scenario::{setup, spec::ControllerSpec};
+    match &sc.controller {
+        ControllerSpec::RsmcNq(c) => {
+            let ctl = setup::rsmc::<7, 0>(c);
+            (copy_output(sc, &ctl, false), copy_output(sc, &ctl, true))
+        }
+        ControllerSpec::Smc(c) => {
+            let ctl = setup::smc(c, setup::plant(sc).gravity);
+            (copy_output(sc, &ctl, false), copy_output(sc, &ctl, true))
+        }
+        ControllerSpec::Pid(c) => (copy_output(sc, c, false), copy_output(sc, c, true)),
     }
-    (out.remove(0), out.remove(0))
 }
 
 /// The engine's instruction-set copies compute the same operations in the same order, so
