@@ -257,6 +257,11 @@ const CASES: &[(&str, &str, &str)] = &[
         "bad.toml:4: reference.kind: unknown variant `ramp`, expected one of `step`, `sine`, `quintic_step`",
     ),
     (
+        "unknown noise stream",
+        "{B}[sensor]\nnoise_std = 1e-4\nnoise_stream = \"mt19937\"\n",
+        "bad.toml:9: sensor.noise_stream: unknown variant `mt19937`, expected `pcg` or `philox`",
+    ),
+    (
         "unknown controller kind",
         "name = \"t\"\nduration = 1.0\n[reference]\nkind = \"step\"\n[controller]\nkind = \"lqr\"\n",
         "bad.toml:6: controller.kind: unknown variant `lqr`, expected one of `rsmc_nq`, `smc`, `pid`",

@@ -195,6 +195,55 @@ fn batched_results_do_not_depend_on_batch_lane_or_instruction_set() {
     }
 }
 
+/// The counter-based noise stream (`sensor.noise_stream = "philox"`): drawn in lanes where
+/// every lane's sensor is transparent, by each lane's own sensor where one is quantised. The
+/// RSMC on random samples (one noise-free lane, some with a bias), the SMC and the PID with
+/// noise on y and q̇, and a batch of each with a quantised lane: every metric within 1e-9 of
+/// the scalar engine, whose sensor draws the same stream one sample at a time — and most of
+/// them far outside 1e-9 of the same runs on the PCG stream, so the agreement is the
+/// stream's and not the noise's smallness; bit for bit whatever the batch, lane or
+/// instruction set.
+#[test]
+fn the_counter_based_noise_in_lanes_is_the_scalar_sensors() {
+    let philox = |mut sc: Scenario| {
+        sc.set("sensor.noise_stream", "philox").unwrap();
+        sc
+    };
+    let mut scs: Vec<Scenario> = (0..LANES as u64 + 3)
+        .map(|i| {
+            let mut sc = philox(random_scenario(i));
+            if i == 5 {
+                sc.set("sensor.noise_std", 0.0).unwrap();
+            }
+            if i % 4 == 2 {
+                sc.set("sensor.bias", 1e-4 * (i as f64 - 10.0)).unwrap();
+            }
+            sc
+        })
+        .collect();
+    // baselines: transparent sensors, and then a batch with a quantised lane (i = 13, 18)
+    scs.extend((0..10).map(|i| {
+        let mut sc = philox(random_baseline_scenario(i));
+        sc.set("sensor.quantization", 0.0).unwrap();
+        sc
+    }));
+    scs.extend((12..20).map(|i| philox(random_baseline_scenario(i))));
+    let (batched, _) = agree_all("philox", &scs, |_| false);
+    let mut apart = 0;
+    for (sc, b) in scs.iter().zip(&batched) {
+        let mut pcg = sc.clone();
+        pcg.set("sensor.noise_stream", "pcg").unwrap();
+        let (x, y) = (run(&pcg).output.metrics.iae, b.output.metrics.iae);
+        apart += ((x - y).abs() > 1e-7 * x.abs().max(y.abs())) as usize;
+    }
+    assert!(
+        apart * 4 >= scs.len() * 3,
+        "only {apart} of {} runs tell the streams apart",
+        scs.len()
+    );
+    alone_equal("philox", &scs, &batched, 5);
+}
+
 #[test]
 fn unsupported_scenarios_fall_back_to_the_scalar_engine() {
     // the adaptive solver (the RSMC's only) and node counts other than the paper's are what

@@ -469,7 +469,7 @@ impl<const L: usize> LaneKernel for Baseline<L> {
         // the padding (parked by run) does no bookkeeping
         let mut done: [bool; L] = std::array::from_fn(|l| self.p.dts[l] == 0.0);
         for k in 0..self.p.max_steps() {
-            self.p.sample_lanes(k, &mut io);
+            self.p.sample(k, &mut io);
             self.step(&mut io);
             if self.p.record_lanes(k, &io, &mut done, &mut self.st) {
                 break;

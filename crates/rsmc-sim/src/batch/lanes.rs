@@ -13,7 +13,7 @@ use crate::sim::cancel::Cancel;
 use crate::sim::disturbance::Disturbance;
 use crate::sim::engine::{Counters, RunOutput, Status};
 use crate::sim::metrics::{MetricsAccumulator, StepSpec};
-use crate::sim::sensor::Sensor;
+use crate::sim::sensor::{philox_noise, NoiseStream, Sensor};
 
 /// The trace columns the kernel gives a requirement's monitor: those of the state and the
 /// reference (a requirement that reads a signal of the law — u, s, the estimates — runs on
@@ -57,6 +57,8 @@ pub(super) struct LaneIo<T, const L: usize> {
     pub noise: V<T, L>,
     /// The sensor has no quantisation or delay: y follows the plant inside the step.
     pub transparent: [bool; L],
+    /// The noise `[n_y, n_q̇]` of the sample drawn in lanes ([`LaneNoise`]).
+    pub lane_noise: [[f64; L]; 2],
     pub r: V<T, L>,
     pub r_dot: V<T, L>,
     pub r_ddot: V<T, L>,
@@ -85,6 +87,7 @@ impl<T: Lane, const L: usize> Default for LaneIo<T, L> {
             y_dot: splat(T::zero()),
             noise: splat(T::zero()),
             transparent: [true; L],
+            lane_noise: [[0.0; L]; 2],
             r: splat(T::zero()),
             r_dot: splat(T::zero()),
             r_ddot: splat(T::zero()),
@@ -97,6 +100,55 @@ impl<T: Lane, const L: usize> Default for LaneIo<T, L> {
             floor: [false; L],
             saturated: [false; L],
             nonfinite: [false; L],
+        }
+    }
+}
+
+/// The sensors' noise drawn in lanes: every lane's sensor is transparent (no quantisation, no
+/// delay) on the counter-based stream (`sensor.noise_stream = "philox"`), so that sample k of
+/// every lane is [`philox_noise`] of its seed and k — a loop that vectorises, the bits the
+/// scalar sensor draws.
+struct LaneNoise<const L: usize> {
+    key: [[u32; L]; 2],
+    // σ_y, σ_q̇, bias
+    sd: [[f64; L]; 3],
+    // a sensor with nothing to add: y = q exactly, as the scalar sensor's shortcut
+    ideal: [bool; L],
+    // some lane has noise on the rate
+    rate: bool,
+}
+
+impl<const L: usize> LaneNoise<L> {
+    fn of(sensors: &[Sensor], params: &[&crate::sim::sensor::SensorParams]) -> Option<Self> {
+        let every = params
+            .iter()
+            .zip(sensors)
+            .all(|(p, s)| p.noise_stream == NoiseStream::Philox && s.is_transparent());
+        every.then(|| LaneNoise {
+            key: [
+                std::array::from_fn(|l| params[l].seed as u32),
+                std::array::from_fn(|l| (params[l].seed >> 32) as u32),
+            ],
+            sd: [
+                std::array::from_fn(|l| params[l].noise_std),
+                std::array::from_fn(|l| params[l].velocity_noise_std),
+                std::array::from_fn(|l| params[l].bias),
+            ],
+            ideal: std::array::from_fn(|l| {
+                let p = params[l];
+                p.noise_std == 0.0 && p.velocity_noise_std == 0.0 && p.bias == 0.0
+            }),
+            rate: params.iter().any(|p| p.velocity_noise_std > 0.0),
+        })
+    }
+
+    #[inline(always)]
+    fn draw<const RATE: bool>(&self, k: u64, out: &mut [[f64; L]; 2]) {
+        for l in 0..L {
+            let sd = [self.sd[0][l], self.sd[1][l], self.sd[2][l]];
+            let n = philox_noise::<RATE>(sd, [self.key[0][l], self.key[1][l]], k);
+            out[0][l] = n[0];
+            out[1][l] = n[1];
         }
     }
 }
@@ -125,6 +177,7 @@ pub(super) struct Lanes<T, const L: usize> {
     /// sampled-data mode, where the plant's substeps read d themselves.
     pub stage_disturbance: bool,
     sensors: Vec<Sensor>,
+    lane_noise: Option<LaneNoise<L>>,
     disturbances: Vec<Disturbance>,
     references: Vec<Reference<f64>>,
     accs: Vec<MetricsAccumulator>,
@@ -146,6 +199,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         let v64 =
             |f: &dyn Fn(&Scenario) -> f64| -> [f64; L] { std::array::from_fn(|l| f(lane(l))) };
         let x0: [V<T, L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
+        let sensors: Vec<Sensor> = (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect();
+        let params: Vec<_> = (0..L).map(|l| &lane(l).sensor).collect();
+        let lane_noise = LaneNoise::of(&sensors, &params);
         Lanes {
             j: v64(&|s| s.plant.model.j),
             f_coef: v(&|s| {
@@ -161,7 +217,8 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             dt64: v64(&|s| s.simulation.dt),
             stage_references: false,
             stage_disturbance: true,
-            sensors: (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect(),
+            sensors,
+            lane_noise,
             disturbances: (0..L)
                 .map(|l| Disturbance::new(lane(l).disturbance))
                 .collect(),
@@ -294,10 +351,24 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         }
     }
 
+    /// The inputs of step `k`: the noise in lanes where it can be ([`LaneNoise`], inlined into
+    /// the kernel's instruction set), then [`Self::sample_lanes`].
+    #[inline(always)]
+    pub fn sample(&mut self, k: u64, io: &mut LaneIo<T, L>) {
+        if let Some(noise) = &self.lane_noise {
+            if noise.rate {
+                noise.draw::<true>(k, &mut io.lane_noise);
+            } else {
+                noise.draw::<false>(k, &mut io.lane_noise);
+            }
+        }
+        self.sample_lanes(k, io);
+    }
+
     /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
     /// times (the scalar engine's own types, lane by lane).
     #[inline(never)]
-    pub fn sample_lanes(&mut self, k: u64, io: &mut LaneIo<T, L>) {
+    fn sample_lanes(&mut self, k: u64, io: &mut LaneIo<T, L>) {
         for l in 0..L {
             let dt = self.dt64[l];
             if dt == 0.0 {
@@ -307,10 +378,25 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             let t = k as f64 * dt;
             io.t[l] = t;
             let (q, qd) = (self.q[l].to_f64_lossless(), self.qd[l].to_f64_lossless());
-            let m: Measurement<f64> = self.sensors[l].sample([q, qd]);
+            let (m, noise) = match &self.lane_noise {
+                // the scalar sensor's arithmetic on the lanes' draw
+                Some(ln) if ln.ideal[l] => (Measurement { y: q, q_dot: qd }, 0.0),
+                Some(_) => {
+                    let n = [io.lane_noise[0][l], io.lane_noise[1][l]];
+                    let m = Measurement {
+                        y: q + n[0],
+                        q_dot: qd + n[1],
+                    };
+                    (m, n[0])
+                }
+                None => {
+                    let m: Measurement<f64> = self.sensors[l].sample([q, qd]);
+                    (m, self.sensors[l].noise()[0])
+                }
+            };
             io.y[l] = T::lit(m.y);
             io.y_dot[l] = T::lit(m.q_dot);
-            io.noise[l] = T::lit(self.sensors[l].noise()[0]);
+            io.noise[l] = T::lit(noise);
             io.transparent[l] = self.sensors[l].is_transparent();
             let rs = self.references[l].sample(t);
             io.r[l] = T::lit(rs.r);

@@ -7,7 +7,7 @@
 //!   update (forward Euler or RK4 against the held sample) and the plant alone in its RK4
 //!   substeps ([`Sampled`]), the grid-RBF factorisation, the
 //!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin, tanh and
-//!   the power law's |s|^p come from [`crate::batch::vmath`] instead of libm. Tests hold every
+//!   the power law's |s|^p come from [`crate::sim::vmath`] instead of libm. Tests hold every
 //!   metric to 1e-9 relative of the
 //!   scalar engine ([`crate::sim::engine`], the reference) on the paper's scenarios and on random
 //!   samples.
@@ -51,8 +51,9 @@
 mod baseline;
 mod lanes;
 mod precision;
-pub mod vmath;
 pub mod vmath32;
+
+use crate::sim::vmath;
 
 pub use lanes::ROW_SIGNALS;
 use lanes::{ControllerLanes, LaneIo, Lanes};
@@ -1550,7 +1551,7 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         // the padding (parked by run) does no bookkeeping
         let mut done: [bool; L] = std::array::from_fn(|l| self.p.dts[l] == T::lit(0.0));
         for k in 0..max_steps {
-            self.p.sample_lanes(k, &mut io);
+            self.p.sample(k, &mut io);
             let (u, floor, saturated, nonfinite) = self.step_body::<G, F>(&io, &mut scratch);
             io.u = u;
             io.floor = floor;

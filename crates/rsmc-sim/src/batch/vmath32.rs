@@ -1,4 +1,4 @@
-//! The f32 counterparts of [`crate::batch::vmath`] for the batched engine's f32 lanes
+//! The f32 counterparts of [`crate::sim::vmath`] for the batched engine's f32 lanes
 //! (`simulation.precision = "f32"`): exp, sin, tanh, ln and the power law's |s|^p as
 //! branch-free f32 arithmetic — IEEE +, −, ×, ÷ and 32-bit integer bit operations only, so that
 //! a loop over lanes vectorises and gives the same bits on every instruction set.
@@ -204,7 +204,7 @@ pub fn ln(x: f32) -> f32 {
 }
 
 /// a^p for a ≥ 0 and p > 0: e^(p·ln a), 0 at a = 0, +∞ at a = +∞, NaN for NaN (as
-/// [`crate::batch::vmath::pow_nonneg`]).
+/// [`crate::sim::vmath::pow_nonneg`]).
 #[inline(always)]
 pub fn pow_nonneg(a: f32, p: f32) -> f32 {
     let inner = a > 0.0 && a < f32::INFINITY;

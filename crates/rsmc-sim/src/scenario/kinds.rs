@@ -129,6 +129,16 @@ kind_enum!(
 );
 
 kind_enum!(
+    /// The sensor's noise generator (scenarios/README.md, `sensor.noise_stream`).
+    NoiseStreamKind {
+        /// PCG-64 with the ziggurat normal, in sequence (the default; every shipped result).
+        Pcg = "pcg",
+        /// Philox4x32-10 and Box–Muller: sample k a function of (seed, k), drawn in lanes.
+        Philox = "philox",
+    }
+);
+
+kind_enum!(
     /// Integrators.
     SolverKind {
         /// Fixed-step RK4 (the hot loop).

@@ -1508,6 +1508,22 @@ pub static PARAMS: &[Param] = &[
         |_| Range::new("any whole number >= 0")
     ),
     param!(
+        "sensor.noise_stream",
+        "",
+        "noise generator: pcg (sequential, the default) or philox (counter-based, drawn in the batched engine's lanes)",
+        OURS,
+        Access::Choice {
+            names: NoiseStreamKind::NAMES,
+            get: |s| Ok(noise_stream_kind(s.sensor.noise_stream).name()),
+            set: |s, n| {
+                s.sensor.noise_stream =
+                    noise_stream_of(NoiseStreamKind::from_name(n).ok_or("noise_stream")?);
+                Ok(())
+            }
+        },
+        |_| Range::names(NoiseStreamKind::NAMES)
+    ),
+    param!(
         "sensor.quantization",
         "rad",
         "quantisation step of y (0: off)",

@@ -343,6 +343,9 @@ pub struct SensorCfg {
     /// Seed of the noise generators.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// The noise generator: pcg (default) or philox.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_stream: Option<NoiseStreamKind>,
     /// Quantisation step of y (rad); 0 = off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quantization: Option<f64>,

@@ -16,7 +16,7 @@ use crate::scenario::kinds::*;
 use crate::scenario::schema::*;
 use crate::sim::disturbance::Shape;
 use crate::sim::engine::Mode;
-use crate::sim::sensor::SensorParams;
+use crate::sim::sensor::{NoiseStream, SensorParams};
 
 /// Defaults of the fields that exist only with some variant, and of the simulation settings.
 pub mod defaults {
@@ -558,6 +558,22 @@ pub(crate) fn mode_kind(m: Mode) -> ModeKind {
     }
 }
 
+/// Engine noise stream → file name.
+pub(crate) fn noise_stream_kind(n: NoiseStream) -> NoiseStreamKind {
+    match n {
+        NoiseStream::Pcg => NoiseStreamKind::Pcg,
+        NoiseStream::Philox => NoiseStreamKind::Philox,
+    }
+}
+
+/// File name → engine noise stream.
+pub(crate) fn noise_stream_of(k: NoiseStreamKind) -> NoiseStream {
+    match k {
+        NoiseStreamKind::Pcg => NoiseStream::Pcg,
+        NoiseStreamKind::Philox => NoiseStream::Philox,
+    }
+}
+
 /// File name → engine mode.
 pub(crate) fn mode_of(k: ModeKind) -> Mode {
     match k {
@@ -652,6 +668,7 @@ impl Scenario {
             velocity_noise_std: s.velocity_noise_std.unwrap_or(d.velocity_noise_std),
             bias: s.bias.unwrap_or(d.bias),
             seed: s.seed.unwrap_or(d.seed),
+            noise_stream: s.noise_stream.map_or(d.noise_stream, noise_stream_of),
             quantization: s.quantization.unwrap_or(d.quantization),
             delay_samples: s.delay_samples.unwrap_or(d.delay_samples),
         };
@@ -1086,6 +1103,9 @@ impl Scenario {
                 velocity_noise_std: Some(s.velocity_noise_std),
                 bias: Some(s.bias),
                 seed: Some(s.seed),
+                // written where it is not the default, so that a scenario's file stays as it was
+                noise_stream: (s.noise_stream != NoiseStream::Pcg)
+                    .then_some(noise_stream_kind(s.noise_stream)),
                 quantization: Some(s.quantization),
                 delay_samples: Some(s.delay_samples),
             },

@@ -7,6 +7,9 @@
 //!   adaptive Dormand–Prince 8(5,3) method of the `differential-equations` crate, an
 //!   integrator independent of ours;
 //! * [`sensor`], [`disturbance`]: the measurement and the torque disturbance d(t) of eq. (3);
+//!   [`philox`]: the sensor's counter-based noise stream, drawn the same in lanes;
+//! * [`vmath`]: exp, sin, tanh, ln as branch-free arithmetic, for loops over SIMD lanes (the
+//!   batched engine's maths, and the counter-based noise's);
 //! * [`metrics`]: the performance indices, accumulated step by step;
 //! * [`trace`], [`record`]: the recorded rows and where they go (kept, discarded, streamed);
 //! * [`cancel`]: the cancel token every long loop polls;
@@ -22,6 +25,8 @@ pub mod disturbance;
 pub mod dop853;
 pub mod engine;
 pub mod metrics;
+pub mod philox;
 pub mod record;
 pub mod sensor;
 pub mod trace;
+pub mod vmath;

@@ -1,4 +1,8 @@
 //! The position sensor: white noise (seeded), quantisation and a delay of whole samples.
+//!
+//! The noise comes from one of two streams ([`NoiseStream`]): the sequential PCG generator
+//! with the ziggurat normal (the default, every shipped result's), or the counter-based
+//! Philox stream of [`super::philox`], which SIMD lanes draw side by side.
 
 use std::collections::VecDeque;
 
@@ -6,6 +10,21 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
 use rsmc_core::Measurement;
+
+use super::philox;
+
+/// Where the sensor's noise samples come from (`sensor.noise_stream`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NoiseStream {
+    /// PCG-64 (MCG) with the ziggurat normal (`rand_distr`), drawn in sequence: one normal
+    /// per noisy channel per sample, y's first. The default; Table 1, the figures and every
+    /// shipped study are drawn from it.
+    #[default]
+    Pcg,
+    /// Philox4x32-10 and Box–Muller ([`super::philox`]): sample k's pair is a function of
+    /// (seed, k) alone, y's noise the pair's first, the rate's its second.
+    Philox,
+}
 
 /// The sensor's settings (plain runtime values; [`crate::scenario::spec`] resolves them from a file).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -19,6 +38,8 @@ pub struct SensorParams {
     pub bias: f64,
     /// Seed of the noise generator.
     pub seed: u64,
+    /// The noise generator.
+    pub noise_stream: NoiseStream,
     /// Quantisation step of y (rad), ≥ 0; 0 = off.
     pub quantization: f64,
     /// Delay of the measurement in whole samples.
@@ -34,6 +55,10 @@ pub struct Sensor {
     quantization: f64,
     delay: usize,
     rng: Pcg64Mcg,
+    stream: NoiseStream,
+    key: [u32; 2],
+    // samples taken: the Philox stream's counter
+    count: u64,
     buffer: VecDeque<Measurement<f64>>,
     last_noise: [f64; 2],
     ideal: bool,
@@ -49,6 +74,9 @@ impl Sensor {
             quantization: cfg.quantization,
             delay: cfg.delay_samples,
             rng: Pcg64Mcg::seed_from_u64(cfg.seed),
+            stream: cfg.noise_stream,
+            key: philox::key_of(cfg.seed),
+            count: 0,
             buffer: VecDeque::with_capacity(cfg.delay_samples + 1),
             last_noise: [0.0; 2],
             ideal: cfg.noise_std == 0.0
@@ -88,17 +116,18 @@ impl Sensor {
     }
 
     fn sample_real(&mut self, joint: [f64; 2]) -> Measurement<f64> {
-        let mut n = [0.0; 2];
-        if self.noise_std > 0.0 {
-            let z: f64 = StandardNormal.sample(&mut self.rng);
-            n[0] = self.noise_std * z;
-        }
-        // the bias is part of the held sample, so a continuous step sees q(t) + n_k + bias
-        n[0] += self.bias;
-        if self.velocity_noise_std > 0.0 {
-            let z: f64 = StandardNormal.sample(&mut self.rng);
-            n[1] = self.velocity_noise_std * z;
-        }
+        let n = match self.stream {
+            NoiseStream::Pcg => self.pcg_noise(),
+            NoiseStream::Philox => {
+                let k = self.count;
+                self.count += 1;
+                philox_noise::<true>(
+                    [self.noise_std, self.velocity_noise_std, self.bias],
+                    self.key,
+                    k,
+                )
+            }
+        };
         self.last_noise = n;
         let mut y = joint[0] + n[0];
         if self.quantization > 0.0 {
@@ -118,6 +147,42 @@ impl Sensor {
         self.buffer.push_back(m);
         self.buffer.pop_front().unwrap_or(m)
     }
+
+    fn pcg_noise(&mut self) -> [f64; 2] {
+        let mut n = [0.0; 2];
+        if self.noise_std > 0.0 {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            n[0] = self.noise_std * z;
+        }
+        // the bias is part of the held sample, so a continuous step sees q(t) + n_k + bias
+        n[0] += self.bias;
+        if self.velocity_noise_std > 0.0 {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            n[1] = self.velocity_noise_std * z;
+        }
+        n
+    }
+}
+
+/// Sample `k`'s noise `[n_y, n_q̇]` from the Philox stream of `key`, for the standard deviations
+/// and bias `[σ_y, σ_q̇, bias]`: σ_y·z₁ + bias and σ_q̇·z₂, a channel with σ = 0 exactly 0 (+
+/// bias). Branch-free, so that the batched engine's lanes call it in a loop that vectorises
+/// and get the bits the scalar sensor gets; `RATE = false` skips the rate's channel (its σ is
+/// 0 in every lane), which gives the same values.
+#[inline(always)]
+pub fn philox_noise<const RATE: bool>(sd: [f64; 3], key: [u32; 2], k: u64) -> [f64; 2] {
+    let (r, theta) = philox::polar(key, k);
+    let ny = if sd[0] > 0.0 {
+        sd[0] * philox::first(r, theta)
+    } else {
+        0.0
+    };
+    let nv = if RATE && sd[1] > 0.0 {
+        sd[1] * philox::second(r, theta)
+    } else {
+        0.0
+    };
+    [ny + sd[2], nv]
 }
 
 #[cfg(test)]
@@ -137,6 +202,50 @@ mod tests {
             .collect();
         assert!((ys[0] - 0.12).abs() < 1e-12 && (ys[1] - 0.12).abs() < 1e-12);
         assert!((ys[2] - 0.12).abs() < 1e-12 && (ys[3] - 0.2).abs() < 1e-12);
+    }
+
+    /// The Philox stream: sample k of the sensor is `philox_noise` of (seed, k), y's noise
+    /// the pair's first and the rate's its second whichever channels are on (turning on the
+    /// rate's noise leaves y's as it was: no shared sequence), the bias added to y's, and the
+    /// standard deviation the one asked for.
+    #[test]
+    fn the_philox_stream_is_a_function_of_seed_and_sample() {
+        let cfg = SensorParams {
+            noise_std: 1e-3,
+            bias: 2e-4,
+            seed: 11,
+            noise_stream: NoiseStream::Philox,
+            ..Default::default()
+        };
+        let key = philox::key_of(11);
+        let mut s = Sensor::new(&cfg);
+        let mut with_rate = Sensor::new(&SensorParams {
+            velocity_noise_std: 0.1,
+            ..cfg
+        });
+        let n = 20_000;
+        let mut sum2 = 0.0;
+        for k in 0..n {
+            let y = s.sample([0.3, 0.0]).y;
+            let m = with_rate.sample([0.3, -1.0]);
+            let z = philox::normal_pair(key, k);
+            assert_eq!(y, 0.3 + (1e-3 * z[0] + 2e-4), "sample {k}");
+            assert_eq!(m.y, y, "sample {k}: the rate's noise moved y's");
+            assert_eq!(m.q_dot, -1.0 + 0.1 * z[1], "sample {k}");
+            sum2 += (y - 0.3 - 2e-4).powi(2);
+        }
+        // relative standard error of the sample std 1/√(2n) = 0.5 %; allow 3 %
+        let sd = (sum2 / n as f64).sqrt();
+        assert!((sd / 1e-3 - 1.0).abs() < 0.03, "std {sd}");
+        // the PCG stream is another realisation
+        let mut pcg = Sensor::new(&SensorParams {
+            noise_stream: NoiseStream::Pcg,
+            ..cfg
+        });
+        assert_ne!(
+            pcg.sample([0.0, 0.0]).y,
+            Sensor::new(&cfg).sample([0.0, 0.0]).y
+        );
     }
 
     #[test]

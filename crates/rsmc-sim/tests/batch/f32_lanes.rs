@@ -94,6 +94,13 @@ fn f32_lanes_agree_with_f64_on_the_robust_preset_and_in_sampled_mode() {
 
 #[test]
 fn f32_lanes_do_not_depend_on_batch_lane_or_instruction_set() {
+    // on either noise stream (philox: drawn in lanes, in f64, rounded once into the lanes)
+    for stream in ["pcg", "philox"] {
+        f32_lanes_are_reproducible(stream);
+    }
+}
+
+fn f32_lanes_are_reproducible(stream: &str) {
     // LANES + 3 plants around the paper's step case (a full batch, then 3 lanes padded to
     // LANES: f32 has the wide kernel only)
     let scs: Vec<Scenario> = (0..(LANES + 3))
@@ -103,6 +110,7 @@ fn f32_lanes_do_not_depend_on_batch_lane_or_instruction_set() {
             sc.set("plant.m", 0.8 + 1.2 * (i as f64 / LANES as f64))
                 .unwrap();
             sc.set("sensor.seed", i as u64).unwrap();
+            sc.set("sensor.noise_stream", stream).unwrap();
             sc
         })
         .collect();
@@ -111,12 +119,20 @@ fn f32_lanes_do_not_depend_on_batch_lane_or_instruction_set() {
     for isa in isas() {
         let r = batch::run_many(&scs, isa, &rsmc_sim::Cancel::never());
         for i in 0..scs.len() {
-            assert_eq!(bits(&r[i]), bits(&whole[i]), "sample {i} on {isa:?}");
+            assert_eq!(
+                bits(&r[i]),
+                bits(&whole[i]),
+                "{stream}: sample {i} on {isa:?}"
+            );
         }
     }
     let shifted = batch::run_many(&scs[1..], Isa::detect(), &rsmc_sim::Cancel::never());
     for i in 1..scs.len() {
-        assert_eq!(bits(&shifted[i - 1]), bits(&whole[i]), "sample {i} shifted");
+        assert_eq!(
+            bits(&shifted[i - 1]),
+            bits(&whole[i]),
+            "{stream}: sample {i} shifted"
+        );
     }
     for i in [0, 17, LANES + 2] {
         let alone = batch::run_many(
@@ -124,7 +140,11 @@ fn f32_lanes_do_not_depend_on_batch_lane_or_instruction_set() {
             Isa::detect(),
             &rsmc_sim::Cancel::never(),
         );
-        assert_eq!(bits(&alone[0]), bits(&whole[i]), "sample {i} alone");
+        assert_eq!(
+            bits(&alone[0]),
+            bits(&whole[i]),
+            "{stream}: sample {i} alone"
+        );
     }
     // and they are f32's: not the f64 lanes' bits
     let f64s: Vec<Scenario> = scs

@@ -6,8 +6,10 @@
 //! Accuracy against the platform's libm, checked in the tests: within 2 ulp for exp on
 //! [−700, 700] (0 below −708.3, where e^x leaves the normal range) and sin on [−1e4, 1e4], within 4 ulp for tanh everywhere,
 //! 2 ulp for ln, 32 ulp (7e-15) for the power reaching law's |s|^p (ln's error carried through exp). The batched engine
-//! ([`crate::batch`]) uses them; the scalar engine stays on the platform's libm, and the two
-//! engines' metrics agree to 1e-9 relative (tests `batch.rs`).
+//! ([`crate::batch`]) uses them; the scalar engine's model stays on the platform's libm, and the two
+//! engines' metrics agree to 1e-9 relative (tests `batch.rs`). The sensor's counter-based noise
+//! ([`super::philox`]) uses ln and sin in both engines, so that its samples are the same bits
+//! in a lane loop and out of one.
 
 // fdlibm's constants are quoted with all their published digits.
 #![allow(clippy::excessive_precision)]
