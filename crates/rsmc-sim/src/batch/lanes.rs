@@ -176,18 +176,19 @@ pub(super) struct Lanes<T, const L: usize> {
     /// Sample d at the continuous step's stage times ([`LaneIo::d_stage`]); off in
     /// sampled-data mode, where the plant's substeps read d themselves.
     pub stage_disturbance: bool,
-    sensors: Vec<Sensor>,
+    // per lane, in arrays rather than `Vec`s: a lane index below L needs no bounds check
+    sensors: [Sensor; L],
     lane_noise: Option<LaneNoise<L>>,
-    disturbances: Vec<Disturbance>,
-    references: Vec<Reference<f64>>,
-    accs: Vec<MetricsAccumulator>,
-    counters: Vec<Counters>,
-    status: Vec<Status>,
+    disturbances: [Disturbance; L],
+    references: [Reference<f64>; L],
+    accs: [MetricsAccumulator; L],
+    counters: [Counters; L],
+    status: [Status; L],
     cancel: Cancel,
-    steps: Vec<u64>,
+    steps: [u64; L],
     bounds: [f64; L],
     // a requirement's monitor per lane, fed the lane's rows ([`ROW_SIGNALS`])
-    monitors: Vec<Option<LaneMonitor>>,
+    monitors: [Option<LaneMonitor>; L],
 }
 
 impl<T: Lane, const L: usize> Lanes<T, L> {
@@ -199,7 +200,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         let v64 =
             |f: &dyn Fn(&Scenario) -> f64| -> [f64; L] { std::array::from_fn(|l| f(lane(l))) };
         let x0: [V<T, L>; 2] = [v(&|s| s.plant.x0[0]), v(&|s| s.plant.x0[1])];
-        let sensors: Vec<Sensor> = (0..L).map(|l| Sensor::new(&lane(l).sensor)).collect();
+        let sensors: [Sensor; L] = std::array::from_fn(|l| Sensor::new(&lane(l).sensor));
         let params: Vec<_> = (0..L).map(|l| &lane(l).sensor).collect();
         let lane_noise = LaneNoise::of(&sensors, &params);
         Lanes {
@@ -219,31 +220,25 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             stage_disturbance: true,
             sensors,
             lane_noise,
-            disturbances: (0..L)
-                .map(|l| Disturbance::new(lane(l).disturbance))
-                .collect(),
-            references: (0..L).map(|l| lane(l).reference).collect(),
-            accs: (0..L)
-                .map(|l| {
-                    let s = lane(l);
-                    MetricsAccumulator::new(
-                        s.duration,
-                        s.simulation.metrics_tail,
-                        StepSpec::of(&s.reference),
-                    )
-                })
-                .collect(),
-            counters: vec![Counters::default(); L],
-            status: vec![Status::Completed; L],
+            disturbances: std::array::from_fn(|l| Disturbance::new(lane(l).disturbance)),
+            references: std::array::from_fn(|l| lane(l).reference),
+            accs: std::array::from_fn(|l| {
+                let s = lane(l);
+                MetricsAccumulator::new(
+                    s.duration,
+                    s.simulation.metrics_tail,
+                    StepSpec::of(&s.reference),
+                )
+            }),
+            counters: [Counters::default(); L],
+            status: std::array::from_fn(|_| Status::Completed),
             cancel,
-            steps: (0..L)
-                .map(|l| {
-                    let s = lane(l);
-                    (s.duration / s.simulation.dt).round().max(1.0) as u64
-                })
-                .collect(),
+            steps: std::array::from_fn(|l| {
+                let s = lane(l);
+                (s.duration / s.simulation.dt).round().max(1.0) as u64
+            }),
             bounds: v64(&|s| s.simulation.state_bound),
-            monitors: (0..L).map(|_| None).collect(),
+            monitors: std::array::from_fn(|_| None),
         }
     }
 
