@@ -13,6 +13,7 @@ use crate::sim::cancel::Cancel;
 use crate::sim::disturbance::Disturbance;
 use crate::sim::engine::{Counters, RunOutput, Status};
 use crate::sim::metrics::{MetricsAccumulator, StepSpec};
+use crate::sim::philox;
 use crate::sim::sensor::{philox_noise, NoiseStream, Sensor};
 
 /// The trace columns the kernel gives a requirement's monitor: those of the state and the
@@ -124,20 +125,15 @@ impl<const L: usize> LaneNoise<L> {
             .iter()
             .zip(sensors)
             .all(|(p, s)| p.noise_stream == NoiseStream::Philox && s.is_transparent());
+        let keys: [[u32; 2]; L] = std::array::from_fn(|l| philox::key_of(params[l].seed));
         every.then(|| LaneNoise {
-            key: [
-                std::array::from_fn(|l| params[l].seed as u32),
-                std::array::from_fn(|l| (params[l].seed >> 32) as u32),
-            ],
+            key: [keys.map(|k| k[0]), keys.map(|k| k[1])],
             sd: [
                 std::array::from_fn(|l| params[l].noise_std),
                 std::array::from_fn(|l| params[l].velocity_noise_std),
                 std::array::from_fn(|l| params[l].bias),
             ],
-            ideal: std::array::from_fn(|l| {
-                let p = params[l];
-                p.noise_std == 0.0 && p.velocity_noise_std == 0.0 && p.bias == 0.0
-            }),
+            ideal: std::array::from_fn(|l| sensors[l].is_ideal()),
             rate: params.iter().any(|p| p.velocity_noise_std > 0.0),
         })
     }

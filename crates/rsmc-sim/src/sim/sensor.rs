@@ -98,6 +98,12 @@ impl Sensor {
         self.quantization == 0.0 && self.delay == 0
     }
 
+    /// `true` when the sensor adds nothing (no noise, bias, quantisation or delay): a sample
+    /// is the joint's `[q, q̇]` exactly.
+    pub fn is_ideal(&self) -> bool {
+        self.ideal
+    }
+
     /// The noise sample `[n_q, n_q̇]` drawn by the last [`Self::sample`].
     pub fn noise(&self) -> [f64; 2] {
         self.last_noise
