@@ -1,17 +1,24 @@
 #!/usr/bin/env bash
 # The batched kernel's floor (docs/performance.md, "The floor"): executed instructions per
 # trajectory-step by kind, counted by callgrind (it counts, it does not time: repeatable on a
-# noisy machine) and classified by their mnemonics from objdump; then this CPU's f64 vector
-# add/mul throughput (`fp_peak`), timed. Valgrind has no AVX-512, so the count is of the AVX2
-# path. Usage: bench/floor/count.sh [SAMPLES] (default 64: two wide batches, 5 000 steps each)
+# noisy machine) and classified by their mnemonics from objdump, for f64 lanes and for f32
+# lanes; then this CPU's f64 vector add/mul throughput (`fp_peak`), timed. Valgrind has no
+# AVX-512, so the count is of the AVX2 path.
+# Usage: bench/floor/count.sh [SAMPLES [SCENARIO.toml]]
+#   SAMPLES: default 64, two wide batches of 5 000 steps each; SCENARIO: default the paper's step
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 command -v valgrind >/dev/null || { echo "valgrind is needed (apt-get install valgrind)"; exit 1; }
 n=${1:-64}
+scenario=${2:-}
 cargo build --release -q -p rsmc-sim --example batch_speed --example fp_peak
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
-valgrind --tool=callgrind --dump-instr=yes --compress-pos=no --compress-strings=no \
-  --callgrind-out-file="$out" target/release/examples/batch_speed "$n" avx2 > /dev/null 2>&1
-python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000))
+for precision in f64 f32; do
+  echo "== $precision lanes: batch_speed $n avx2 ${scenario:-(the paper step)}"
+  valgrind --tool=callgrind --dump-instr=yes --compress-pos=no --compress-strings=no \
+    --callgrind-out-file="$out" target/release/examples/batch_speed "$n" avx2 $scenario \
+    "--$precision" > /dev/null 2>&1
+  python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000))
+done
 target/release/examples/fp_peak

@@ -2,10 +2,12 @@
 count of every instruction (`--dump-instr=yes`) joined with its mnemonic from objdump.
 
 Usage: fp_count.py CALLGRIND_OUT BINARY TRAJECTORY_STEPS
-Prints, for the step's own code (the kernel's `run_*` with everything inlined into it) and for
-the per-lane bookkeeping (the functions it calls), the executed instructions by class and the
-floating-point lane-operations they carry (a ymm instruction on f64 is 4, an xmm 2 or, for the
-scalar `sd` forms, 1).
+Prints, for the step's own code (the kernel inlined into its instruction set's copy,
+`rsmc_sim::batch::run_avx2` and its siblings) and for the per-lane bookkeeping (the functions
+it calls), the executed instructions by class and the floating-point lane-operations they
+carry: a ymm instruction is 4 lane-operations on f64 (`pd`) and 8 on f32 (`ps`), an xmm 2 or
+4, a scalar form (`sd`, `ss`) 1. Exits non-zero when the step's code is not found (a renamed
+kernel must not pass as zero instructions).
 """
 import collections
 import re
@@ -44,13 +46,13 @@ for line in subprocess.run(["objdump", "-d", "--no-show-raw-insn", "-M", "intel"
         dis[int(m.group(1), 16)] = (m.group(2), m.group(3))
 
 FP = {
-    "add": r"^v?(add|sub)(p|s)d$",
-    "mul": r"^v?mul(p|s)d$",
-    "div": r"^v?div(p|s)d$",
-    "sqrt": r"^v?sqrt(p|s)d$",
+    "add": r"^v?(add|sub)(p|s)[sd]$",
+    "mul": r"^v?mul(p|s)[sd]$",
+    "div": r"^v?div(p|s)[sd]$",
+    "sqrt": r"^v?sqrt(p|s)[sd]$",
     "fma": r"^vf(n)?m(add|sub)",
-    "min/max": r"^v?(min|max)(p|s)d$",
-    "compare": r"^v?(cmp\w*|u?comi)(p|s)d$",
+    "min/max": r"^v?(min|max)(p|s)[sd]$",
+    "compare": r"^v?(cmp\w*|u?comi)(p|s)[sd]$",
     "blend/and/or": r"^v?(blendv?|and|andn|or|xor)p[sd]$",
     "round/convert": r"^v?(round|cvt)",
 }
@@ -66,25 +68,38 @@ def kind(mn):
 
 
 def lanes(mn, ops):
-    if re.search(r"(p|s)d$", mn) is None and not mn.startswith("vfm") and not mn.startswith("vfnm"):
+    m = re.search(r"(p|s)([sd])$", mn)
+    if m is None:
         return 0
-    if mn.endswith("sd") and not mn.endswith("psd"):
+    if m.group(1) == "s" and not mn.endswith(("psd", "pss")):
         return 1
+    per_xmm = 2 if m.group(2) == "d" else 4
     if "zmm" in ops:
-        return 8
+        return 4 * per_xmm
     if "ymm" in ops:
-        return 4
-    return 2
+        return 2 * per_xmm
+    return per_xmm
 
 
 ARITH = ("add", "mul", "div", "sqrt", "fma", "min/max", "compare")
-groups = {"step (run_*, inlined)": lambda f: "run_" in f and "Kernel" in f,
-          "per-lane bookkeeping": lambda f: not ("run_" in f and "Kernel" in f)}
+STEP = re.compile(r"rsmc_sim::batch::run_(avx512|avx2|portable)\b")
+
+
+def is_step(f):
+    return STEP.search(f) is not None
+
+
+if not any(is_step(f or "") for f, _ in cost):
+    sys.exit("fp_count.py: no executed code of rsmc_sim::batch::run_{avx512,avx2,portable} "
+             "in the profile: has the kernel's instruction-set copy been renamed?")
+groups = {"step (batch::run_<isa>, everything inlined)": lambda f: is_step(f),
+          "per-lane bookkeeping": lambda f: not is_step(f)}
 for title, keep in groups.items():
     by = collections.Counter()
     lane_ops = collections.Counter()
     unknown = 0
     other = collections.Counter()
+    scalar = 0
     for (f, a), ir in cost.items():
         if not keep(f or ""):
             continue
@@ -96,17 +111,22 @@ for title, keep in groups.items():
         by[k] += ir
         if k in ARITH:
             lane_ops[k] += ir * lanes(mn, ops)
+            if k != "compare" and lanes(mn, ops) == 1:
+                scalar += ir
         if k == "other vector":
             other[mn] += ir
     total = sum(by.values())
     print(f"{title}: {total / steps:.0f} instructions per trajectory-step")
     for k, n in by.most_common():
         lo = lane_ops[k] / steps
-        ops = f"  {lo:7.1f} f64 lane-operations" if k in ARITH else ""
+        ops = f"  {lo:7.1f} lane-operations" if k in ARITH else ""
         print(f"  {k:16s} {n / steps:7.1f} instructions{ops}")
     top = ", ".join(f"{m} {c / steps:.0f}" for m, c in other.most_common(6))
     print(f"  other vector, the most executed: {top}")
     fp = sum(lane_ops[k] for k in ("add", "mul", "div", "sqrt", "fma", "min/max"))
     print(f"  arithmetic lane-operations (add, mul, div, sqrt, fma, min/max): {fp / steps:.0f}")
+    # in the step, scalar arithmetic is a lane loop the compiler left scalar (a branch in its
+    # body, a call): a few per trajectory-step are the batch's setup, tens are a loop
+    print(f"  scalar arithmetic instructions (the sd/ss forms): {scalar / steps:.1f}")
     if unknown:
         print(f"  ({unknown / steps:.1f} per step at addresses objdump did not list)")

@@ -105,12 +105,15 @@ fn finish(raw: f64, u_max: f64, act_max: f64) -> (f64, f64, f64, bool, bool) {
     } else {
         cmd.max(-u_max).min(u_max)
     };
+    // max/min, not clamp (whose assertion is a branch that keeps the lane loop scalar): uu is
+    // finite and act_max > 0 (validated), where the two are the scalar engine's clamp
+    #[allow(clippy::manual_clamp)]
     let ua = if act_max == f64::INFINITY {
         uu
     } else {
-        uu.clamp(-act_max, act_max)
+        uu.max(-act_max).min(act_max)
     };
-    (cmd, uu, ua, uu != cmd || ua != uu, !raw.is_finite())
+    (cmd, uu, ua, (uu != cmd) | (ua != uu), !raw.is_finite())
 }
 
 /// The RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4) of a two-component state of every

@@ -802,8 +802,9 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
             let two_k = k + k;
             let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + two_k * self.c0[l] * s;
             let rho_arg = two_k * self.delta[l] * s;
+            // `&`, not `&&`: a short circuit is a branch, and a branch keeps this loop scalar
             let ok =
-                a_arg.abs() < T::lit(60.0) && (rho_arg * T::lit(N as f64)).abs() < T::lit(60.0);
+                (a_arg.abs() < T::lit(60.0)) & ((rho_arg * T::lit(N as f64)).abs() < T::lit(60.0));
             direct |= !ok;
             a[l] = T::v_exp_in_range(if ok { a_arg } else { T::lit(0.0) });
             rho[l] = T::v_exp_in_range(if ok { rho_arg } else { T::lit(0.0) });
@@ -867,7 +868,7 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         let two_k = k + k;
         let a_arg = -k * (x1 * x1 + x2 * x2) + two_k * self.c0[l] * s;
         let rho_arg = two_k * self.delta[l] * s;
-        let ok = a_arg.abs() < T::lit(60.0) && (rho_arg * T::lit(N as f64)).abs() < T::lit(60.0);
+        let ok = (a_arg.abs() < T::lit(60.0)) & ((rho_arg * T::lit(N as f64)).abs() < T::lit(60.0));
         let a = T::v_exp_in_range(if ok { a_arg } else { T::lit(0.0) });
         let rho = T::v_exp_in_range(if ok { rho_arg } else { T::lit(0.0) });
         let mut h = [T::lit(1.0); N];
@@ -1225,22 +1226,35 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
                     hfh[l] += h[jn][l] * self.f2[l] * h[jn][l];
                 }
             }
+            // the per-sample reset of the hard projection (the smooth one has none): which
+            // lanes it moves, in one vector loop (`&` and `|`, not `&&` and `||`: a branch
+            // keeps a lane loop scalar) ...
+            let mut c: V<T, L> = splat(T::lit(0.0));
+            let mut any = false;
             for l in 0..L {
-                // the per-sample reset of the hard projection (the smooth one has none)
-                let act = g_hat[l] < self.g_min[l]
-                    && self.smooth[l] == T::lit(0.0)
-                    && !(hfh[l].is_nan() || hfh[l] <= T::lit(0.0) || !g_hat[l].is_finite());
-                let c = if act {
+                let act = (g_hat[l] < self.g_min[l])
+                    & (self.smooth[l] == T::lit(0.0))
+                    & !(hfh[l].is_nan() | (hfh[l] <= T::lit(0.0)) | !g_hat[l].is_finite());
+                c[l] = if act {
                     (self.g_min[l] - g_hat[l]) / hfh[l]
                 } else {
                     T::lit(0.0)
                 };
-                for jn in 0..N {
-                    let moved = self.st.w2[jn][l] + c * self.f2[l] * h[jn][l];
-                    self.st.w2[jn][l] = if act { moved } else { self.st.w2[jn][l] };
-                }
                 g_hat[l] = if act { self.g_min[l] } else { g_hat[l] };
                 projected[l] = act;
+                any |= act;
+            }
+            // ... and the move of Ŵ2 in those lanes alone, rare (ĝ below its floor at a
+            // sample): a select over every lane here is a masked store, which costs more on
+            // some CPUs (AMD's) than the whole loop
+            if any {
+                for l in 0..L {
+                    if projected[l] {
+                        for jn in 0..N {
+                            self.st.w2[jn][l] += c[l] * self.f2[l] * h[jn][l];
+                        }
+                    }
+                }
             }
         }
         let mut u: V<T, L> = splat(T::lit(0.0));
@@ -1312,7 +1326,9 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         for l in 0..L {
             let yt = y[l] - self.st.xh1[l];
             let v = -self.dsum[l] * sy[l];
-            let g_floor = g_hat[l].is_nan() || g_hat[l] < self.g_min[l];
+            // `|`, not `||`, and max/min, not clamp (whose assertion is a branch): this loop
+            // vectorises only without branches
+            let g_floor = g_hat[l].is_nan() | (g_hat[l] < self.g_min[l]);
             let g_eff = if g_floor { self.g_min[l] } else { g_hat[l] };
             // −η |s|^p σ(s) in the core's order, −η σ(s) without the power
             let reach = if shape.power {
@@ -1339,16 +1355,18 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
                 cmd.max(-lim).min(lim)
             };
             let act = self.p.act_max[l];
+            // uu is finite and act > 0 (validated), where max/min is the scalar engine's clamp
+            #[allow(clippy::manual_clamp)]
             let ua = if act == T::infinity() {
                 uu
             } else {
-                uu.clamp(-act, act)
+                uu.max(-act).min(act)
             };
             u[l] = uu;
             u_applied[l] = ua;
             sigma_y[l] = sy[l];
-            floor[l] = g_floor || projected[l];
-            saturated[l] = uu != cmd || ua != uu;
+            floor[l] = g_floor | projected[l];
+            saturated[l] = (uu != cmd) | (ua != uu);
             nonfinite[l] = !raw.is_finite();
         }
         let held = Held { u, sigma_y };
