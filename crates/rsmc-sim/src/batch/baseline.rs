@@ -19,7 +19,7 @@
 use rsmc_core::{ReachingLaw, Switching};
 
 use super::lanes::{ControllerLanes, LaneIo, Lanes};
-use super::{finite_or_zero, rk4_comb, run_on, sign, splat, vmath, Isa, LaneKernel, Sampled};
+use super::{finish, rk4_comb, run_on, sign, splat, vmath, Isa, LaneKernel, Sampled};
 use crate::scenario::kinds::SwitchKind;
 use crate::scenario::spec::{ControllerSpec, Scenario};
 use crate::sim::cancel::Cancel;
@@ -93,27 +93,6 @@ fn switch<const L: usize>(kind: SwitchKind, s: &V<L>, width: &V<L>) -> V<L> {
         }
     }
     out
-}
-
-/// `finish_u` and the actuator, from the raw law: (the finite command, u after the
-/// controller's limit, u applied after the actuator's, saturated by either, non-finite raw).
-#[inline(always)]
-fn finish(raw: f64, u_max: f64, act_max: f64) -> (f64, f64, f64, bool, bool) {
-    let cmd = finite_or_zero(raw);
-    let uu = if u_max == f64::INFINITY {
-        cmd
-    } else {
-        cmd.max(-u_max).min(u_max)
-    };
-    // max/min, not clamp (whose assertion is a branch that keeps the lane loop scalar): uu is
-    // finite and act_max > 0 (validated), where the two are the scalar engine's clamp
-    #[allow(clippy::manual_clamp)]
-    let ua = if act_max == f64::INFINITY {
-        uu
-    } else {
-        uu.max(-act_max).min(act_max)
-    };
-    (cmd, uu, ua, (uu != cmd) | (ua != uu), !raw.is_finite())
 }
 
 /// The RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4) of a two-component state of every

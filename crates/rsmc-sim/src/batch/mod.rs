@@ -649,6 +649,27 @@ fn finite_or_zero<T: Lane>(x: T) -> T {
     }
 }
 
+/// `finish_u` and the actuator, from a law's raw output: (the finite command, u after the
+/// controller's limit, u applied after the actuator's, saturated by either, non-finite raw).
+/// max/min, not clamp: clamp's min ≤ max assertion is a branch, which keeps a lane loop
+/// scalar; for the finite command and a limit > 0 (validated) the two give the same value.
+#[inline(always)]
+#[allow(clippy::manual_clamp)]
+fn finish<T: Lane>(raw: T, u_max: T, act_max: T) -> (T, T, T, bool, bool) {
+    let cmd = finite_or_zero(raw);
+    let uu = if u_max == T::infinity() {
+        cmd
+    } else {
+        cmd.max(-u_max).min(u_max)
+    };
+    let ua = if act_max == T::infinity() {
+        uu
+    } else {
+        uu.max(-act_max).min(act_max)
+    };
+    (cmd, uu, ua, (uu != cmd) | (ua != uu), !raw.is_finite())
+}
+
 impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
     fn new(batch: &[Scenario], shape: Shape, cancel: Cancel) -> Self {
         // pad to L with copies of the last scenario
@@ -1326,8 +1347,7 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         for l in 0..L {
             let yt = y[l] - self.st.xh1[l];
             let v = -self.dsum[l] * sy[l];
-            // `|`, not `||`, and max/min, not clamp (whose assertion is a branch): this loop
-            // vectorises only without branches
+            // `|`, not `||`: this loop vectorises only without branches
             let g_floor = g_hat[l].is_nan() | (g_hat[l] < self.g_min[l]);
             let g_eff = if g_floor { self.g_min[l] } else { g_hat[l] };
             // −η |s|^p σ(s) in the core's order, −η σ(s) without the power
@@ -1347,27 +1367,13 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
                     + r_ddot[l]
                     + rate;
             let raw = numerator / g_eff;
-            let cmd = finite_or_zero(raw);
-            let lim = self.u_max[l];
-            let uu = if lim == T::infinity() {
-                cmd
-            } else {
-                cmd.max(-lim).min(lim)
-            };
-            let act = self.p.act_max[l];
-            // uu is finite and act > 0 (validated), where max/min is the scalar engine's clamp
-            #[allow(clippy::manual_clamp)]
-            let ua = if act == T::infinity() {
-                uu
-            } else {
-                uu.max(-act).min(act)
-            };
+            let (_, uu, ua, sat, nonfin) = finish(raw, self.u_max[l], self.p.act_max[l]);
             u[l] = uu;
             u_applied[l] = ua;
             sigma_y[l] = sy[l];
             floor[l] = g_floor | projected[l];
-            saturated[l] = (uu != cmd) | (ua != uu);
-            nonfinite[l] = !raw.is_finite();
+            saturated[l] = sat;
+            nonfinite[l] = nonfin;
         }
         let held = Held { u, sigma_y };
 
