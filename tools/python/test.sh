@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The Python package end to end, as two kinds of user get it:
 #  1. a developer: `pip install ./crates/rsmc-py` into target/py-venv (reused), built by
-#     maturin from PyPI with the Rust toolchain;
+#     maturin from PyPI with the Rust toolchain, and imported there;
 #  2. a user without Rust: one abi3 wheel (every CPython >= 3.9) built by `maturin build`
 #     into target/wheels, installed into a venv made fresh each time (target/py-wheel-venv)
 #     with no cargo or rustc on PATH; the pytest suite and examples/paper.ipynb run there.
+# The references the tests check against (python-control, Pinocchio, MuJoCo, rtamt; ~1 GB
+# installed) go into the second venv only: installing them twice cost ~2 minutes and a
+# second download of each on a fresh machine.
 # Usage: tools/python/test.sh [RSMC_BIN]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -19,7 +22,7 @@ pip_q=(-q --disable-pip-version-check)
 
 venv=target/py-venv
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/pip" install "${pip_q[@]}" maturin "${deps[@]}"
+"$venv/bin/pip" install "${pip_q[@]}" maturin
 cargo fmt --check --manifest-path crates/rsmc-py/Cargo.toml
 
 # the wheel: the package's own build directory, kept between runs (pip's build below reuses it)

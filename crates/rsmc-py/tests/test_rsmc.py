@@ -234,7 +234,8 @@ def test_a_study_in_a_directory_resumes_and_shards_merge_to_the_cli_files(tmp_pa
     import _thread
     import signal
 
-    big = dict(samples=24_000, seed=9, out=str(tmp_path / "big"))
+    # five chunks (four of 2 048 and one of 1 808): an interrupt after the first leaves some
+    big = dict(samples=10_000, seed=9, out=str(tmp_path / "big"))
     parts = tmp_path / "big" / "parts"
 
     def interrupt_after_the_first_chunk():
@@ -253,9 +254,9 @@ def test_a_study_in_a_directory_resumes_and_shards_merge_to_the_cli_files(tmp_pa
         watcher.join()
         signal.signal(signal.SIGINT, previous)
     kept = sorted(p.name for p in parts.glob("*.csv"))
-    assert 0 < len(kept) < 12, kept  # some of the 12 chunks of 2 048, not all
+    assert 0 < len(kept) < 5, kept  # some of the five chunks, not all
     resumed = rsmc.montecarlo(study, **big)
-    fresh = rsmc.montecarlo(study, samples=24_000, seed=9)
+    fresh = rsmc.montecarlo(study, samples=10_000, seed=9)
     np.testing.assert_array_equal(resumed["metrics"]["iae"], fresh["metrics"]["iae"])
     assert not (tmp_path / "big" / "parts").exists()
     # three shards from Python, merged from Python, equal the CLI's unsharded files
