@@ -125,12 +125,7 @@ fn compare_records_a_failure_and_finishes_the_rest() {
 }
 
 fn interrupt(child: &std::process::Child) {
-    let ok = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill -INT");
+    signal(child, libc::SIGINT);
 }
 
 fn wait(child: &mut std::process::Child, limit: Duration) -> i32 {
@@ -277,13 +272,12 @@ fn absurd_values_do_not_hang_the_plots() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-fn signal(child: &std::process::Child, sig: &str) {
-    let ok = Command::new("kill")
-        .args([sig, &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill {sig}");
+/// Sends `sig` with kill(2): the stop is timed from the signal itself, not from the start of a
+/// `kill` process.
+fn signal(child: &std::process::Child, sig: libc::c_int) {
+    // SAFETY: kill(2) on our own child's pid; no memory is shared with the callee
+    let rc = unsafe { libc::kill(child.id() as libc::pid_t, sig) };
+    assert_eq!(rc, 0, "kill({}, {sig})", child.id());
 }
 
 /// Every phase of every long command honours SIGTERM and SIGINT within a second: the signal
@@ -378,14 +372,20 @@ fn sigterm_and_sigint_stop_every_phase_within_a_second() {
     let mut interrupted = 0;
     for (ci, args) in commands.iter().enumerate() {
         for (k, delay_ms) in [30u64, 120, 300, 600, 1000, 1600, 2500].iter().enumerate() {
-            let sig = if k % 2 == 0 { "-TERM" } else { "-INT" };
+            let (sig, name) = if k % 2 == 0 {
+                (libc::SIGTERM, "SIGTERM")
+            } else {
+                (libc::SIGINT, "SIGINT")
+            };
             let out = d.join(format!("out-{ci}-{k}"));
             let mut full = args.clone();
             full.extend(["--out".into(), out.display().to_string()]);
+            // the command's stderr is kept beside its output, and shown when a stop is slow
+            let err = d.join(format!("stderr-{ci}-{k}"));
             let mut child = Command::new(bin())
                 .args(&full)
                 .stdout(Stdio::null())
-                .stderr(Stdio::null())
+                .stderr(std::fs::File::create(&err).unwrap())
                 .spawn()
                 .unwrap();
             std::thread::sleep(Duration::from_millis(*delay_ms));
@@ -400,20 +400,22 @@ fn sigterm_and_sigint_stop_every_phase_within_a_second() {
                 }
                 assert!(
                     sent.elapsed() < Duration::from_secs(5),
-                    "{full:?}: still running 5 s after {sig}"
+                    "{full:?}: still running 5 s after {name}"
                 );
-                std::thread::sleep(Duration::from_millis(5));
+                std::thread::sleep(Duration::from_millis(1));
             };
             if already.is_none() {
                 let took = sent.elapsed();
                 worst = worst.max(took);
                 assert!(
                     took < Duration::from_millis(1000),
-                    "{full:?}: {sig} after {delay_ms} ms took {took:?} to stop"
+                    "{full:?}: {name} after {delay_ms} ms took {took:?} to stop (exit {code}); \
+                     its stderr:\n{}",
+                    std::fs::read_to_string(&err).unwrap_or_default()
                 );
                 assert!(
                     code == 130 || code == 0,
-                    "{full:?}: {sig} after {delay_ms} ms: exit {code}"
+                    "{full:?}: {name} after {delay_ms} ms: exit {code}"
                 );
                 interrupted += (code == 130) as usize;
             }

@@ -33,9 +33,10 @@ fn spawn_quiet(args: &[&str]) -> Child {
 /// SIGINT to `child`: it must exit 130 within a second.
 fn ctrl_c_stops_within_a_second(child: &mut Child) {
     let sent = Instant::now();
-    let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
+    // kill(2) itself, so that the second is the command's, not a `kill` process's start
+    // SAFETY: kill(2) on our own child's pid; no memory is shared with the callee
+    let rc = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    assert_eq!(rc, 0, "kill({}, SIGINT)", child.id());
     let code = child.wait().unwrap().code();
     assert!(
         sent.elapsed() < Duration::from_secs(1),
