@@ -4,9 +4,12 @@
 //! failure: `metrics.json` says `"status": "failed"`), and never with a panic (issue 19).
 //!
 //! The scenarios are read from `scenarios/`, so a newly shipped one is covered without
-//! editing this file. `soak-10h.toml` holds the step for ten hours; its fields other than
-//! `duration` are mutated on a 10-s copy (the property under test does not depend on the
-//! length, and ten hours per mutation would take days).
+//! editing this file. Every field but `duration` is mutated on a copy cut to 2.5 s: the
+//! property under test does not depend on the length (the only timed event in a shipped
+//! scenario is the reference's step at `t0 = 0`, and every `metrics_tail` is 2 s), and a run
+//! that completes — the simulation, its trace and six plots, in the debug build — costs a
+//! quarter as much. (Ten hours of `soak-10h.toml` per mutation would take days; ten seconds
+//! of every scenario made this test 80 s of the suite's 200.)
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -18,7 +21,7 @@ use toml::{Table, Value};
 
 const LIMIT: Duration = Duration::from_secs(10);
 /// Longer base scenarios are cut to this many seconds (see the module's doc).
-const LONGEST: f64 = 10.0;
+const LONGEST: f64 = 2.5;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
