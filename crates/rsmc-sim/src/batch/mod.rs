@@ -827,9 +827,12 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
             let ok =
                 (a_arg.abs() < T::lit(60.0)) & ((rho_arg * T::lit(N as f64)).abs() < T::lit(60.0));
             direct |= !ok;
-            a[l] = T::v_exp_in_range(if ok { a_arg } else { T::lit(0.0) });
-            rho[l] = T::v_exp_in_range(if ok { rho_arg } else { T::lit(0.0) });
+            a[l] = if ok { a_arg } else { T::lit(0.0) };
+            rho[l] = if ok { rho_arg } else { T::lit(0.0) };
         }
+        // the two exps a step at a time across the lanes: independent chains for the core
+        T::v_exp_in_range_each(&mut a);
+        T::v_exp_in_range_each(&mut rho);
         // ρ^j by the product tree of the core, built in `out`, then scaled by A·γ_j
         out[0] = splat(T::lit(1.0));
         if N > 1 {
@@ -880,18 +883,28 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         (tree_sum(pa), tree_sum(pb))
     }
 
-    /// h(x̂) of lane `l` at (x1, x2): the grid factorisation, and whether it was in range
-    /// (else the caller redoes the lane with the direct formula).
+    /// The arguments of the grid factorisation's two exps of lane `l` at (x1, x2), and whether
+    /// they are in range (else the caller redoes the lane with the direct formula); 0 where not.
     #[inline(always)]
-    fn h_lane(&self, l: usize, x1: T, x2: T) -> ([T; N], bool) {
+    fn h_args(&self, l: usize, x1: T, x2: T) -> (T, T, bool) {
         let k = self.rk[l];
         let s = x1 + x2;
         let two_k = k + k;
         let a_arg = -k * (x1 * x1 + x2 * x2) + two_k * self.c0[l] * s;
         let rho_arg = two_k * self.delta[l] * s;
         let ok = (a_arg.abs() < T::lit(60.0)) & ((rho_arg * T::lit(N as f64)).abs() < T::lit(60.0));
-        let a = T::v_exp_in_range(if ok { a_arg } else { T::lit(0.0) });
-        let rho = T::v_exp_in_range(if ok { rho_arg } else { T::lit(0.0) });
+        let zero = T::lit(0.0);
+        (
+            if ok { a_arg } else { zero },
+            if ok { rho_arg } else { zero },
+            ok,
+        )
+    }
+
+    /// h of lane `l` from the factorisation's two exps A and ρ: ρ^j by the core's product tree,
+    /// scaled by A·γ_j.
+    #[inline(always)]
+    fn h_from(&self, l: usize, a: T, rho: T) -> [T; N] {
         let mut h = [T::lit(1.0); N];
         if N > 1 {
             h[1] = rho;
@@ -902,7 +915,16 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         for jn in 0..N {
             h[jn] *= a * self.gamma[jn][l];
         }
-        (h, ok)
+        h
+    }
+
+    /// x̂ of lane `l` at a later stage: x̂ + c·k.
+    #[inline(always)]
+    fn stage_xh(&self, l: usize, c: T, k: &Deriv<T, N, L>) -> (T, T) {
+        (
+            self.st.xh1[l] + c * k.o[0][l],
+            self.st.xh2[l] + c * k.o[1][l],
+        )
     }
 
     /// The observer derivative of lane `l` (`AdaptiveObserver::derivative_with`) into `out`:
@@ -1082,9 +1104,9 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
     }
 
     /// A later RK4 stage of lane `l` (the derivative at x + c·k), all in scalars so that the
-    /// loop over lanes that calls it vectorises as one body; `direct` takes h from the direct
-    /// formula (the cold path for lanes outside the factorisation's range). Returns whether the
-    /// factorisation was in range.
+    /// loop over lanes that calls it vectorises as one body; h from the factorisation's two
+    /// exps `exps` (computed across the lanes beforehand), or with `None` from the direct
+    /// formula (the cold path for lanes outside the factorisation's range).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn stage_lane<const G: bool, const F: bool>(
@@ -1095,12 +1117,11 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         d: T,
         inputs: &StageInputs<'_, T, L>,
         out: &mut Deriv<T, N, L>,
-        direct: bool,
-    ) -> bool {
+        pre: Option<(T, T, T)>,
+    ) {
         let q = self.p.q[l] + c * k.p[0][l];
         let qd = self.p.qd[l] + c * k.p[1][l];
-        let x1 = self.st.xh1[l] + c * k.o[0][l];
-        let x2 = self.st.xh2[l] + c * k.o[1][l];
+        let (x1, x2) = self.stage_xh(l, c, k);
         let mut w1 = [T::lit(0.0); N];
         let mut w2 = [T::lit(0.0); N];
         for jn in 0..N {
@@ -1118,10 +1139,9 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         } else {
             inputs.y[l]
         };
-        let (h, ok) = if direct {
-            (self.rbf[l].h_direct([x1, x2]), true)
-        } else {
-            self.h_lane(l, x1, x2)
+        let (h, sin_q) = match pre {
+            Some((a, rho, sin_q)) => (self.h_from(l, a, rho), sin_q),
+            None => (self.rbf[l].h_direct([x1, x2]), T::v_sin(q)),
         };
         // f̂, ĝ: the core's pairwise sums
         let mut pa = [T::lit(0.0); N];
@@ -1133,7 +1153,7 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         let f_hat = rsmc_core::rbf::tree_sum(pa);
         let g_hat = rsmc_core::rbf::tree_sum(pb);
         // the plant
-        let f = self.p.f_coef[l] * T::v_sin(q);
+        let f = self.p.f_coef[l] * sin_q;
         out.p[0][l] = qd;
         out.p[1][l] = f + inputs.u_applied[l] * self.p.inv_j[l] + d;
         self.obs_lane::<G, F>(
@@ -1152,7 +1172,6 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
             inputs.held.sigma_y[l],
             out,
         );
-        ok
     }
 
     /// A later RK4 stage of every lane, fused into one vectorised loop.
@@ -1165,9 +1184,26 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         inputs: &StageInputs<'_, T, L>,
         out: &mut Deriv<T, N, L>,
     ) {
+        // the factorisation's two exps and the plant's sin q first, each a step at a time across
+        // the lanes (independent chains for the core), then the rest of the stage in one loop
         let mut all_ok = true;
+        let mut a: V<T, L> = splat(T::lit(0.0));
+        let mut rho: V<T, L> = splat(T::lit(0.0));
+        let mut sin_q: V<T, L> = splat(T::lit(0.0));
         for l in 0..L {
-            all_ok &= self.stage_lane::<G, F>(l, c[l], k, d[l], inputs, out, false);
+            let (x1, x2) = self.stage_xh(l, c[l], k);
+            let (a_arg, rho_arg, ok) = self.h_args(l, x1, x2);
+            all_ok &= ok;
+            a[l] = a_arg;
+            rho[l] = rho_arg;
+            sin_q[l] = self.p.q[l] + c[l] * k.p[0][l];
+        }
+        T::v_exp_in_range_each(&mut a);
+        T::v_exp_in_range_each(&mut rho);
+        T::v_sin_each(&mut sin_q);
+        for l in 0..L {
+            let pre = Some((a[l], rho[l], sin_q[l]));
+            self.stage_lane::<G, F>(l, c[l], k, d[l], inputs, out, pre);
         }
         if !all_ok {
             self.stage_direct_where_needed::<G, F>(c, k, d, inputs, out);
@@ -1209,10 +1245,9 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         out: &mut Deriv<T, N, L>,
     ) {
         for l in 0..L {
-            let x1 = self.st.xh1[l] + c[l] * k.o[0][l];
-            let x2 = self.st.xh2[l] + c[l] * k.o[1][l];
-            if !self.h_lane(l, x1, x2).1 {
-                self.stage_lane::<G, F>(l, c[l], k, d[l], inputs, out, true);
+            let (x1, x2) = self.stage_xh(l, c[l], k);
+            if !self.h_args(l, x1, x2).2 {
+                self.stage_lane::<G, F>(l, c[l], k, d[l], inputs, out, None);
             }
         }
     }

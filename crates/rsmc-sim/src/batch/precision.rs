@@ -7,10 +7,13 @@ use rsmc_core::Real;
 
 /// A lane's scalar: the core's [`Real`] with the vector maths of its width.
 pub(super) trait Lane: Real + core::ops::AddAssign + core::ops::MulAssign {
-    /// e^x for |x| ≤ 80 (`vmath::exp_in_range`).
-    fn v_exp_in_range(x: Self) -> Self;
+    /// e^x for |x| ≤ 80 of every lane, in place, each step across all of them before the next
+    /// (`vmath::exp_in_range_each`: the bits of `vmath::exp_in_range`, independent chains).
+    fn v_exp_in_range_each<const L: usize>(x: &mut [Self; L]);
     /// sin x (`vmath::sin`).
     fn v_sin(x: Self) -> Self;
+    /// [`Lane::v_sin`] of every lane, in place, a step at a time across them (`vmath::sin_each`).
+    fn v_sin_each<const L: usize>(x: &mut [Self; L]);
     /// tanh x (`vmath::tanh`).
     fn v_tanh(x: Self) -> Self;
     /// a^p for a ≥ 0 (`vmath::pow_nonneg`).
@@ -19,12 +22,16 @@ pub(super) trait Lane: Real + core::ops::AddAssign + core::ops::MulAssign {
 
 impl Lane for f64 {
     #[inline(always)]
-    fn v_exp_in_range(x: f64) -> f64 {
-        super::vmath::exp_in_range(x)
+    fn v_exp_in_range_each<const L: usize>(x: &mut [f64; L]) {
+        super::vmath::exp_in_range_each(x)
     }
     #[inline(always)]
     fn v_sin(x: f64) -> f64 {
         super::vmath::sin(x)
+    }
+    #[inline(always)]
+    fn v_sin_each<const L: usize>(x: &mut [f64; L]) {
+        super::vmath::sin_each(x)
     }
     #[inline(always)]
     fn v_tanh(x: f64) -> f64 {
@@ -38,12 +45,16 @@ impl Lane for f64 {
 
 impl Lane for f32 {
     #[inline(always)]
-    fn v_exp_in_range(x: f32) -> f32 {
-        super::vmath32::exp_in_range(x)
+    fn v_exp_in_range_each<const L: usize>(x: &mut [f32; L]) {
+        super::vmath32::exp_in_range_each(x)
     }
     #[inline(always)]
     fn v_sin(x: f32) -> f32 {
         super::vmath32::sin(x)
+    }
+    #[inline(always)]
+    fn v_sin_each<const L: usize>(x: &mut [f32; L]) {
+        super::vmath32::sin_each(x)
     }
     #[inline(always)]
     fn v_tanh(x: f32) -> f32 {

@@ -93,6 +93,29 @@ pub fn exp_in_range(x: f32) -> f32 {
     p * pow2(n)
 }
 
+/// [`exp_in_range`] of every element of `xs`, in place, each step across all the elements
+/// before the next: the same operations on each element, so the same bits (as
+/// `vmath::exp_in_range_each`).
+#[inline(always)]
+pub fn exp_in_range_each<const L: usize>(xs: &mut [f32; L]) {
+    let mut n = [0i32; L];
+    let mut r = [0.0f32; L];
+    let mut p = [EXP_TAIL[0]; L];
+    for l in 0..L {
+        let (nf, nl) = round_magic(xs[l] * LOG2E);
+        n[l] = nl;
+        r[l] = (xs[l] - nf * LN2_HI) - nf * LN2_LO;
+    }
+    for c in &EXP_TAIL[1..] {
+        for l in 0..L {
+            p[l] = c + r[l] * p[l];
+        }
+    }
+    for l in 0..L {
+        xs[l] = (1.0 + (r[l] + r[l] * r[l] * p[l])) * pow2(n[l]);
+    }
+}
+
 /// e^x − 1, accurate near 0.
 #[inline(always)]
 pub fn expm1(x: f32) -> f32 {
@@ -141,6 +164,32 @@ pub fn sin(x: f32) -> f32 {
         v
     } else {
         -v
+    }
+}
+
+/// [`sin`] of every element of `xs`, in place, each step across all the elements before the
+/// next: the same operations on each element, so the same bits (as `vmath::sin_each`).
+#[inline(always)]
+pub fn sin_each<const L: usize>(xs: &mut [f32; L]) {
+    let mut odd = [false; L];
+    let mut r = [0.0f32; L];
+    let mut z = [0.0f32; L];
+    let mut p = [SIN_TAIL[0]; L];
+    for l in 0..L {
+        let x = xs[l];
+        let (kf, k) = round_magic(x * FRAC_1_PI);
+        odd[l] = k & 1 != 0;
+        r[l] = ((x - kf * PI_A) - kf * PI_B) - kf * PI_C;
+        z[l] = r[l] * r[l];
+    }
+    for c in &SIN_TAIL[1..] {
+        for l in 0..L {
+            p[l] = c + z[l] * p[l];
+        }
+    }
+    for l in 0..L {
+        let v = r[l] - r[l] * z[l] * p[l];
+        xs[l] = if odd[l] { -v } else { v };
     }
 }
 
@@ -254,6 +303,27 @@ mod tests {
         assert!(exp(f32::NAN).is_nan());
         for x in points(-80.0, 80.0, 100_000) {
             assert_eq!(exp_in_range(x).to_bits(), exp(x).to_bits(), "{x}");
+        }
+    }
+
+    /// The across-the-lanes forms give each element the bits of the element-wise function.
+    #[test]
+    fn the_lane_array_forms_are_the_elementwise_bits() {
+        let xs: Vec<_> = points(-80.0, 80.0, 32 * 2_000).collect();
+        for chunk in xs.chunks_exact(32) {
+            let mut v: [_; 32] = chunk.try_into().unwrap();
+            exp_in_range_each(&mut v);
+            for (x, e) in chunk.iter().zip(v) {
+                assert_eq!(e.to_bits(), exp_in_range(*x).to_bits(), "exp {x}");
+            }
+        }
+        let xs: Vec<_> = points(-1e3, 1e3, 32 * 2_000).collect();
+        for chunk in xs.chunks_exact(32) {
+            let mut v: [_; 32] = chunk.try_into().unwrap();
+            sin_each(&mut v);
+            for (x, e) in chunk.iter().zip(v) {
+                assert_eq!(e.to_bits(), sin(*x).to_bits(), "sin {x}");
+            }
         }
     }
 
