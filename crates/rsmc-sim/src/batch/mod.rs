@@ -818,17 +818,10 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         let mut a: V<T, L> = splat(T::lit(0.0));
         let mut rho: V<T, L> = splat(T::lit(0.0));
         for l in 0..L {
-            let k = self.rk[l];
-            let s = x1[l] + x2[l];
-            let two_k = k + k;
-            let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + two_k * self.c0[l] * s;
-            let rho_arg = two_k * self.delta[l] * s;
-            // `&`, not `&&`: a short circuit is a branch, and a branch keeps this loop scalar
-            let ok =
-                (a_arg.abs() < T::lit(60.0)) & ((rho_arg * T::lit(N as f64)).abs() < T::lit(60.0));
+            let (a_arg, rho_arg, ok) = self.h_args(l, x1[l], x2[l]);
             direct |= !ok;
-            a[l] = if ok { a_arg } else { T::lit(0.0) };
-            rho[l] = if ok { rho_arg } else { T::lit(0.0) };
+            a[l] = a_arg;
+            rho[l] = rho_arg;
         }
         // the two exps a step at a time across the lanes: independent chains for the core
         T::v_exp_in_range_each(&mut a);
@@ -856,11 +849,7 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
     #[cold]
     fn h_direct_where_needed(&self, x1: &V<T, L>, x2: &V<T, L>, out: &mut [V<T, L>; N]) {
         for l in 0..L {
-            let k = self.rk[l];
-            let s = x1[l] + x2[l];
-            let a_arg = -k * (x1[l] * x1[l] + x2[l] * x2[l]) + (k + k) * self.c0[l] * s;
-            let rho_arg = (k + k) * self.delta[l] * s;
-            if !(a_arg.abs() < T::lit(60.0) && (rho_arg * T::lit(N as f64)).abs() < T::lit(60.0)) {
+            if !self.h_args(l, x1[l], x2[l]).2 {
                 let h = self.rbf[l].h_direct([x1[l], x2[l]]);
                 for jn in 0..N {
                     out[jn][l] = h[jn];
@@ -892,6 +881,7 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         let two_k = k + k;
         let a_arg = -k * (x1 * x1 + x2 * x2) + two_k * self.c0[l] * s;
         let rho_arg = two_k * self.delta[l] * s;
+        // `&`, not `&&`: a short circuit is a branch, and a branch keeps a lane loop scalar
         let ok = (a_arg.abs() < T::lit(60.0)) & ((rho_arg * T::lit(N as f64)).abs() < T::lit(60.0));
         let zero = T::lit(0.0);
         (
@@ -1104,9 +1094,10 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
     }
 
     /// A later RK4 stage of lane `l` (the derivative at x + c·k), all in scalars so that the
-    /// loop over lanes that calls it vectorises as one body; h from the factorisation's two
-    /// exps `exps` (computed across the lanes beforehand), or with `None` from the direct
-    /// formula (the cold path for lanes outside the factorisation's range).
+    /// loop over lanes that calls it vectorises as one body. `pre` = (A, ρ, sin q), computed
+    /// across the lanes beforehand ([`Self::stage_fused`]): h from the factorisation's two exps
+    /// A and ρ; with `None`, h from the direct formula and sin q here (the cold path for lanes
+    /// outside the factorisation's range).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn stage_lane<const G: bool, const F: bool>(

@@ -327,25 +327,23 @@ mod tests {
         }
     }
 
+    /// `each` over chunks of 32 of 64 000 points in [lo, hi] gives every element `one`'s bits.
+    fn same_bits_as_elementwise(lo: f64, hi: f64, each: fn(&mut [f64; 32]), one: fn(f64) -> f64) {
+        let xs: Vec<_> = points(lo, hi, 32 * 2_000).collect();
+        for chunk in xs.chunks_exact(32) {
+            let mut v: [_; 32] = chunk.try_into().unwrap();
+            each(&mut v);
+            for (x, e) in chunk.iter().zip(v) {
+                assert_eq!(e.to_bits(), one(*x).to_bits(), "{x}");
+            }
+        }
+    }
+
     /// The across-the-lanes forms give each element the bits of the element-wise function.
     #[test]
     fn the_lane_array_forms_are_the_elementwise_bits() {
-        let xs: Vec<_> = points(-700.0, 700.0, 32 * 2_000).collect();
-        for chunk in xs.chunks_exact(32) {
-            let mut v: [_; 32] = chunk.try_into().unwrap();
-            exp_in_range_each(&mut v);
-            for (x, e) in chunk.iter().zip(v) {
-                assert_eq!(e.to_bits(), exp_in_range(*x).to_bits(), "exp {x}");
-            }
-        }
-        let xs: Vec<_> = points(-1e4, 1e4, 32 * 2_000).collect();
-        for chunk in xs.chunks_exact(32) {
-            let mut v: [_; 32] = chunk.try_into().unwrap();
-            sin_each(&mut v);
-            for (x, e) in chunk.iter().zip(v) {
-                assert_eq!(e.to_bits(), sin(*x).to_bits(), "sin {x}");
-            }
-        }
+        same_bits_as_elementwise(-700.0, 700.0, exp_in_range_each, exp_in_range);
+        same_bits_as_elementwise(-1e4, 1e4, sin_each, sin);
     }
 
     #[test]
