@@ -1,16 +1,21 @@
 //! What every controller's kernel shares: the plant of eqs. (1)–(3) in lanes, and per lane the
 //! scalar engine's own sensor, reference, disturbance, metrics, checks, status and a
 //! requirement's monitor — the bookkeeping around the vector step, lane by lane, so that it is
-//! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]).
+//! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]). Where every
+//! lane's reference is a step, its disturbance none, a constant or a step and its sensor
+//! transparent, the inputs are sampled in one loop over the lanes ([`StepSources`]) and the
+//! metrics accumulated in lanes ([`MetricsLanes`]), the same operations on each lane; the
+//! checks then run lane by lane only at the steps where one is due.
 
 use rsmc_core::controller::Measurement;
 use rsmc_core::Reference;
 
+use super::metrics::MetricsLanes;
 use super::precision::Lane;
 use super::{rk4_comb, splat, V};
 use crate::scenario::spec::Scenario;
 use crate::sim::cancel::Cancel;
-use crate::sim::disturbance::Disturbance;
+use crate::sim::disturbance::{Disturbance, Shape};
 use crate::sim::engine::{Counters, RunOutput, Status};
 use crate::sim::metrics::{MetricsAccumulator, StepSpec};
 use crate::sim::philox;
@@ -149,6 +154,57 @@ impl<const L: usize> LaneNoise<L> {
     }
 }
 
+/// The inputs of a batch whose every lane has a step reference (`x1d = A` from t0), a
+/// disturbance that is none, a constant or a step, and a transparent sensor (no quantisation,
+/// no delay) — every Monte Carlo study here: sampled in one loop over the lanes that vectorises
+/// ([`Lanes::sample_steps`]), the scalar engine's operations on each (a sample is the joint
+/// plus the sensor's noise draw; a step is `if t ≥ t0 { A } else { 0 }`), so the same bits.
+struct StepSources<const L: usize> {
+    r_amp: [f64; L],
+    r_t0: [f64; L],
+    // d as a step: none is 0 from −∞, a constant its value from −∞
+    d_value: [f64; L],
+    d_t0: [f64; L],
+    // 1 where the sensor adds nothing (y = q exactly, as the scalar sensor's shortcut)
+    ideal: [f64; L],
+    // some lane draws its noise from its own sensor (not in lanes)
+    draws: bool,
+}
+
+impl<const L: usize> StepSources<L> {
+    fn of(batch: &[Scenario], sensors: &[Sensor; L], lane_noise: bool) -> Option<Self> {
+        let lane = |l: usize| &batch[l.min(batch.len() - 1)];
+        let mut src = StepSources {
+            r_amp: [0.0; L],
+            r_t0: [0.0; L],
+            d_value: [0.0; L],
+            d_t0: [f64::NEG_INFINITY; L],
+            ideal: [0.0; L],
+            draws: false,
+        };
+        for l in 0..L {
+            let sc = lane(l);
+            let Reference::Step { amplitude, t0 } = sc.reference else {
+                return None;
+            };
+            (src.r_amp[l], src.r_t0[l]) = (amplitude, t0);
+            match sc.disturbance {
+                Shape::None => {}
+                Shape::Constant { value } => src.d_value[l] = value,
+                Shape::Step { value, t0 } => (src.d_value[l], src.d_t0[l]) = (value, t0),
+                _ => return None,
+            }
+            if !sensors[l].is_transparent() {
+                return None;
+            }
+            let ideal = sensors[l].is_ideal();
+            src.ideal[l] = if ideal { 1.0 } else { 0.0 };
+            src.draws |= !ideal && !lane_noise;
+        }
+        Some(src)
+    }
+}
+
 /// The plant and the bookkeeping of an `L`-lane batch (padded with copies of its last
 /// scenario).
 pub(super) struct Lanes<T, const L: usize> {
@@ -175,9 +231,13 @@ pub(super) struct Lanes<T, const L: usize> {
     // per lane, in arrays rather than `Vec`s: a lane index below L needs no bounds check
     sensors: [Sensor; L],
     lane_noise: Option<LaneNoise<L>>,
+    // the inputs in lanes where they can be
+    sources: Option<StepSources<L>>,
     disturbances: [Disturbance; L],
     references: [Reference<f64>; L],
     accs: [MetricsAccumulator; L],
+    // the metrics in lanes where every reference is a step (then `accs` stay as they began)
+    metrics_lanes: Option<Box<MetricsLanes<L>>>,
     counters: [Counters; L],
     status: [Status; L],
     cancel: Cancel,
@@ -185,6 +245,7 @@ pub(super) struct Lanes<T, const L: usize> {
     bounds: [f64; L],
     // a requirement's monitor per lane, fed the lane's rows ([`ROW_SIGNALS`])
     monitors: [Option<LaneMonitor>; L],
+    any_monitor: bool,
 }
 
 impl<T: Lane, const L: usize> Lanes<T, L> {
@@ -199,6 +260,16 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         let sensors: [Sensor; L] = std::array::from_fn(|l| Sensor::new(&lane(l).sensor));
         let params: Vec<_> = (0..L).map(|l| &lane(l).sensor).collect();
         let lane_noise = LaneNoise::of(&sensors, &params);
+        let sources = StepSources::of(batch, &sensors, lane_noise.is_some());
+        let accs: [MetricsAccumulator; L] = std::array::from_fn(|l| {
+            let s = lane(l);
+            MetricsAccumulator::new(
+                s.duration,
+                s.simulation.metrics_tail,
+                StepSpec::of(&s.reference),
+            )
+        });
+        let metrics_lanes = MetricsLanes::new(&accs);
         Lanes {
             j: v64(&|s| s.plant.model.j),
             f_coef: v(&|s| {
@@ -216,16 +287,11 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             stage_disturbance: true,
             sensors,
             lane_noise,
+            sources,
             disturbances: std::array::from_fn(|l| Disturbance::new(lane(l).disturbance)),
             references: std::array::from_fn(|l| lane(l).reference),
-            accs: std::array::from_fn(|l| {
-                let s = lane(l);
-                MetricsAccumulator::new(
-                    s.duration,
-                    s.simulation.metrics_tail,
-                    StepSpec::of(&s.reference),
-                )
-            }),
+            accs,
+            metrics_lanes,
             counters: [Counters::default(); L],
             status: std::array::from_fn(|_| Status::Completed),
             cancel,
@@ -235,6 +301,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             }),
             bounds: v64(&|s| s.simulation.state_bound),
             monitors: std::array::from_fn(|_| None),
+            any_monitor: false,
         }
     }
 
@@ -264,6 +331,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                     every,
                     sample: vec![0.0; columns.len()],
                 });
+                self.any_monitor = true;
             }
         }
     }
@@ -353,7 +421,62 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 noise.draw::<false>(k, &mut io.lane_noise);
             }
         }
-        self.sample_lanes(k, io);
+        if self.sources.is_some() {
+            self.sample_steps(k, io);
+        } else {
+            self.sample_lanes(k, io);
+        }
+    }
+
+    /// [`Self::sample_lanes`] where every lane's inputs are [`StepSources`]: the sensors that
+    /// draw their own noise lane by lane, then one loop over the lanes (inlined into the
+    /// kernel's instruction set). A parked lane's inputs are computed too (finite, unread).
+    #[inline(always)]
+    fn sample_steps(&mut self, k: u64, io: &mut LaneIo<T, L>) {
+        let Some(src) = &self.sources else {
+            return;
+        };
+        if src.draws {
+            for l in 0..L {
+                if self.dt64[l] != 0.0 && src.ideal[l] == 0.0 {
+                    let n = self.sensors[l].draw_noise();
+                    io.lane_noise[0][l] = n[0];
+                    io.lane_noise[1][l] = n[1];
+                }
+            }
+        }
+        let (stage_r, stage_d) = (self.stage_references, self.stage_disturbance);
+        let step = |t: f64, t0: f64, a: f64| if t >= t0 { a } else { 0.0 };
+        for l in 0..L {
+            let dt = self.dt64[l];
+            let t = k as f64 * dt;
+            io.t[l] = t;
+            let (q, qd) = (self.q[l].to_f64_lossless(), self.qd[l].to_f64_lossless());
+            // the scalar sensor's arithmetic on the draw (y = q exactly where ideal)
+            let ideal = src.ideal[l] != 0.0;
+            let (n0, n1) = (io.lane_noise[0][l], io.lane_noise[1][l]);
+            io.y[l] = T::lit(if ideal { q } else { q + n0 });
+            io.y_dot[l] = T::lit(if ideal { qd } else { qd + n1 });
+            io.noise[l] = T::lit(if ideal { 0.0 } else { n0 });
+            io.transparent[l] = true;
+            io.r[l] = T::lit(step(t, src.r_t0[l], src.r_amp[l]));
+            io.r_dot[l] = T::zero();
+            io.r_ddot[l] = T::zero();
+            let half = dt * 0.5;
+            if stage_r {
+                for (i, ts) in [t + half, t + dt].into_iter().enumerate() {
+                    io.r_stage[i][l] = T::lit(step(ts, src.r_t0[l], src.r_amp[l]));
+                    io.r_dot_stage[i][l] = T::zero();
+                }
+            }
+            if stage_d {
+                for (i, ts) in [t, t + half, t + dt].into_iter().enumerate() {
+                    io.d_stage[i][l] = T::lit(step(ts, src.d_t0[l], src.d_value[l]));
+                }
+            }
+            io.q_t[l] = q;
+            io.qd_t[l] = qd;
+        }
     }
 
     /// The per-lane inputs of step `k`: sensor samples, reference, disturbance at the stage
@@ -415,7 +538,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
 
     /// Counters, metrics and checks after step `k`, parking the lanes that finished (plant and
     /// controller); `true` when every lane is done.
-    #[inline(never)]
+    #[inline(always)]
     pub fn record_lanes(
         &mut self,
         k: u64,
@@ -424,19 +547,65 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         ctl: &mut impl ControllerLanes,
     ) -> bool {
         for l in 0..L {
+            let live = !done[l] as u64;
+            let c = &mut self.counters[l];
+            c.steps += live;
+            c.g_floor_steps += (io.floor[l] as u64) & live;
+            c.saturated_steps += (io.saturated[l] as u64) & live;
+            c.nonfinite_steps += (io.nonfinite[l] as u64) & live;
+        }
+        let checks = if let Some(m) = &mut self.metrics_lanes {
+            let mut live = [0.0; L];
+            let mut r = [0.0; L];
+            let mut u = [0.0; L];
+            for l in 0..L {
+                live[l] = if done[l] { 0.0 } else { 1.0 };
+                r[l] = io.r[l].to_f64_lossless();
+                u[l] = io.u[l].to_f64_lossless();
+            }
+            m.push_all(&live, &io.t, &io.q_t, &r, &u);
+            self.checks_due(k, done)
+        } else {
+            self.push_lanes(io, done);
+            true
+        };
+        if self.any_monitor {
+            self.monitor_lanes(k, io, done);
+        }
+        if checks {
+            self.check_lanes(k, io, done, ctl);
+        }
+        // park finished lanes (their results are recorded)
+        for l in 0..L {
+            if done[l] && self.dt64[l] != 0.0 {
+                self.park(l, ctl);
+            }
+        }
+        done.iter().all(|d| *d)
+    }
+
+    /// The metrics of step `k` lane by lane, with the scalar engine's accumulators.
+    #[inline(never)]
+    fn push_lanes(&mut self, io: &LaneIo<T, L>, done: &[bool; L]) {
+        for l in 0..L {
+            if !done[l] {
+                let (r, u) = (io.r[l].to_f64_lossless(), io.u[l].to_f64_lossless());
+                self.accs[l].push(io.t[l], io.q_t[l], r, u);
+            }
+        }
+    }
+
+    /// The monitors' rows of step `k`: the row of the sample at t, the state before the step
+    /// (`engine::row`), every `every` steps.
+    #[inline(never)]
+    fn monitor_lanes(&mut self, k: u64, io: &LaneIo<T, L>, done: &[bool; L]) {
+        for l in 0..L {
             if done[l] {
                 continue;
             }
-            let c = &mut self.counters[l];
-            c.steps += 1;
-            c.g_floor_steps += io.floor[l] as u64;
-            c.saturated_steps += io.saturated[l] as u64;
-            c.nonfinite_steps += io.nonfinite[l] as u64;
-            let (r, u) = (io.r[l].to_f64_lossless(), io.u[l].to_f64_lossless());
-            self.accs[l].push(io.t[l], io.q_t[l], r, u);
             if let Some(m) = &mut self.monitors[l] {
                 if k % m.every == 0 {
-                    // the row of the sample at t: the state before the step (engine::row)
+                    let r = io.r[l].to_f64_lossless();
                     m.push([
                         io.t[l],
                         io.q_t[l],
@@ -446,6 +615,37 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                         io.r_dot[l].to_f64_lossless(),
                     ]);
                 }
+            }
+        }
+    }
+
+    /// Whether some live lane has a check due after step `k` ([`Self::check_lanes`]): the
+    /// periodic full check (and the poll of the cancel token with it), its last step, or the
+    /// cheap bound test failed.
+    #[inline(always)]
+    fn checks_due(&self, k: u64, done: &[bool; L]) -> bool {
+        let mut due = (k + 1) % crate::sim::engine::FULL_CHECK_EVERY == 0;
+        for l in 0..L {
+            let (q, qd) = (self.q[l].to_f64_lossless(), self.qd[l].to_f64_lossless());
+            let quick = (q.abs() <= self.bounds[l]) & (qd.abs() <= self.bounds[l]);
+            due |= !done[l] & (!quick | (k + 1 == self.steps[l]));
+        }
+        due
+    }
+
+    /// The checks after step `k` lane by lane: the cancel token, the state's bounds and
+    /// finiteness (`engine::check`), and the final instant with the u held over the last step.
+    #[inline(never)]
+    fn check_lanes(
+        &mut self,
+        k: u64,
+        io: &LaneIo<T, L>,
+        done: &mut [bool; L],
+        ctl: &mut impl ControllerLanes,
+    ) {
+        for l in 0..L {
+            if done[l] {
+                continue;
             }
             let steps = self.steps[l];
             let t_next = io.t[l] + self.dt64[l];
@@ -468,20 +668,17 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 // the final instant, with the u held over the last step
                 let tf = steps as f64 * self.dt64[l];
                 let rf = self.references[l].sample(tf);
-                self.accs[l].push(tf, q, rf.r, u);
+                let u = io.u[l].to_f64_lossless();
+                match &mut self.metrics_lanes {
+                    Some(m) => m.push(l, tf, q, rf.r, u),
+                    None => self.accs[l].push(tf, q, rf.r, u),
+                }
                 if let Some(m) = &mut self.monitors[l] {
                     m.push([tf, q, rf.r, rf.r - q, qd, rf.r_dot]);
                 }
                 done[l] = true;
             }
         }
-        // park finished lanes (their results are recorded)
-        for l in 0..L {
-            if done[l] && self.dt64[l] != 0.0 {
-                self.park(l, ctl);
-            }
-        }
-        done.iter().all(|d| *d)
     }
 
     /// Parks finished lane `l` where its arithmetic is cheap and finite until the batch ends:
@@ -517,14 +714,114 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 let rho = self.monitors[l]
                     .take()
                     .and_then(|m| m.monitor.robustness().ok());
+                let metrics = match &self.metrics_lanes {
+                    Some(m) => m.finish(l),
+                    None => self.accs[l].finish(),
+                };
                 let out = RunOutput {
                     trace: Default::default(),
-                    metrics: self.accs[l].finish(),
+                    metrics,
                     status: self.status[l].clone(),
                     counters: self.counters[l],
                 };
                 (out, rho)
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::paper::Experiment;
+    use crate::Value;
+
+    /// Every input [`Lanes::sample_steps`] writes, as bits.
+    fn bits<T: Lane, const L: usize>(io: &LaneIo<T, L>) -> Vec<u64> {
+        let mut v: Vec<u64> = Vec::new();
+        let mut put = |x: &[T]| v.extend(x.iter().map(|x| x.to_f64_lossless().to_bits()));
+        for x in [&io.y, &io.y_dot, &io.noise, &io.r, &io.r_dot, &io.r_ddot] {
+            put(x);
+        }
+        for x in io.r_stage.iter().chain(&io.r_dot_stage).chain(&io.d_stage) {
+            put(x);
+        }
+        for x in [&io.t, &io.q_t, &io.qd_t] {
+            v.extend(x.iter().map(|x| x.to_bits()));
+        }
+        v.extend(io.transparent.iter().map(|&b| b as u64));
+        v
+    }
+
+    /// The inputs sampled in lanes are those sampled lane by lane with the scalar engine's
+    /// sensor, reference and disturbance, bit for bit: noise on y and the rate with a bias, an
+    /// ideal sensor beside noisy ones, steps of the reference and the disturbance before, at
+    /// and between the stage times, a constant disturbance and none, both noise streams, f64
+    /// and f32 lanes, the stage references on and off.
+    fn check<T: Lane>(stream: &str) {
+        const L: usize = 4;
+        let base = Experiment::Step.scenario().expect("built-in");
+        let batch: Vec<Scenario> = (0..L)
+            .map(|l| {
+                let mut s = base.clone();
+                let set = |s: &mut Scenario, p: &str, v: f64| s.set(p, v).expect(p);
+                set(&mut s, "simulation.dt", 1e-3);
+                set(&mut s, "reference.amplitude", 0.1 + 0.2 * l as f64);
+                set(&mut s, "reference.t0", [0.0, 0.0105, 0.0125, 0.2][l]);
+                s.set("sensor.noise_stream", Value::Choice(stream.into()))
+                    .unwrap();
+                if l != 2 {
+                    set(&mut s, "sensor.noise_std", 1e-3 * (l + 1) as f64);
+                    set(&mut s, "sensor.velocity_noise_std", 0.01 * l as f64);
+                    set(&mut s, "sensor.bias", 1e-4 * l as f64);
+                    set(&mut s, "sensor.seed", 11.0 + l as f64);
+                }
+                let kind = ["step", "constant", "none", "step"][l];
+                s.set("disturbance.kind", Value::Choice(kind.into()))
+                    .unwrap();
+                if kind != "none" {
+                    set(&mut s, "disturbance.value", 0.5 - 0.3 * l as f64);
+                }
+                if kind == "step" {
+                    set(&mut s, "disturbance.t0", [0.0125, 0.0, 0.0, 0.0095][l]);
+                }
+                s
+            })
+            .collect();
+        for stage in [false, true] {
+            let mut a = Lanes::<T, L>::new(&batch, Cancel::never());
+            let mut b = Lanes::<T, L>::new(&batch, Cancel::never());
+            assert!(a.sources.is_some(), "the batch is one of steps");
+            a.stage_references = stage;
+            b.stage_references = stage;
+            let (mut ia, mut ib) = (LaneIo::<T, L>::default(), LaneIo::<T, L>::default());
+            for k in 0..40u64 {
+                for lanes in [&mut a, &mut b] {
+                    for l in 0..L {
+                        lanes.q[l] = T::lit(0.3 * (k as f64 * 0.1 + l as f64).sin());
+                        lanes.qd[l] = T::lit(-0.7 * (k as f64 * 0.2).cos());
+                    }
+                }
+                if let Some(noise) = &a.lane_noise {
+                    noise.draw::<true>(k, &mut ia.lane_noise);
+                    noise.draw::<true>(k, &mut ib.lane_noise);
+                }
+                a.sample_steps(k, &mut ia);
+                b.sample_lanes(k, &mut ib);
+                assert_eq!(
+                    bits(&ia),
+                    bits(&ib),
+                    "{stream}, stage references {stage}, k = {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn inputs_sampled_in_lanes_are_the_lane_by_lane_bits() {
+        check::<f64>("pcg");
+        check::<f64>("philox");
+        check::<f32>("pcg");
+        check::<f32>("philox");
     }
 }

@@ -33,15 +33,20 @@
 //!   The baselines run in f64 lanes only.
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
-//! * What the vector part does not cover per lane (the sensor with its noise, quantisation and
-//!   delay, the reference, the disturbance, the metrics) runs per lane with the scalar engine's
-//!   own types, so it is the same code. Scenarios the kernel does not support ([`supports`]:
+//! * The bookkeeping around the step: where every lane has a step reference, a disturbance
+//!   that is none, a constant or a step, and a transparent sensor (every Monte Carlo study
+//!   here), the inputs are sampled in one vector loop and the metrics accumulated in lanes
+//!   (`metrics`), the scalar engine's operations on each lane, so the same bits (each sensor
+//!   still draws its own PCG noise); otherwise (a sine or quintic reference, quantisation, a
+//!   delay, noise as a disturbance) it runs per lane with the scalar engine's own types.
+//!   Scenarios the kernel does not support ([`supports`]:
 //!   the adaptive solver, an RBF node count other than the paper's [`BATCH_NODES`], the one
 //!   the RSMC's kernel is compiled for) run on the scalar engine.
 //!
 //! The kernel records metrics, counters and the status, not traces. The files: this one, the
 //! RSMC's step (both laws) and the dispatch; [`baseline`], the classic SMC's and the PID's
 //! step; [`lanes`], the plant and the per-lane bookkeeping every controller's kernel shares;
+//! `metrics`, the performance indices accumulated in lanes;
 //! [`vmath`] and [`vmath32`], the lane-wise maths (exp, sin, tanh) they are written in;
 //! [`precision`], the lanes' scalar.
 
@@ -50,6 +55,7 @@
 
 mod baseline;
 mod lanes;
+mod metrics;
 mod precision;
 pub mod vmath32;
 

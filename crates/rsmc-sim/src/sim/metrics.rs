@@ -52,31 +52,111 @@ pub struct Metrics {
 }
 
 /// Streaming accumulator: feed every sample with [`Self::push`], then [`Self::finish`].
+/// (The batched engine keeps the same state in lanes, `batch::metrics::MetricsLanes`, and
+/// builds one of these per lane to finish.)
 #[derive(Clone, Debug)]
 pub struct MetricsAccumulator {
-    tail_start: f64,
-    tail_len: f64,
-    step: Option<StepSpec>,
-    n: usize,
-    prev: Option<(f64, f64, f64)>, // (t, e, u)
-    iae: f64,
-    ise: f64,
-    itae: f64,
-    energy: f64,
-    sum_e2: f64,
-    tail_sum_e2: f64,
-    tail_n: usize,
-    max_abs_e: f64,
-    max_abs_u: f64,
-    tv_u: f64,
-    t_first: f64,
-    // step response: q(t0) and 1/(x1d_final − q(t0))
-    y0: Option<(f64, f64)>,
-    prev_y: Option<(f64, f64)>,
-    t10: Option<f64>,
-    t90: Option<f64>,
-    last_exit: Option<f64>,
-    max_y_rel: f64,
+    pub(crate) tail_start: f64,
+    pub(crate) tail_len: f64,
+    pub(crate) step: Option<StepSpec>,
+    pub(crate) n: usize,
+    pub(crate) prev: Option<(f64, f64, f64)>, // (t, e, u)
+    pub(crate) iae: f64,
+    pub(crate) ise: f64,
+    pub(crate) itae: f64,
+    pub(crate) energy: f64,
+    pub(crate) sum_e2: f64,
+    pub(crate) tail_sum_e2: f64,
+    pub(crate) tail_n: usize,
+    pub(crate) max_abs_e: f64,
+    pub(crate) max_abs_u: f64,
+    pub(crate) tv_u: f64,
+    pub(crate) t_first: f64,
+    pub(crate) response: StepResponse,
+}
+
+/// Half-width of the settling band around the final value, relative to the step.
+pub(crate) const BAND: f64 = 0.02;
+
+/// The step response's state: the crossings of 10 %, 90 % and the ±[`BAND`] band, and the
+/// largest relative output.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepResponse {
+    /// q(t0) and 1/(x1d_final − q(t0)).
+    pub y0: Option<(f64, f64)>,
+    /// The last sample's (t, relative output).
+    pub prev_y: Option<(f64, f64)>,
+    pub t10: Option<f64>,
+    pub t90: Option<f64>,
+    pub last_exit: Option<f64>,
+    pub max_y_rel: f64,
+}
+
+impl StepResponse {
+    pub(crate) const NEW: Self = Self {
+        y0: None,
+        prev_y: None,
+        t10: None,
+        t90: None,
+        last_exit: None,
+        max_y_rel: f64::NEG_INFINITY,
+    };
+
+    /// One sample (t, q) of the response to `st`.
+    pub(crate) fn push(&mut self, st: StepSpec, t: f64, q: f64) {
+        if t < st.t0 {
+            return;
+        }
+        let (y0, inv_a) = match self.y0 {
+            Some(v) => v,
+            None => {
+                let a = st.final_value - q;
+                let v = (q, if a == 0.0 { 0.0 } else { 1.0 / a });
+                self.y0 = Some(v);
+                v
+            }
+        };
+        if inv_a == 0.0 {
+            return; // no step to measure
+        }
+        let rel = (q - y0) * inv_a; // 0 at the start, 1 at the final value
+        self.max_y_rel = self.max_y_rel.max(rel);
+        if let Some((tp, rp)) = self.prev_y {
+            let cross = |level: f64| tp + (t - tp) * (level - rp) / (rel - rp);
+            if self.t10.is_none() && rel >= 0.1 {
+                self.t10 = Some(if rp < 0.1 { cross(0.1) } else { tp });
+            }
+            if self.t90.is_none() && rel >= 0.9 {
+                self.t90 = Some(if rp < 0.9 { cross(0.9) } else { tp });
+            }
+            let inside = (rel - 1.0).abs() <= BAND;
+            let was_inside = (rp - 1.0).abs() <= BAND;
+            if was_inside && !inside {
+                self.last_exit = None; // left the band again
+            }
+            if !was_inside && inside {
+                let level = if rel > rp { 1.0 - BAND } else { 1.0 + BAND };
+                self.last_exit = Some(cross(level));
+            }
+        } else if (rel - 1.0).abs() <= BAND {
+            self.last_exit = Some(t);
+        }
+        self.prev_y = Some((t, rel));
+    }
+}
+
+/// The trapezoid's increments over one step from (tp, ep, up) to (t, e, u), u held over it:
+/// [ΔIAE, ΔISE, ΔITAE, Δ∫u², |Δu|].
+#[inline(always)]
+pub(crate) fn increments(tp: f64, ep: f64, up: f64, t: f64, e: f64, u: f64) -> [f64; 5] {
+    let h = t - tp;
+    [
+        0.5 * h * (ep.abs() + e.abs()),
+        0.5 * h * (ep * ep + e * e),
+        0.5 * h * (tp * ep.abs() + t * e.abs()),
+        h * up * up, // u is held over [tp, t)
+        (u - up).abs(),
+    ]
 }
 
 /// The step a response is measured against.
@@ -122,12 +202,7 @@ impl MetricsAccumulator {
             max_abs_u: 0.0,
             tv_u: 0.0,
             t_first: 0.0,
-            y0: None,
-            prev_y: None,
-            t10: None,
-            t90: None,
-            last_exit: None,
-            max_y_rel: f64::NEG_INFINITY,
+            response: StepResponse::NEW,
         }
     }
 
@@ -136,12 +211,12 @@ impl MetricsAccumulator {
     pub fn push(&mut self, t: f64, q: f64, r: f64, u: f64) {
         let e = r - q;
         if let Some((tp, ep, up)) = self.prev {
-            let h = t - tp;
-            self.iae += 0.5 * h * (ep.abs() + e.abs());
-            self.ise += 0.5 * h * (ep * ep + e * e);
-            self.itae += 0.5 * h * (tp * ep.abs() + t * e.abs());
-            self.energy += h * up * up; // u is held over [tp, t)
-            self.tv_u += (u - up).abs();
+            let d = increments(tp, ep, up, t, e, u);
+            self.iae += d[0];
+            self.ise += d[1];
+            self.itae += d[2];
+            self.energy += d[3];
+            self.tv_u += d[4];
         } else {
             self.t_first = t;
         }
@@ -155,50 +230,8 @@ impl MetricsAccumulator {
         self.max_abs_e = self.max_abs_e.max(e.abs());
         self.max_abs_u = self.max_abs_u.max(u.abs());
         if let Some(st) = self.step {
-            self.push_step(st, t, q);
+            self.response.push(st, t, q);
         }
-    }
-
-    fn push_step(&mut self, st: StepSpec, t: f64, q: f64) {
-        if t < st.t0 {
-            return;
-        }
-        let (y0, inv_a) = match self.y0 {
-            Some(v) => v,
-            None => {
-                let a = st.final_value - q;
-                let v = (q, if a == 0.0 { 0.0 } else { 1.0 / a });
-                self.y0 = Some(v);
-                v
-            }
-        };
-        if inv_a == 0.0 {
-            return; // no step to measure
-        }
-        let rel = (q - y0) * inv_a; // 0 at the start, 1 at the final value
-        self.max_y_rel = self.max_y_rel.max(rel);
-        let band = 0.02;
-        if let Some((tp, rp)) = self.prev_y {
-            let cross = |level: f64| tp + (t - tp) * (level - rp) / (rel - rp);
-            if self.t10.is_none() && rel >= 0.1 {
-                self.t10 = Some(if rp < 0.1 { cross(0.1) } else { tp });
-            }
-            if self.t90.is_none() && rel >= 0.9 {
-                self.t90 = Some(if rp < 0.9 { cross(0.9) } else { tp });
-            }
-            let inside = (rel - 1.0).abs() <= band;
-            let was_inside = (rp - 1.0).abs() <= band;
-            if was_inside && !inside {
-                self.last_exit = None; // left the band again
-            }
-            if !was_inside && inside {
-                let level = if rel > rp { 1.0 - band } else { 1.0 + band };
-                self.last_exit = Some(cross(level));
-            }
-        } else if (rel - 1.0).abs() <= band {
-            self.last_exit = Some(t);
-        }
-        self.prev_y = Some((t, rel));
     }
 
     /// The indices.
@@ -225,12 +258,13 @@ impl MetricsAccumulator {
             ..Default::default()
         };
         if let Some(st) = self.step {
-            if let (Some(a), Some(b)) = (self.t10, self.t90) {
+            let sr = &self.response;
+            if let (Some(a), Some(b)) = (sr.t10, sr.t90) {
                 m.rise_time_s = Some(b - a);
             }
-            m.settling_time_s = self.last_exit.map(|t| t - st.t0);
-            if self.max_y_rel.is_finite() {
-                m.overshoot_pct = Some(((self.max_y_rel - 1.0) * 100.0).max(0.0));
+            m.settling_time_s = sr.last_exit.map(|t| t - st.t0);
+            if sr.max_y_rel.is_finite() {
+                m.overshoot_pct = Some(((sr.max_y_rel - 1.0) * 100.0).max(0.0));
             }
         }
         m

@@ -121,7 +121,11 @@ impl Sensor {
         self.sample_real(joint)
     }
 
-    fn sample_real(&mut self, joint: [f64; 2]) -> Measurement<f64> {
+    /// Draws the next sample's noise `[n_q + bias, n_q̇]` (what [`Self::noise`] then returns):
+    /// a transparent sensor's sample is the joint plus this. (The batched engine draws so and
+    /// adds in lanes.)
+    #[inline]
+    pub fn draw_noise(&mut self) -> [f64; 2] {
         let n = match self.stream {
             NoiseStream::Pcg => self.pcg_noise(),
             NoiseStream::Philox => {
@@ -135,6 +139,11 @@ impl Sensor {
             }
         };
         self.last_noise = n;
+        n
+    }
+
+    fn sample_real(&mut self, joint: [f64; 2]) -> Measurement<f64> {
+        let n = self.draw_noise();
         let mut y = joint[0] + n[0];
         if self.quantization > 0.0 {
             y = (y / self.quantization).round() * self.quantization;
