@@ -832,19 +832,13 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         // the two exps a step at a time across the lanes: independent chains for the core
         T::v_exp_in_range_each(&mut a);
         T::v_exp_in_range_each(&mut rho);
-        // ρ^j by the product tree of the core, built in `out`, then scaled by A·γ_j
-        out[0] = splat(T::lit(1.0));
-        if N > 1 {
-            out[1] = rho;
-        }
-        for jn in 2..N {
-            for l in 0..L {
-                out[jn][l] = out[jn / 2][l] * out[jn - jn / 2][l];
-            }
-        }
-        for jn in 0..N {
-            for l in 0..L {
-                out[jn][l] *= a[l] * self.gamma[jn][l];
+        // the nodes inside the lane loop, not around it: around it, LLVM unrolls the lane loop
+        // and vectorises the node loop instead, with gathers (a seventh of the step's time
+        // on AVX-512)
+        for l in 0..L {
+            let h = self.h_from(l, a[l], rho[l]);
+            for jn in 0..N {
+                out[jn][l] = h[jn];
             }
         }
         if direct {
@@ -1531,10 +1525,11 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
                 self.st.eta_hat[l] = rk4_comb(self.st.eta_hat[l], six, a, b, c, d);
             }
         }
-        for jn in 0..N {
-            for l in 0..L {
-                let six = dt[l] / T::lit(6.0);
-                let comb = |x: T, a: T, b: T, c: T, d: T| rk4_comb(x, six, a, b, c, d);
+        // nodes inside the lane loop (as in `h`)
+        for l in 0..L {
+            let six = dt[l] / T::lit(6.0);
+            let comb = |x: T, a: T, b: T, c: T, d: T| rk4_comb(x, six, a, b, c, d);
+            for jn in 0..N {
                 self.st.w1[jn][l] = comb(
                     self.st.w1[jn][l],
                     k1.w1[jn][l],
@@ -1552,9 +1547,9 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
             }
         }
         if self.shape.filtered {
-            for jn in 0..N {
-                for l in 0..L {
-                    let six = dt[l] / T::lit(6.0);
+            for l in 0..L {
+                let six = dt[l] / T::lit(6.0);
+                for jn in 0..N {
                     let (a, b, c, d) = (k1.hb[jn][l], k2.hb[jn][l], k3.hb[jn][l], k4.hb[jn][l]);
                     self.st.hb[jn][l] = rk4_comb(self.st.hb[jn][l], six, a, b, c, d);
                 }
@@ -1576,15 +1571,16 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
                 self.st.eta_hat[l] += dt[l] * k1.eta[l];
             }
         }
-        for jn in 0..N {
-            for l in 0..L {
+        // nodes inside the lane loop (as in `h`)
+        for l in 0..L {
+            for jn in 0..N {
                 self.st.w1[jn][l] += dt[l] * k1.w1[jn][l];
                 self.st.w2[jn][l] += dt[l] * k1.w2[jn][l];
             }
         }
         if self.shape.filtered {
-            for jn in 0..N {
-                for l in 0..L {
+            for l in 0..L {
+                for jn in 0..N {
                     self.st.hb[jn][l] += dt[l] * k1.hb[jn][l];
                 }
             }
