@@ -21,4 +21,15 @@ for precision in f64 f32; do
     "--$precision" > /dev/null 2>&1
   python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000))
 done
+# a node loop vectorised around the lane loop shows as gathers of stride L (a seventh of the
+# step's time on AVX-512 once): count them in every copy of the kernel, statically
+bin=target/release/examples/batch_speed
+gathers=0
+while read -r addr size _ _; do
+  end=$(printf '0x%x' $((0x$addr + 0x$size)))
+  c=$(objdump -d --no-show-raw-insn "$bin" --start-address=0x"$addr" --stop-address="$end" |
+    grep -cE 'v(p)?(gather|scatter)' || true)
+  gathers=$((gathers + c))
+done < <(nm -S --demangle "$bin" | grep -E 'rsmc_sim::batch::run_(avx512|avx2)$')
+echo "gathers and scatters in the kernels' AVX2 and AVX-512 copies: $gathers"
 target/release/examples/fp_peak

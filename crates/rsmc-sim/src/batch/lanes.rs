@@ -733,7 +733,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::paper::Experiment;
+    use crate::scenario::kinds::ReferenceKind;
     use crate::Value;
 
     /// Every input [`Lanes::sample_steps`] writes, as bits.
@@ -760,7 +760,7 @@ mod tests {
     /// and f32 lanes, the stage references on and off.
     fn check<T: Lane>(stream: &str) {
         const L: usize = 4;
-        let base = Experiment::Step.scenario().expect("built-in");
+        let base = Scenario::minimal("lanes", 1.0, ReferenceKind::Step);
         let batch: Vec<Scenario> = (0..L)
             .map(|l| {
                 let mut s = base.clone();

@@ -46,7 +46,7 @@
 //! The kernel records metrics, counters and the status, not traces. The files: this one, the
 //! RSMC's step (both laws) and the dispatch; [`baseline`], the classic SMC's and the PID's
 //! step; [`lanes`], the plant and the per-lane bookkeeping every controller's kernel shares;
-//! `metrics`, the performance indices accumulated in lanes;
+//! [`metrics`], the performance indices accumulated in lanes;
 //! [`vmath`] and [`vmath32`], the lane-wise maths (exp, sin, tanh) they are written in;
 //! [`precision`], the lanes' scalar.
 
