@@ -1318,9 +1318,8 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         match shape.robust {
             SwitchKind::Tanh => {
                 for l in 0..L {
-                    sy[l] = (y[l] - self.st.xh1[l]) / self.robust_eps[l];
+                    sy[l] = T::v_tanh((y[l] - self.st.xh1[l]) / self.robust_eps[l]);
                 }
-                T::v_tanh_each(&mut sy);
             }
             _ => {
                 for l in 0..L {
@@ -1351,9 +1350,8 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
             }
             SwitchKind::Tanh => {
                 for l in 0..L {
-                    sw[l] = s[l] / self.width[l];
+                    sw[l] = T::v_tanh(s[l] / self.width[l]);
                 }
-                T::v_tanh_each(&mut sw);
             }
             SwitchKind::Saturation => {
                 for l in 0..L {

@@ -14,9 +14,8 @@ pub(super) trait Lane: Real + core::ops::AddAssign + core::ops::MulAssign {
     fn v_sin(x: Self) -> Self;
     /// [`Lane::v_sin`] of every lane, in place, a step at a time across them (`vmath::sin_each`).
     fn v_sin_each<const L: usize>(x: &mut [Self; L]);
-    /// tanh x (`vmath::tanh`) of every lane, in place, a step at a time across them
-    /// (`vmath::tanh_each`).
-    fn v_tanh_each<const L: usize>(x: &mut [Self; L]);
+    /// tanh x (`vmath::tanh`).
+    fn v_tanh(x: Self) -> Self;
     /// a^p for a ≥ 0 (`vmath::pow_nonneg`).
     fn v_pow_nonneg(a: Self, p: Self) -> Self;
 }
@@ -35,8 +34,8 @@ impl Lane for f64 {
         super::vmath::sin_each(x)
     }
     #[inline(always)]
-    fn v_tanh_each<const L: usize>(x: &mut [f64; L]) {
-        super::vmath::tanh_each(x)
+    fn v_tanh(x: f64) -> f64 {
+        super::vmath::tanh(x)
     }
     #[inline(always)]
     fn v_pow_nonneg(a: f64, p: f64) -> f64 {
@@ -58,8 +57,8 @@ impl Lane for f32 {
         super::vmath32::sin_each(x)
     }
     #[inline(always)]
-    fn v_tanh_each<const L: usize>(x: &mut [f32; L]) {
-        super::vmath32::tanh_each(x)
+    fn v_tanh(x: f32) -> f32 {
+        super::vmath32::tanh(x)
     }
     #[inline(always)]
     fn v_pow_nonneg(a: f32, p: f32) -> f32 {

@@ -211,46 +211,6 @@ pub fn tanh(x: f32) -> f32 {
     }
 }
 
-/// [`tanh`] of every element of `xs`, in place, each step across all the elements before the
-/// next (as [`exp_in_range_each`]): expm1's far branch e^{2|x|} by [`exp_in_range_each`] — for
-/// the 2|x| ≤ 20 that reach it, the bits of [`exp`] — and its near branch's polynomial
-/// likewise; the same operations on each element as [`tanh`], so the same bits.
-#[inline(always)]
-pub fn tanh_each<const L: usize>(xs: &mut [f32; L]) {
-    let mut far = [0.0; L];
-    let mut t = [0.0; L];
-    let mut p = [EXP_TAIL[0]; L];
-    for l in 0..L {
-        let a = xs[l].abs();
-        let arg = 2.0 * if a > 10.0 { 0.0 } else { a };
-        far[l] = arg;
-        t[l] = if arg.abs() < 0.34 { arg } else { 0.0 };
-    }
-    exp_in_range_each(&mut far);
-    for c in &EXP_TAIL[1..] {
-        for l in 0..L {
-            p[l] = c + t[l] * p[l];
-        }
-    }
-    for l in 0..L {
-        let x = xs[l];
-        let a = x.abs();
-        let big = a > 10.0;
-        let small = (2.0 * if big { 0.0 } else { a }).abs() < 0.34;
-        let near = t[l] + t[l] * t[l] * p[l];
-        let e = if small { near } else { far[l] - 1.0 };
-        let v = e / (e + 2.0);
-        let v = if big { 1.0 } else { v };
-        xs[l] = if x.is_nan() {
-            x
-        } else if x < 0.0 {
-            -v
-        } else {
-            v
-        };
-    }
-}
-
 /// √2, where the mantissa of [`ln`]'s reduction folds over.
 const SQRT2: f32 = std::f32::consts::SQRT_2;
 
@@ -363,29 +323,6 @@ mod tests {
     fn the_lane_array_forms_are_the_elementwise_bits() {
         same_bits_as_elementwise(-80.0, 80.0, exp_in_range_each, exp_in_range);
         same_bits_as_elementwise(-1e3, 1e3, sin_each, sin);
-        same_bits_as_elementwise(-15.0, 15.0, tanh_each, tanh);
-        same_bits_as_elementwise(-0.5, 0.5, tanh_each, tanh);
-        let mut v = [0.0f32; 32];
-        let edges = [
-            f32::NAN,
-            f32::INFINITY,
-            -f32::INFINITY,
-            0.0,
-            -0.0,
-            10.0,
-            -10.0,
-            0.17,
-        ];
-        for (i, x) in edges.into_iter().enumerate() {
-            v[i] = x;
-        }
-        v[8] = f32::from_bits(10f32.to_bits() + 1);
-        v[9] = f32::from_bits(0.17f32.to_bits() - 1);
-        v[10] = f32::from_bits(0.17f32.to_bits() + 1);
-        v[11] = 1e-45;
-        let want = v.map(tanh);
-        tanh_each(&mut v);
-        assert_eq!(v.map(f32::to_bits), want.map(f32::to_bits));
     }
 
     #[test]
