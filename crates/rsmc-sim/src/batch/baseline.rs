@@ -257,9 +257,12 @@ impl<const L: usize> Baseline<L> {
                 pw[l] = vmath::pow_nonneg(s[l].abs(), self.p_exp[l]);
             }
         }
+        // the nominal model's sin y a step at a time across the lanes first
+        let mut sin_y = io.y;
+        vmath::sin_each(&mut sin_y);
         let mut raw: V<L> = splat(0.0);
         for l in 0..L {
-            let f_nom = -(self.mgl_nom[l] * vmath::sin(io.y[l])) / self.two_j_nom[l];
+            let f_nom = -(self.mgl_nom[l] * sin_y[l]) / self.two_j_nom[l];
             // −η |s|^p σ(s) in the core's order, −η σ(s) without the power
             let reach = if power {
                 -self.eta[l] * pw[l] * sw[l]

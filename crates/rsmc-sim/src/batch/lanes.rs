@@ -346,8 +346,11 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         u: &V<T, L>,
         out: &mut [V<T, L>; 2],
     ) {
+        // sin q a step at a time across the lanes first (independent chains for the core)
+        let mut sin_q = *q;
+        T::v_sin_each(&mut sin_q);
         for l in 0..L {
-            let f = self.f_coef[l] * T::v_sin(q[l]);
+            let f = self.f_coef[l] * sin_q[l];
             out[0][l] = qd[l];
             out[1][l] = f + u[l] * self.inv_j[l] + d[l];
         }
