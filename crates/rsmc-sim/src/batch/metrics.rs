@@ -13,11 +13,10 @@ use crate::sim::metrics::{increments, Metrics, MetricsAccumulator, StepResponse,
 pub(super) struct MetricsLanes<const L: usize> {
     tail_start: [f64; L],
     tail_len: [f64; L],
-    // the tail's threshold, tail_start − 1e-12, as the accumulator compares
-    tail_from: [f64; L],
-    step: [StepSpec; L],
-    // the step's time, apart: an array of pairs in the lane loop keeps it scalar
+    // the step (t0, final value) as two arrays: an array of pairs in the lane loop keeps it
+    // scalar
     t0: [f64; L],
+    final_value: [f64; L],
     n: [f64; L],
     // the last sample's (t, e, u)
     pt: [f64; L],
@@ -85,9 +84,8 @@ impl<const L: usize> MetricsLanes<L> {
         Some(Box::new(MetricsLanes {
             tail_start: f(&|a| a.tail_start),
             tail_len: f(&|a| a.tail_len),
-            tail_from: f(&|a| a.tail_start - 1e-12),
-            step: std::array::from_fn(|l| steps[l]),
             t0: std::array::from_fn(|l| steps[l].t0),
+            final_value: std::array::from_fn(|l| steps[l].final_value),
             n: zero,
             pt: zero,
             pe: zero,
@@ -172,7 +170,7 @@ impl<const L: usize> MetricsLanes<L> {
         self.pu[l] = pick(live, u, self.pu[l]);
         self.n[l] += flag(live);
         self.sum_e2[l] = pick(live, self.sum_e2[l] + e * e, self.sum_e2[l]);
-        let tail = live & (t >= self.tail_from[l]);
+        let tail = live & (t >= self.tail_start[l] - 1e-12);
         self.tail_sum_e2[l] = pick(tail, self.tail_sum_e2[l] + e * e, self.tail_sum_e2[l]);
         self.tail_n[l] += flag(tail);
         self.max_abs_e[l] = pick(live, self.max_abs_e[l].max(e.abs()), self.max_abs_e[l]);
@@ -197,6 +195,14 @@ impl<const L: usize> MetricsLanes<L> {
         event
     }
 
+    /// Lane `l`'s step.
+    fn step(&self, l: usize) -> StepSpec {
+        StepSpec {
+            t0: self.t0[l],
+            final_value: self.final_value[l],
+        }
+    }
+
     /// Lane `l`'s step response as the accumulator keeps it.
     fn response(&self, l: usize) -> StepResponse {
         StepResponse {
@@ -214,7 +220,7 @@ impl<const L: usize> MetricsLanes<L> {
     #[inline(never)]
     fn response_event(&mut self, l: usize, t: f64, q: f64) {
         let mut sr = self.response(l);
-        sr.push(self.step[l], t, q);
+        sr.push(self.step(l), t, q);
         let StepResponse {
             y0,
             prev_y,
@@ -223,8 +229,8 @@ impl<const L: usize> MetricsLanes<L> {
             last_exit,
             max_y_rel,
         } = sr;
+        self.has_y0[l] = flag(y0.is_some());
         let (y0, inv_a) = y0.unwrap_or((0.0, 0.0));
-        self.has_y0[l] = flag(sr.y0.is_some());
         self.y0[l] = y0;
         self.inv_a[l] = inv_a;
         self.has_prev[l] = flag(prev_y.is_some());
@@ -245,7 +251,7 @@ impl<const L: usize> MetricsLanes<L> {
         MetricsAccumulator {
             tail_start: self.tail_start[l],
             tail_len: self.tail_len[l],
-            step: Some(self.step[l]),
+            step: Some(self.step(l)),
             n,
             prev: (n > 0).then_some((self.pt[l], self.pe[l], self.pu[l])),
             iae: self.iae[l],
