@@ -106,8 +106,10 @@ impl<T: Real> ReachingLaw<T> {
         }
     }
 
-    /// The desired ṡ for the current `s`, with the switching function σ.
-    #[inline]
+    /// The desired ṡ for the current `s`, with the switching function σ. Always inlined: it
+    /// sits on the law's path, and out of line it was baseline code called from the engine's
+    /// AVX2 copy, with the caller's vector registers spilled around the call.
+    #[inline(always)]
     pub fn rate(&self, s: T, sigma: &Switching<T>) -> T {
         match *self {
             ReachingLaw::Constant { eta } => -eta * sigma.apply(s),

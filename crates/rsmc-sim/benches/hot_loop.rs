@@ -79,6 +79,67 @@ fn closed_loop_step(c: &mut Criterion) {
     });
 }
 
+/// One trajectory's steps as a chain (each step needs the last), against two independent
+/// trajectories advanced in the same loop: if two cost less than twice one, one chain waits on
+/// its own latency, and two chains' time per step is nearer the throughput bound. Both copies
+/// are compiled for AVX2 and FMA as the engine's dispatched copy is; 1 000 steps per iteration.
+fn step_chains(c: &mut Criterion) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        type X = ([f64; 2], <RsmcNq<f64, 7> as Controller<f64>>::State);
+        let plant = SingleLink::<f64>::textbook();
+        let ctl = RsmcNq::<f64, 7>::paper(0.5);
+        let inputs = (
+            IdealInputs {
+                reference: Reference::Step {
+                    amplitude: 0.1,
+                    t0: 0.0,
+                },
+            },
+            &plant,
+        );
+        #[target_feature(enable = "avx2,fma")]
+        fn chains<const N: usize>(
+            plant: &SingleLink<f64>,
+            ctl: &RsmcNq<f64, 7>,
+            inputs: &(IdealInputs<f64>, &SingleLink<f64>),
+            x: &mut [X; N],
+        ) {
+            let dt = 1e-4;
+            for k in 0..1000 {
+                let t = k as f64 * dt;
+                for xi in x.iter_mut() {
+                    let m0 = Measurement {
+                        y: xi.0[0],
+                        q_dot: xi.0[1],
+                    };
+                    closed_loop_rk4_step(plant, ctl, inputs, xi, &m0, t, dt);
+                }
+            }
+        }
+        let x0: X = ([0.0, 0.0], ctl.initial_state());
+        let x1: X = ([0.01, 0.0], ctl.initial_state());
+        let mut g = c.benchmark_group("step_chains_1000");
+        g.bench_function("one", |b| {
+            b.iter(|| {
+                let mut x = [*black_box(&x0)];
+                // SAFETY: AVX2 and FMA checked above.
+                unsafe { chains(&plant, &ctl, &inputs, &mut x) };
+                x
+            })
+        });
+        g.bench_function("two_interleaved", |b| {
+            b.iter(|| {
+                let mut x = [*black_box(&x0), *black_box(&x1)];
+                // SAFETY: AVX2 and FMA checked above.
+                unsafe { chains(&plant, &ctl, &inputs, &mut x) };
+                x
+            })
+        });
+        g.finish();
+    }
+}
+
 fn firmware_tick(c: &mut Criterion) {
     let m64 = Measurement {
         y: 0.071,
@@ -199,6 +260,7 @@ criterion_group!(
     rbf,
     observer_and_law,
     closed_loop_step,
+    step_chains,
     firmware_tick,
     whole_run
 );

@@ -66,6 +66,7 @@ impl Disturbance {
     }
 
     /// Draws the white-noise sample of the step that starts now.
+    #[inline]
     pub fn begin_step(&mut self) {
         if let Shape::WhiteNoise { std, .. } = self.shape {
             let z: f64 = StandardNormal.sample(&mut self.rng);
