@@ -80,6 +80,8 @@ pub fn closed_loop_rk4_step<T: Real, P: Plant<T>, C: Controller<T>, I: LoopInput
     *x = rk4_step_with_k1(
         #[inline(always)]
         |ts: T, s: &(P::State, C::State)| {
+            // the controller's derivative first: its chain (x̂ → two exp → h → f̂, ĝ → x̂̇) is
+            // the stage's longest, the plant's one sin fits beside it (docs/performance.md)
             let dc = ctl.derivative(&s.1, &inputs.measure(&s.0), &inputs.reference(ts), &out);
             (plant.derivative(&s.0, u, inputs.disturbance(ts)), dc)
         },
