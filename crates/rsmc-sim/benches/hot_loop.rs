@@ -51,20 +51,22 @@ fn observer_and_law(c: &mut Criterion) {
     });
 }
 
+/// The surroundings of the step benchmarks: an ideal sensor, no disturbance, the paper's step
+/// to 0.1 rad at t = 0.
+fn paper_step_inputs(plant: &SingleLink<f64>) -> (IdealInputs<f64>, &SingleLink<f64>) {
+    let reference = Reference::Step {
+        amplitude: 0.1,
+        t0: 0.0,
+    };
+    (IdealInputs { reference }, plant)
+}
+
 /// One RK4 step of the full closed loop (plant 2 + x̂ 2 + Ŵ1 7 + Ŵ2 7 = 18 states), as the
 /// engine takes it: the law and the first stage share h(x̂), u and σ(ỹ) are held.
 fn closed_loop_step(c: &mut Criterion) {
     let plant = SingleLink::<f64>::textbook();
     let ctl = RsmcNq::<f64, 7>::paper(0.5);
-    let inputs = (
-        IdealInputs {
-            reference: Reference::Step {
-                amplitude: 0.1,
-                t0: 0.0,
-            },
-        },
-        &plant,
-    );
+    let inputs = paper_step_inputs(&plant);
     let x0 = ([0.03, 0.2], ctl.initial_state());
     let m0 = Measurement {
         y: 0.03,
@@ -89,15 +91,7 @@ fn step_chains(c: &mut Criterion) {
         type X = ([f64; 2], <RsmcNq<f64, 7> as Controller<f64>>::State);
         let plant = SingleLink::<f64>::textbook();
         let ctl = RsmcNq::<f64, 7>::paper(0.5);
-        let inputs = (
-            IdealInputs {
-                reference: Reference::Step {
-                    amplitude: 0.1,
-                    t0: 0.0,
-                },
-            },
-            &plant,
-        );
+        let inputs = paper_step_inputs(&plant);
         #[target_feature(enable = "avx2,fma")]
         fn chains<const N: usize>(
             plant: &SingleLink<f64>,
