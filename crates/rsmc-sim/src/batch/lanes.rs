@@ -18,8 +18,10 @@ use crate::sim::cancel::Cancel;
 use crate::sim::disturbance::{Disturbance, Shape};
 use crate::sim::engine::{Counters, RunOutput, Status};
 use crate::sim::metrics::{MetricsAccumulator, StepSpec};
-use crate::sim::philox;
 use crate::sim::sensor::{philox_noise, NoiseStream, Sensor};
+use crate::sim::{pcg, philox};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
 
 /// The trace columns the kernel gives a requirement's monitor: those of the state and the
 /// reference (a requirement that reads a signal of the law — u, s, the estimates — runs on
@@ -154,6 +156,87 @@ impl<const L: usize> LaneNoise<L> {
     }
 }
 
+/// The sensors' noise on the PCG stream (the default) drawn in lanes: every lane's sensor
+/// transparent, with no noise on the rate. Each step advances every lane's generator and takes
+/// the ziggurat's first try in one loop that vectorises ([`pcg::step_halves`],
+/// [`pcg::first_try`]); the few lanes whose draw `rand_distr` would retry (about 2 % each)
+/// redo it with `rand_distr` on their generator rewound by one draw. So each lane draws its
+/// sensor's normals bit for bit, and the scalar sensor's noise n = σ·z + bias (0 + bias
+/// without noise).
+struct LanePcg<const L: usize> {
+    lo: [u64; L],
+    hi: [u64; L],
+    // σ_y and the bias; `draws` where σ_y > 0 (a lane with a bias alone draws nothing)
+    sd: [f64; L],
+    bias: [f64; L],
+    draws: [bool; L],
+    table: &'static [f64; 257],
+}
+
+impl<const L: usize> LanePcg<L> {
+    fn of(sensors: &[Sensor], params: &[&crate::sim::sensor::SensorParams]) -> Option<Self> {
+        let every = params.iter().zip(sensors).all(|(p, s)| {
+            p.noise_stream == NoiseStream::Pcg && s.is_transparent() && p.velocity_noise_std == 0.0
+        });
+        let table = pcg::ziggurat_x().filter(|_| every)?;
+        let halves: [(u64, u64); L] =
+            std::array::from_fn(|l| pcg::Mcg128::seed_from_u64(params[l].seed).halves());
+        Some(LanePcg {
+            lo: halves.map(|h| h.0),
+            hi: halves.map(|h| h.1),
+            sd: std::array::from_fn(|l| params[l].noise_std),
+            bias: std::array::from_fn(|l| params[l].bias),
+            draws: std::array::from_fn(|l| !sensors[l].is_ideal() && params[l].noise_std > 0.0),
+            table,
+        })
+    }
+
+    /// The noise of the next sample of every lane that runs (`dt64` ≠ 0) into `out`
+    /// ([n_y; n_q̇ = 0]); a parked lane's generator stays where it is.
+    #[inline(always)]
+    fn draw(&mut self, dt64: &[f64; L], out: &mut [[f64; L]; 2]) {
+        let mut z = [0.0; L];
+        let mut retry = [false; L];
+        let mut any = false;
+        let (lo0, hi0) = (self.lo, self.hi);
+        for l in 0..L {
+            let live = (dt64[l] != 0.0) & self.draws[l];
+            let (lo, hi, bits) = pcg::step_halves(self.lo[l], self.hi[l]);
+            let (x, ok) = pcg::first_try(bits, self.table);
+            self.lo[l] = if live { lo } else { self.lo[l] };
+            self.hi[l] = if live { hi } else { self.hi[l] };
+            z[l] = x;
+            retry[l] = live & !ok;
+            any |= live & !ok;
+        }
+        if any {
+            self.retry(&lo0, &hi0, &retry, &mut z);
+        }
+        for l in 0..L {
+            let n = if self.draws[l] {
+                self.sd[l] * z[l]
+            } else {
+                0.0
+            };
+            out[0][l] = n + self.bias[l];
+            out[1][l] = 0.0;
+        }
+    }
+
+    /// The draws the first try did not accept, by `rand_distr` from the state before them.
+    #[cold]
+    #[inline(never)]
+    fn retry(&mut self, lo0: &[u64; L], hi0: &[u64; L], retry: &[bool; L], z: &mut [f64; L]) {
+        for l in 0..L {
+            if retry[l] {
+                let mut g = pcg::Mcg128::from_halves(lo0[l], hi0[l]);
+                z[l] = StandardNormal.sample(&mut g);
+                (self.lo[l], self.hi[l]) = g.halves();
+            }
+        }
+    }
+}
+
 /// The inputs of a batch whose every lane has a step reference (`x1d = A` from t0), a
 /// disturbance that is none, a constant or a step, and a transparent sensor (no quantisation,
 /// no delay) — every Monte Carlo study here: sampled in one loop over the lanes that vectorises
@@ -231,6 +314,7 @@ pub(super) struct Lanes<T, const L: usize> {
     // per lane, in arrays rather than `Vec`s: a lane index below L needs no bounds check
     sensors: [Sensor; L],
     lane_noise: Option<LaneNoise<L>>,
+    lane_pcg: Option<LanePcg<L>>,
     // the inputs in lanes where they can be
     sources: Option<StepSources<L>>,
     disturbances: [Disturbance; L],
@@ -260,7 +344,11 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         let sensors: [Sensor; L] = std::array::from_fn(|l| Sensor::new(&lane(l).sensor));
         let params: Vec<_> = (0..L).map(|l| &lane(l).sensor).collect();
         let lane_noise = LaneNoise::of(&sensors, &params);
-        let sources = StepSources::of(batch, &sensors, lane_noise.is_some());
+        let lane_pcg = LanePcg::of(&sensors, &params).filter(|_| lane_noise.is_none());
+        let sources = StepSources::of(batch, &sensors, lane_noise.is_some() || lane_pcg.is_some());
+        // the PCG stream in lanes feeds the step batches' inputs alone (the others' sensors
+        // draw lane by lane, in `sample_lanes`)
+        let lane_pcg = lane_pcg.filter(|_| sources.is_some());
         let accs: [MetricsAccumulator; L] = std::array::from_fn(|l| {
             let s = lane(l);
             MetricsAccumulator::new(
@@ -287,6 +375,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             stage_disturbance: true,
             sensors,
             lane_noise,
+            lane_pcg,
             sources,
             disturbances: std::array::from_fn(|l| Disturbance::new(lane(l).disturbance)),
             references: std::array::from_fn(|l| lane(l).reference),
@@ -413,8 +502,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         }
     }
 
-    /// The inputs of step `k`: the noise in lanes where it can be ([`LaneNoise`], inlined into
-    /// the kernel's instruction set), then [`Self::sample_lanes`].
+    /// The inputs of step `k`: the noise in lanes where it can be ([`LaneNoise`] on the Philox
+    /// stream, [`LanePcg`] on the PCG one; inlined into the kernel's instruction set), then
+    /// [`Self::sample_steps`] or [`Self::sample_lanes`].
     #[inline(always)]
     pub fn sample(&mut self, k: u64, io: &mut LaneIo<T, L>) {
         if let Some(noise) = &self.lane_noise {
@@ -423,6 +513,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             } else {
                 noise.draw::<false>(k, &mut io.lane_noise);
             }
+        }
+        if let Some(p) = &mut self.lane_pcg {
+            p.draw(&self.dt64, &mut io.lane_noise);
         }
         if self.sources.is_some() {
             self.sample_steps(k, io);
@@ -578,13 +671,28 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         if checks {
             self.check_lanes(k, io, done, ctl);
         }
-        // park finished lanes (their results are recorded)
+        // park finished lanes (their results are recorded): found by a test across the
+        // lanes first — a loop that parked in place became 25 masked stores in every step,
+        // a twentieth of the kernel's time, for lanes that finish once
+        let mut to_park = false;
+        for l in 0..L {
+            to_park |= done[l] & (self.dt64[l] != 0.0);
+        }
+        if to_park {
+            self.park_finished(done, ctl);
+        }
+        done.iter().all(|d| *d)
+    }
+
+    /// Parks every lane that is done and not parked yet.
+    #[cold]
+    #[inline(never)]
+    fn park_finished(&mut self, done: &[bool; L], ctl: &mut impl ControllerLanes) {
         for l in 0..L {
             if done[l] && self.dt64[l] != 0.0 {
                 self.park(l, ctl);
             }
         }
-        done.iter().all(|d| *d)
     }
 
     /// The metrics of step `k` lane by lane, with the scalar engine's accumulators.
@@ -760,8 +868,10 @@ mod tests {
     /// sensor, reference and disturbance, bit for bit: noise on y and the rate with a bias, an
     /// ideal sensor beside noisy ones, steps of the reference and the disturbance before, at
     /// and between the stage times, a constant disturbance and none, both noise streams, f64
-    /// and f32 lanes, the stage references on and off.
-    fn check<T: Lane>(stream: &str) {
+    /// and f32 lanes, the stage references on and off. Without noise on the rate the PCG
+    /// stream is drawn in lanes ([`LanePcg`]) against each lane's own sensor; 4 000 steps, so
+    /// that its retries (~2 % of draws) happen in every lane.
+    fn check<T: Lane>(stream: &str, rate: bool) {
         const L: usize = 4;
         let base = Scenario::minimal("lanes", 1.0, ReferenceKind::Step);
         let batch: Vec<Scenario> = (0..L)
@@ -775,7 +885,9 @@ mod tests {
                     .unwrap();
                 if l != 2 {
                     set(&mut s, "sensor.noise_std", 1e-3 * (l + 1) as f64);
-                    set(&mut s, "sensor.velocity_noise_std", 0.01 * l as f64);
+                    if rate {
+                        set(&mut s, "sensor.velocity_noise_std", 0.01 * l as f64);
+                    }
                     set(&mut s, "sensor.bias", 1e-4 * l as f64);
                     set(&mut s, "sensor.seed", 11.0 + l as f64);
                 }
@@ -795,10 +907,13 @@ mod tests {
             let mut a = Lanes::<T, L>::new(&batch, Cancel::never());
             let mut b = Lanes::<T, L>::new(&batch, Cancel::never());
             assert!(a.sources.is_some(), "the batch is one of steps");
+            let pcg_in_lanes = stream == "pcg" && !rate;
+            assert_eq!(a.lane_pcg.is_some(), pcg_in_lanes, "{stream}, rate {rate}");
             a.stage_references = stage;
             b.stage_references = stage;
             let (mut ia, mut ib) = (LaneIo::<T, L>::default(), LaneIo::<T, L>::default());
-            for k in 0..40u64 {
+            let steps = if pcg_in_lanes { 4_000 } else { 40 };
+            for k in 0..steps {
                 for lanes in [&mut a, &mut b] {
                     for l in 0..L {
                         lanes.q[l] = T::lit(0.3 * (k as f64 * 0.1 + l as f64).sin());
@@ -809,12 +924,15 @@ mod tests {
                     noise.draw::<true>(k, &mut ia.lane_noise);
                     noise.draw::<true>(k, &mut ib.lane_noise);
                 }
+                if let Some(p) = &mut a.lane_pcg {
+                    p.draw(&a.dt64, &mut ia.lane_noise);
+                }
                 a.sample_steps(k, &mut ia);
                 b.sample_lanes(k, &mut ib);
                 assert_eq!(
                     bits(&ia),
                     bits(&ib),
-                    "{stream}, stage references {stage}, k = {k}"
+                    "{stream}, rate {rate}, stage references {stage}, k = {k}"
                 );
             }
         }
@@ -822,9 +940,11 @@ mod tests {
 
     #[test]
     fn inputs_sampled_in_lanes_are_the_lane_by_lane_bits() {
-        check::<f64>("pcg");
-        check::<f64>("philox");
-        check::<f32>("pcg");
-        check::<f32>("philox");
+        for rate in [true, false] {
+            check::<f64>("pcg", rate);
+            check::<f64>("philox", rate);
+            check::<f32>("pcg", rate);
+            check::<f32>("philox", rate);
+        }
     }
 }

@@ -584,28 +584,6 @@ fn rk4_comb<T: Lane>(x: T, six: T, a: T, b: T, c: T, d: T) -> T {
     x + six * (a + T::lit(2.0) * (b + c) + d)
 }
 
-/// Pairwise sum over `N` lane vectors, in the order of `rsmc_core::rbf::tree_sum`.
-#[inline(always)]
-fn tree_sum<T: Lane, const N: usize, const L: usize>(mut v: [V<T, L>; N]) -> V<T, L> {
-    if N == 0 {
-        return splat(T::zero());
-    }
-    let mut len = N;
-    while len > 1 {
-        let half = len / 2;
-        for i in 0..half {
-            for l in 0..L {
-                v[i][l] = v[2 * i][l] + v[2 * i + 1][l];
-            }
-        }
-        if len % 2 == 1 {
-            v[half] = v[len - 1];
-        }
-        len = half + len % 2;
-    }
-    v[0]
-}
-
 #[inline(always)]
 fn sign<T: Lane>(x: T) -> T {
     if x > T::zero() {
@@ -858,18 +836,20 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         }
     }
 
-    /// f̂ and ĝ: `rsmc_core::rbf::dot2`.
+    /// f̂ and ĝ: `rsmc_core::rbf::dot2`, lane by lane with the core's pairwise sum (the
+    /// products as `[V; N]` arrays, zeroed before they were filled, cost two 1.8-KB `memset`
+    /// calls a step).
     #[inline(always)]
     fn dot2(w1: &[V<T, L>; N], w2: &[V<T, L>; N], h: &[V<T, L>; N]) -> (V<T, L>, V<T, L>) {
-        let mut pa = [splat(T::lit(0.0)); N];
-        let mut pb = [splat(T::lit(0.0)); N];
-        for jn in 0..N {
-            for l in 0..L {
-                pa[jn][l] = w1[jn][l] * h[jn][l];
-                pb[jn][l] = w2[jn][l] * h[jn][l];
-            }
+        let mut f_hat: V<T, L> = splat(T::lit(0.0));
+        let mut g_hat: V<T, L> = splat(T::lit(0.0));
+        for l in 0..L {
+            let pa: [T; N] = std::array::from_fn(|jn| w1[jn][l] * h[jn][l]);
+            let pb: [T; N] = std::array::from_fn(|jn| w2[jn][l] * h[jn][l]);
+            f_hat[l] = rsmc_core::rbf::tree_sum(pa);
+            g_hat[l] = rsmc_core::rbf::tree_sum(pb);
         }
-        (tree_sum(pa), tree_sum(pb))
+        (f_hat, g_hat)
     }
 
     /// The arguments of the grid factorisation's two exps of lane `l` at (x1, x2), and whether

@@ -7,7 +7,8 @@
 //!   adaptive Dormand–Prince 8(5,3) method of the `differential-equations` crate, an
 //!   integrator independent of ours;
 //! * [`sensor`], [`disturbance`]: the measurement and the torque disturbance d(t) of eq. (3);
-//!   [`philox`]: the sensor's counter-based noise stream, drawn the same in lanes;
+//!   [`philox`]: the sensor's counter-based noise stream, drawn the same in lanes; [`pcg`]:
+//!   its default PCG stream and normals with the state open, for the lanes to draw the same;
 //! * [`vmath`]: exp, sin, tanh, ln as branch-free arithmetic, for loops over SIMD lanes (the
 //!   batched engine's maths, and the counter-based noise's);
 //! * [`metrics`]: the performance indices, accumulated step by step;
@@ -25,6 +26,7 @@ pub mod disturbance;
 pub mod dop853;
 pub mod engine;
 pub mod metrics;
+pub mod pcg;
 pub mod philox;
 pub mod record;
 pub mod sensor;

@@ -127,7 +127,10 @@ impl Sensor {
     #[inline]
     pub fn draw_noise(&mut self) -> [f64; 2] {
         let n = match self.stream {
-            NoiseStream::Pcg => self.pcg_noise(),
+            NoiseStream::Pcg => {
+                let (n_y, n_v) = self.pcg_noise();
+                [n_y, n_v]
+            }
             NoiseStream::Philox => {
                 let k = self.count;
                 self.count += 1;
@@ -163,19 +166,23 @@ impl Sensor {
         self.buffer.pop_front().unwrap_or(m)
     }
 
-    fn pcg_noise(&mut self) -> [f64; 2] {
-        let mut n = [0.0; 2];
+    /// The PCG stream's `(n_y + bias, n_q̇)`. A pair, not an array: a pair of floats comes
+    /// back in two registers, where an array came back through memory and the caller's one
+    /// 16-byte load of the two 8-byte stores could not be forwarded — a stall in every lane
+    /// of every batched step (docs/performance.md).
+    fn pcg_noise(&mut self) -> (f64, f64) {
+        let (mut n_y, mut n_v) = (0.0, 0.0);
         if self.noise_std > 0.0 {
             let z: f64 = StandardNormal.sample(&mut self.rng);
-            n[0] = self.noise_std * z;
+            n_y = self.noise_std * z;
         }
         // the bias is part of the held sample, so a continuous step sees q(t) + n_k + bias
-        n[0] += self.bias;
+        n_y += self.bias;
         if self.velocity_noise_std > 0.0 {
             let z: f64 = StandardNormal.sample(&mut self.rng);
-            n[1] = self.velocity_noise_std * z;
+            n_v = self.velocity_noise_std * z;
         }
-        n
+        (n_y, n_v)
     }
 }
 
