@@ -131,6 +131,9 @@ struct Baseline<const L: usize> {
     kt: V<L>,
     on_measurement: V<L>,
     st: PidLanes<L>,
+    /// The plant's four stage derivatives, written in full by each step before it reads them
+    /// and kept across steps: zeroed in each, they were a 2-KB `memset` call a step.
+    k_plant: [[V<L>; 2]; 4],
 }
 
 /// The PID's state `[I, z]` in lanes (all zero, and unused, for the SMC).
@@ -230,6 +233,7 @@ impl<const L: usize> Baseline<L> {
                 i: splat(0.0),
                 z: splat(0.0),
             },
+            k_plant: [[splat(0.0); 2]; 4],
         }
     }
 
@@ -392,8 +396,7 @@ impl<const L: usize> Baseline<L> {
                         }
                     }
                 }
-                let mut k = [[splat(0.0); 2]; 4];
-                let [a, b, c, d] = &mut k;
+                let [a, b, c, d] = &mut self.k_plant;
                 self.p.plant_substeps(substeps, &io.t, &io.u, [a, b, c, d]);
             }
         }
@@ -406,7 +409,7 @@ impl<const L: usize> Baseline<L> {
     fn continuous(&mut self, io: &LaneIo<f64, L>, u: &V<L>, cmd: &V<L>, pid: bool) {
         let dt = self.p.dts;
         let (q0, qd0) = (self.p.q, self.p.qd);
-        let mut kp: [[V<L>; 2]; 4] = [[splat(0.0); 2]; 4];
+        let kp = &mut self.k_plant;
         // the plant's q at stages 1–3, for the PID's measurement
         let mut qs: [V<L>; 4] = [q0; 4];
         self.p
@@ -423,9 +426,8 @@ impl<const L: usize> Baseline<L> {
                 qs[stage][l] = q0[l] + c * kp[stage - 1][0][l];
                 qd[l] = qd0[l] + c * kp[stage - 1][1][l];
             }
-            let mut out = [splat(0.0); 2];
-            self.p.plant_derivative(&qs[stage], &qd, d, &io.u, &mut out);
-            kp[stage] = out;
+            self.p
+                .plant_derivative(&qs[stage], &qd, d, &io.u, &mut kp[stage]);
         }
         if pid {
             let k1 = self.pid_k1(io, u, cmd);
@@ -443,7 +445,7 @@ impl<const L: usize> Baseline<L> {
                 (y, r)
             });
         }
-        [self.p.q, self.p.qd] = combine2(&[q0, qd0], &kp, &dt);
+        [self.p.q, self.p.qd] = combine2(&[q0, qd0], &self.k_plant, &dt);
     }
 }
 
