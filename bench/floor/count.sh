@@ -22,14 +22,22 @@ for precision in f64 f32; do
   python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000))
 done
 # a node loop vectorised around the lane loop shows as gathers of stride L (a seventh of the
-# step's time on AVX-512 once): count them in every copy of the kernel, statically
+# step's time on AVX-512 once): count them in every copy of the kernel, statically, apart from
+# the ones meant to be there — the PCG noise's ziggurat table lookups (sim/pcg.rs)
 bin=target/release/examples/batch_speed
-gathers=0
+model=0
+table=0
 while read -r addr size _ _; do
   end=$(printf '0x%x' $((0x$addr + 0x$size)))
-  c=$(objdump -d --no-show-raw-insn "$bin" --start-address=0x"$addr" --stop-address="$end" |
-    grep -cE 'v(p)?(gather|scatter)' || true)
-  gathers=$((gathers + c))
+  while read -r at; do
+    if addr2line -e "$bin" -i "0x$at" | grep -q 'sim/pcg.rs'; then
+      table=$((table + 1))
+    else
+      model=$((model + 1))
+    fi
+  done < <(objdump -d --no-show-raw-insn "$bin" --start-address=0x"$addr" --stop-address="$end" |
+    grep -E 'v(p)?(gather|scatter)' | awk -F: '{gsub(/ /, "", $1); print $1}')
 done < <(nm -S --demangle "$bin" | grep -E 'rsmc_sim::batch::run_(avx512|avx2)$')
-echo "gathers and scatters in the kernels' AVX2 and AVX-512 copies: $gathers"
+echo "gathers and scatters in the kernels' AVX2 and AVX-512 copies: $model in the model," \
+  "$table in the noise's table lookups"
 target/release/examples/fp_peak

@@ -178,7 +178,10 @@ impl<const L: usize> LanePcg<L> {
         let every = params.iter().zip(sensors).all(|(p, s)| {
             p.noise_stream == NoiseStream::Pcg && s.is_transparent() && p.velocity_noise_std == 0.0
         });
-        let table = pcg::ziggurat_x().filter(|_| every)?;
+        let draws: [bool; L] =
+            std::array::from_fn(|l| !sensors[l].is_ideal() && params[l].noise_std > 0.0);
+        // (a batch where no lane draws has nothing to draw in lanes)
+        let table = pcg::ziggurat_x().filter(|_| every && draws.contains(&true))?;
         let halves: [(u64, u64); L] =
             std::array::from_fn(|l| pcg::Mcg128::seed_from_u64(params[l].seed).halves());
         Some(LanePcg {
@@ -186,7 +189,7 @@ impl<const L: usize> LanePcg<L> {
             hi: halves.map(|h| h.1),
             sd: std::array::from_fn(|l| params[l].noise_std),
             bias: std::array::from_fn(|l| params[l].bias),
-            draws: std::array::from_fn(|l| !sensors[l].is_ideal() && params[l].noise_std > 0.0),
+            draws,
             table,
         })
     }
