@@ -5,7 +5,9 @@
 //! lane's reference is a step, its disturbance none, a constant or a step and its sensor
 //! transparent, the inputs are sampled in one loop over the lanes ([`StepSources`]) and the
 //! metrics accumulated in lanes ([`MetricsLanes`]), the same operations on each lane; the
-//! checks then run lane by lane only at the steps where one is due.
+//! checks then run lane by lane only at the steps where one is due. The sensors' noise is
+//! drawn in lanes where it can be ([`LaneNoise`] on the Philox stream, [`LanePcg`] on the PCG
+//! one), the bits each lane's sensor would draw.
 
 use rsmc_core::controller::Measurement;
 use rsmc_core::Reference;

@@ -36,8 +36,9 @@
 //! * The bookkeeping around the step: where every lane has a step reference, a disturbance
 //!   that is none, a constant or a step, and a transparent sensor (every Monte Carlo study
 //!   here), the inputs are sampled in one vector loop and the metrics accumulated in lanes
-//!   (`metrics`), the scalar engine's operations on each lane, so the same bits (each sensor
-//!   still draws its own PCG noise); otherwise (a sine or quintic reference, quantisation, a
+//!   (`metrics`), the scalar engine's operations on each lane, so the same bits, and the
+//!   sensors' noise is drawn in lanes on either stream (PCG by [`crate::sim::pcg`], Philox by
+//!   [`crate::sim::philox`]) where no lane has noise on the rate; otherwise (a sine or quintic reference, quantisation, a
 //!   delay, noise as a disturbance) it runs per lane with the scalar engine's own types.
 //!   Scenarios the kernel does not support ([`supports`]:
 //!   the adaptive solver, an RBF node count other than the paper's [`BATCH_NODES`], the one
