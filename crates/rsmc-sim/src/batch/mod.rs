@@ -38,8 +38,9 @@
 //!   here), the inputs are sampled in one vector loop and the metrics accumulated in lanes
 //!   (`metrics`), the scalar engine's operations on each lane, so the same bits, and the
 //!   sensors' noise is drawn in lanes on either stream (PCG by [`crate::sim::pcg`], Philox by
-//!   [`crate::sim::philox`]) where no lane has noise on the rate; otherwise (a sine or quintic reference, quantisation, a
-//!   delay, noise as a disturbance) it runs per lane with the scalar engine's own types.
+//!   [`crate::sim::philox`]) where no lane has noise on the rate; otherwise (a sine or
+//!   quintic reference, quantisation, a delay, noise as a disturbance) it runs per lane with
+//!   the scalar engine's own types.
 //!   Scenarios the kernel does not support ([`supports`]:
 //!   the adaptive solver, an RBF node count other than the paper's [`BATCH_NODES`], the one
 //!   the RSMC's kernel is compiled for) run on the scalar engine.

@@ -166,10 +166,10 @@ impl Sensor {
         self.buffer.pop_front().unwrap_or(m)
     }
 
-    /// The PCG stream's `(n_y + bias, n_q̇)`. A pair, not an array: a pair of floats comes
-    /// back in two registers, where an array came back through memory and the caller's one
-    /// 16-byte load of the two 8-byte stores could not be forwarded — a stall in every lane
-    /// of every batched step (docs/performance.md).
+    /// The PCG stream's `(n_y + bias, n_q̇)`. A pair, not an array: the array came back
+    /// through memory and the batched engine's one 16-byte load of its two 8-byte stores could
+    /// not be forwarded — a stall in every lane of every step where the lanes call the sensor
+    /// (docs/performance.md; most batches now draw this stream in lanes instead).
     fn pcg_noise(&mut self) -> (f64, f64) {
         let (mut n_y, mut n_v) = (0.0, 0.0);
         if self.noise_std > 0.0 {
