@@ -13,7 +13,7 @@ const TEST_BUILD: &[&str] = &["cargo", "test", "-q", "--workspace", "--no-run"];
 const STAGES: &[(&str, &str, &[&[&str]])] = &[
     (
         "lint",
-        "rustfmt and clippy with warnings denied",
+        "rustfmt, clippy and rustdoc with warnings denied",
         &[
             // present on the machine's toolchain; tolerated when rustup cannot reach its server
             &[
@@ -30,6 +30,13 @@ const STAGES: &[(&str, &str, &[&[&str]])] = &[
                 "--",
                 "-D",
                 "warnings",
+            ],
+            // the API docs: no broken or private intra-doc links (after clippy, which has
+            // checked the dependencies this needs)
+            &[
+                "sh",
+                "-c",
+                "RUSTDOCFLAGS='-D warnings' cargo doc -q --no-deps --workspace",
             ],
         ],
     ),

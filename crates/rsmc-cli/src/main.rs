@@ -160,7 +160,7 @@ enum Command {
     /// Check a requirement in Signal Temporal Logic against a trace (docs/requirements.md):
     /// prints the robustness at t = 0; exit 0 when satisfied, 1 when violated.
     Check {
-        /// The requirement, e.g. "always[2,5](abs(e) <= 2e-3) and always(abs(u) <= 20)", or a
+        /// The requirement, e.g. "always\[2,5\](abs(e) <= 2e-3) and always(abs(u) <= 20)", or a
         /// file holding it.
         spec: String,
         /// The trace: CSV with a `t` column at a fixed period and one column per signal, or

@@ -14,7 +14,7 @@
 //! | adaptive observer | [`observer`] | eqs. (8)–(10) |
 //! | switching functions, reaching laws | [`switching`], [`reaching`] | eqs. (35), (37) |
 //! | controllers | [`controller`], [`rsmc`], [`smc`], [`pid`] | eqs. (25)–(38) |
-//! | reference trajectories | [`reference`] | — |
+//! | reference trajectories | [`reference`](mod@reference) | — |
 //! | fixed-step integration of controller states | [`ode`] | — |
 //! | one step of plant + controller | [`closed_loop`] | — |
 #![no_std]

@@ -257,13 +257,20 @@ fn the_crate_map_names_every_module() {
             "lib.rs's map describes [`{l}`]"
         );
     }
-    // each folder's mod.rs describes each of its files
+    // each folder's mod.rs describes each of its files in its module doc: as a link, or as
+    // code where the module is private (a public doc's link to a private item is a rustdoc
+    // warning, and `.ci/run` denies those)
     for (m, _) in g.iter().filter(|(m, _)| m.contains("::")) {
         let (folder, file) = m.split_once("::").unwrap();
         let text = std::fs::read_to_string(src().join(folder).join("mod.rs")).unwrap();
+        let doc: String = text
+            .lines()
+            .filter(|l| l.trim_start().starts_with("//!"))
+            .collect::<Vec<_>>()
+            .join("\n");
         assert!(
-            text.contains(&format!("[`{file}`]")),
-            "{folder}/mod.rs describes [`{file}`]"
+            doc.contains(&format!("`{file}`")),
+            "{folder}/mod.rs's module doc describes `{file}`"
         );
     }
 }

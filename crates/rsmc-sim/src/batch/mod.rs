@@ -5,7 +5,7 @@
 //! * **The same arithmetic as the scalar engine**, operation for operation — RK4 with the law
 //!   at the sample and u, σ(ỹ) held (docs/model.md §4), or in sampled-data mode the firmware
 //!   update (forward Euler or RK4 against the held sample) and the plant alone in its RK4
-//!   substeps ([`Sampled`]), the grid-RBF factorisation, the
+//!   substeps (`Sampled`), the grid-RBF factorisation, the
 //!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin, tanh and
 //!   the power law's |s|^p come from [`crate::sim::vmath`] instead of libm. Tests hold every
 //!   metric to 1e-9 relative of the
@@ -25,7 +25,7 @@
 //!   option (leakages towards the prior, dead zones, the smooth projection, composite
 //!   adaptation, the regressor filter: h̄ N more states), operation for operation, its per-lane
 //!   choices made by selects; with either, η fixed or adapted (η̂ one more state). A batch is
-//!   of one law ([`Shape`]).
+//!   of one law (`Shape`).
 //! * **Two precisions** for the RSMC: f64 lanes (the default, all of the above) and f32 lanes
 //!   (`simulation.precision = "f32"`): the same kernel written once over `precision::Lane`,
 //!   with [`vmath32`]'s maths, the bookkeeping in f64 around it; bit-reproducible as the f64
@@ -46,11 +46,11 @@
 //!   the RSMC's kernel is compiled for) run on the scalar engine.
 //!
 //! The kernel records metrics, counters and the status, not traces. The files: this one, the
-//! RSMC's step (both laws) and the dispatch; [`baseline`], the classic SMC's and the PID's
-//! step; [`lanes`], the plant and the per-lane bookkeeping every controller's kernel shares;
-//! [`metrics`], the performance indices accumulated in lanes;
+//! RSMC's step (both laws) and the dispatch; `baseline`, the classic SMC's and the PID's
+//! step; `lanes`, the plant and the per-lane bookkeeping every controller's kernel shares;
+//! `metrics`, the performance indices accumulated in lanes;
 //! [`vmath`] and [`vmath32`], the lane-wise maths (exp, sin, tanh) they are written in;
-//! [`precision`], the lanes' scalar.
+//! `precision`, the lanes' scalar.
 
 // Index loops over lanes and nodes read like the equations they implement (as in the core).
 #![allow(clippy::needless_range_loop)]

@@ -9,7 +9,7 @@
 //!
 //! The standard normal on it is `rand_distr`'s ziggurat (Marsaglia and Tsang's, 256 layers):
 //! one 64-bit output gives the layer i (its low 8 bits) and u ∈ [−1, 1) (its top 52 bits);
-//! x = u·X[i] is returned when |x| < X[i+1], which is ~98 % of draws; otherwise it draws
+//! x = u·X\[i\] is returned when |x| < X\[i+1\], which is ~98 % of draws; otherwise it draws
 //! again. [`first_try`] is that first test, branch-free, and the batched engine redoes the
 //! rest with `rand_distr` itself on the lane's generator rewound by one draw — so its normals
 //! are `rand_distr`'s bit for bit. The layer table X is read from `rand_distr` through its
@@ -113,7 +113,7 @@ pub fn step_halves(lo: u64, hi: u64) -> (u64, u64, u64) {
 }
 
 /// The first try of `rand_distr`'s ziggurat for the standard normal on the output `bits`,
-/// with its layer table `x`: (x, accepted) — x = u·X[i] is the normal where accepted. Not
+/// with its layer table `x`: (x, accepted) — x = u·X\[i\] is the normal where accepted. Not
 /// accepted: layer 0 (the tail) and 255, which this leaves to `rand_distr`, and |x| ≥ X[i+1],
 /// where `rand_distr` draws again.
 #[inline(always)]
@@ -126,10 +126,10 @@ pub fn first_try(bits: u64, x: &[f64; 257]) -> (f64, bool) {
     (z, inner & (z.abs() < x[i + 1]))
 }
 
-/// `rand_distr`'s layer table X[1..=255] of the standard normal's ziggurat (X[0] and X[256]
+/// `rand_distr`'s layer table X\[1..=255\] of the standard normal's ziggurat (X\[0\] and X\[256\]
 /// are 0 here: [`first_try`] never accepts layers 0 and 255), read through its public
-/// sampling API: a generator scripted to give layer i and u = −½ makes it return −½·X[i]
-/// exactly (a power of two), accepted at once or, where ½·X[i] ≥ X[i+1], by the density test
+/// sampling API: a generator scripted to give layer i and u = −½ makes it return −½·X\[i\]
+/// exactly (a power of two), accepted at once or, where ½·X\[i\] ≥ X\[i+1\], by the density test
 /// with a uniform of 1 − 2⁻⁵³. `None` if that ever needs a third draw or gives a table that
 /// is not positive and decreasing (a `rand_distr` that works otherwise): then the engine
 /// draws lane by lane.

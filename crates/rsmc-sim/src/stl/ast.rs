@@ -56,11 +56,11 @@ pub enum Formula {
     Or(Box<Formula>, Box<Formula>),
     /// φ → ψ.
     Implies(Box<Formula>, Box<Formula>),
-    /// □_[a,b] φ: φ at every sample of the interval.
+    /// □\_\[a,b\] φ: φ at every sample of the interval.
     Always(Interval, Box<Formula>),
-    /// ◇_[a,b] φ: φ at some sample of the interval.
+    /// ◇\_\[a,b\] φ: φ at some sample of the interval.
     Eventually(Interval, Box<Formula>),
-    /// φ U_[a,b] ψ: ψ at some sample of the interval, φ at every sample before it.
+    /// φ U\_\[a,b\] ψ: ψ at some sample of the interval, φ at every sample before it.
     Until(Interval, Box<Formula>, Box<Formula>),
 }
 

@@ -1,9 +1,9 @@
 //! Requirements in Signal Temporal Logic (docs/requirements.md): a formula over a trace's
-//! signals, parsed from text ([`parse`]) and given its quantitative (robustness) semantics on
+//! signals, parsed from text ([`parse()`]) and given its quantitative (robustness) semantics on
 //! the sampled trace ([`offline`]): ρ > 0 satisfied, ρ < 0 violated, |ρ| the margin.
 //!
 //! * [`ast`]: formulas and terms;
-//! * [`parse`]: the text form, with errors that name the column, the token and what was
+//! * [`parse`](mod@parse): the text form, with errors that name the column, the token and what was
 //!   expected;
 //! * [`offline`]: ρ at every sample of a whole trace, in discrete time (the semantics of
 //!   rtamt's discrete-time offline monitor, cross-checked against it);
