@@ -100,6 +100,9 @@ for title, keep in groups.items():
     unknown = 0
     other = collections.Counter()
     scalar = 0
+    # the memory pipes: instructions that read or write memory (a load may be an arithmetic
+    # instruction's operand), vector or not; a store's memory operand comes first in Intel syntax
+    reads = writes = 0
     for (f, a), ir in cost.items():
         if not keep(f or ""):
             continue
@@ -109,6 +112,13 @@ for title, keep in groups.items():
         mn, ops = dis[a]
         k = kind(mn)
         by[k] += ir
+        if "PTR [" in ops and not mn.startswith(("lea", "nop", "prefetch")):
+            first = ops.split(",")[0]
+            if "PTR [" in first and mn.startswith(("mov", "vmov", "vmaskmov", "vextract",
+                                                   "vpextr", "vscatter", "vpscatter")):
+                writes += ir
+            else:
+                reads += ir
         if k in ARITH:
             lane_ops[k] += ir * lanes(mn, ops)
             if k != "compare" and lanes(mn, ops) == 1:
@@ -128,5 +138,6 @@ for title, keep in groups.items():
     # in the step, scalar arithmetic is a lane loop the compiler left scalar (a branch in its
     # body, a call): a few per trajectory-step are the batch's setup, tens are a loop
     print(f"  scalar arithmetic instructions (the sd/ss forms): {scalar / steps:.1f}")
+    print(f"  memory: {reads / steps:.0f} instructions that load, {writes / steps:.0f} that store")
     if unknown:
         print(f"  ({unknown / steps:.1f} per step at addresses objdump did not list)")

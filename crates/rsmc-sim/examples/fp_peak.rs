@@ -3,7 +3,10 @@
 //! and of both interleaved, on 4-lane (AVX2) registers — the kernel's instructions: it uses no
 //! fused multiply-add (its results must not depend on the instruction set). Enough independent
 //! chains (12 registers, or 7 + 7) to cover the latency, so the rate is the pipes' throughput.
-//! Prints vector instructions and f64 lane-operations per nanosecond, best of 9.
+//! Prints vector instructions and f64 lane-operations per nanosecond, best of 9. Then the
+//! memory pipes the kernel's other instructions use: 4-lane loads (each consumed by an `or`,
+//! which any of the vector pipes runs, so the loads bind) and 4-lane stores, both within a
+//! 4-KB buffer that stays in the L1 — vector instructions per nanosecond, best of 9.
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -66,6 +69,50 @@ unsafe fn run(kind: &str) -> f64 {
     lane_ops as f64 / t.elapsed().as_nanos() as f64
 }
 
+/// 4-lane loads (`store` false) or stores per nanosecond, within a 4-KB buffer.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn mem_stream(store: bool) -> f64 {
+    use std::arch::x86_64::*;
+    const VECTORS: usize = 128;
+    let mut buf = black_box([1.0f64; 4 * VECTORS]);
+    let t = Instant::now();
+    let p = buf.as_mut_ptr();
+    if store {
+        let v = _mm256_set1_pd(black_box(2.0));
+        for _ in 0..ITERS / 4 {
+            for j in 0..VECTORS {
+                // SAFETY: 4·j + 3 < 4·VECTORS, inside `buf`
+                _mm256_storeu_pd(p.add(4 * j), v);
+            }
+            // the stores must happen: the buffer may be read here
+            black_box(&mut buf);
+        }
+    } else {
+        // eight accumulators by name, so that they stay in registers
+        let z = _mm256_setzero_pd();
+        let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7) =
+            (z, z, z, z, z, z, z, z);
+        for _ in 0..ITERS / 4 {
+            for j in (0..VECTORS).step_by(8) {
+                // SAFETY: 4·(j + 7) + 3 < 4·VECTORS, inside `buf`
+                let q = p.add(4 * j);
+                a0 = _mm256_or_pd(a0, _mm256_loadu_pd(q));
+                a1 = _mm256_or_pd(a1, _mm256_loadu_pd(q.add(4)));
+                a2 = _mm256_or_pd(a2, _mm256_loadu_pd(q.add(8)));
+                a3 = _mm256_or_pd(a3, _mm256_loadu_pd(q.add(12)));
+                a4 = _mm256_or_pd(a4, _mm256_loadu_pd(q.add(16)));
+                a5 = _mm256_or_pd(a5, _mm256_loadu_pd(q.add(20)));
+                a6 = _mm256_or_pd(a6, _mm256_loadu_pd(q.add(24)));
+                a7 = _mm256_or_pd(a7, _mm256_loadu_pd(q.add(28)));
+            }
+            black_box(&mut buf);
+        }
+        black_box((a0, a1, a2, a3, a4, a5, a6, a7));
+    }
+    (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
+}
+
 fn main() {
     #[cfg(target_arch = "x86_64")]
     {
@@ -81,6 +128,13 @@ fn main() {
                 best,
                 best / 4.0
             );
+        }
+        for (kind, store) in [("load", false), ("store", true)] {
+            // SAFETY: AVX2 is present (checked above)
+            let best = (0..9)
+                .map(|_| unsafe { mem_stream(store) })
+                .fold(0.0, f64::max);
+            println!("{kind:8}: {best:5.2} 4-lane instructions per ns (L1)");
         }
     }
 }
