@@ -5,8 +5,10 @@
 //! chains (12 registers, or 7 + 7) to cover the latency, so the rate is the pipes' throughput.
 //! Prints vector instructions and f64 lane-operations per nanosecond, best of 9. Then the
 //! memory pipes the kernel's other instructions use: 4-lane loads (each consumed by an `or`,
-//! which any of the vector pipes runs, so the loads bind) and 4-lane stores, both within a
-//! 4-KB buffer that stays in the L1 — vector instructions per nanosecond, best of 9.
+//! which any of the vector pipes runs, so the loads bind), 4-lane stores and 4-lane masked
+//! stores (`vmaskmovpd`, which LLVM emits for a select of a quantity against itself), all
+//! within a 4-KB buffer that stays in the L1 — vector instructions per nanosecond, best of 9;
+//! where the CPU has AVX-512, 8-lane stores and their `k`-masked form too.
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -69,16 +71,35 @@ unsafe fn run(kind: &str) -> f64 {
     lane_ops as f64 / t.elapsed().as_nanos() as f64
 }
 
-/// 4-lane loads (`store` false) or stores per nanosecond, within a 4-KB buffer.
+/// What [`mem_stream`] times.
+#[derive(Clone, Copy)]
+enum Mem {
+    Load,
+    Store,
+    MaskedStore,
+}
+
+/// 4-lane loads, stores or masked stores per nanosecond, within a 4-KB buffer.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn mem_stream(store: bool) -> f64 {
+unsafe fn mem_stream(kind: Mem) -> f64 {
     use std::arch::x86_64::*;
     const VECTORS: usize = 128;
     let mut buf = black_box([1.0f64; 4 * VECTORS]);
     let t = Instant::now();
     let p = buf.as_mut_ptr();
-    if store {
+    if let Mem::MaskedStore = kind {
+        let v = _mm256_set1_pd(black_box(2.0));
+        // lanes 0 and 2 written, as a select in half the lanes would
+        let m = _mm256_set_epi64x(0, -1, 0, -1);
+        for _ in 0..ITERS / 4 {
+            for j in 0..VECTORS {
+                // SAFETY: 4·j + 3 < 4·VECTORS, inside `buf`
+                _mm256_maskstore_pd(p.add(4 * j), m, v);
+            }
+            black_box(&mut buf);
+        }
+    } else if let Mem::Store = kind {
         let v = _mm256_set1_pd(black_box(2.0));
         for _ in 0..ITERS / 4 {
             for j in 0..VECTORS {
@@ -113,6 +134,28 @@ unsafe fn mem_stream(store: bool) -> f64 {
     (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
 }
 
+/// 8-lane stores (`masked` false) or `k`-masked 8-lane stores (AVX-512's form of the same
+/// select, half the lanes written) per nanosecond, within a 4-KB buffer.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn store512(masked: bool) -> f64 {
+    use std::arch::x86_64::*;
+    const VECTORS: usize = 64;
+    let mut buf = black_box([1.0f64; 8 * VECTORS]);
+    let t = Instant::now();
+    let p = buf.as_mut_ptr();
+    let v = _mm512_set1_pd(black_box(2.0));
+    let k: __mmask8 = if masked { 0x55 } else { 0xff };
+    for _ in 0..ITERS / 4 {
+        for j in 0..VECTORS {
+            // SAFETY: 8·j + 7 < 8·VECTORS, inside `buf`
+            _mm512_mask_storeu_pd(p.add(8 * j), k, v);
+        }
+        black_box(&mut buf);
+    }
+    (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
+}
+
 fn main() {
     #[cfg(target_arch = "x86_64")]
     {
@@ -129,12 +172,25 @@ fn main() {
                 best / 4.0
             );
         }
-        for (kind, store) in [("load", false), ("store", true)] {
+        for (name, kind) in [
+            ("load", Mem::Load),
+            ("store", Mem::Store),
+            ("masked store", Mem::MaskedStore),
+        ] {
             // SAFETY: AVX2 is present (checked above)
             let best = (0..9)
-                .map(|_| unsafe { mem_stream(store) })
+                .map(|_| unsafe { mem_stream(kind) })
                 .fold(0.0, f64::max);
-            println!("{kind:8}: {best:5.2} 4-lane instructions per ns (L1)");
+            println!("{name:12}: {best:5.2} 4-lane instructions per ns (L1)");
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            for (name, masked) in [("store 512", false), ("k-masked 512", true)] {
+                // SAFETY: AVX-512 F is present (checked above)
+                let best = (0..9)
+                    .map(|_| unsafe { store512(masked) })
+                    .fold(0.0, f64::max);
+                println!("{name:12}: {best:5.2} 8-lane instructions per ns (L1)");
+            }
         }
     }
 }

@@ -563,20 +563,30 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             io.r[l] = T::lit(step(t, src.r_t0[l], src.r_amp[l]));
             io.r_dot[l] = T::zero();
             io.r_ddot[l] = T::zero();
-            let half = dt * 0.5;
-            if stage_r {
-                for (i, ts) in [t + half, t + dt].into_iter().enumerate() {
+            io.q_t[l] = q;
+            io.qd_t[l] = qd;
+        }
+        // the stage times' references and disturbances in loops of their own: the flags
+        // tested inside the loop above became masked stores (`vmaskmovpd` in the AVX2 copy,
+        // at a sixth of a store's rate on AMD's cores: docs/performance.md)
+        if stage_r {
+            for l in 0..L {
+                let dt = self.dt64[l];
+                let t = k as f64 * dt;
+                for (i, ts) in [t + dt * 0.5, t + dt].into_iter().enumerate() {
                     io.r_stage[i][l] = T::lit(step(ts, src.r_t0[l], src.r_amp[l]));
                     io.r_dot_stage[i][l] = T::zero();
                 }
             }
-            if stage_d {
-                for (i, ts) in [t, t + half, t + dt].into_iter().enumerate() {
+        }
+        if stage_d {
+            for l in 0..L {
+                let dt = self.dt64[l];
+                let t = k as f64 * dt;
+                for (i, ts) in [t, t + dt * 0.5, t + dt].into_iter().enumerate() {
                     io.d_stage[i][l] = T::lit(step(ts, src.d_t0[l], src.d_value[l]));
                 }
             }
-            io.q_t[l] = q;
-            io.qd_t[l] = qd;
         }
     }
 
