@@ -8,7 +8,7 @@
 //! which any of the vector pipes runs, so the loads bind), 4-lane stores and 4-lane masked
 //! stores (`vmaskmovpd`, which LLVM emits for a select of a quantity against itself), all
 //! within a 4-KB buffer that stays in the L1 — vector instructions per nanosecond, best of 9;
-//! where the CPU has AVX-512, 8-lane stores and their `k`-masked form too.
+//! where the CPU has AVX-512, `k`-masked 8-lane stores of all lanes and of half of them.
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -134,22 +134,41 @@ unsafe fn mem_stream(kind: Mem) -> f64 {
     (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
 }
 
-/// 8-lane stores (`masked` false) or `k`-masked 8-lane stores (AVX-512's form of the same
-/// select, half the lanes written) per nanosecond, within a 4-KB buffer.
+/// `k`-masked 8-lane stores writing all eight lanes (`masked` false) or half of them (AVX-512's
+/// form of a select against the stored value) per nanosecond, within a 4-KB buffer. In `asm!`: the
+/// AVX-512 intrinsics are newer than the crate's minimum Rust.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn store512(masked: bool) -> f64 {
-    use std::arch::x86_64::*;
+    use std::arch::asm;
     const VECTORS: usize = 64;
     let mut buf = black_box([1.0f64; 8 * VECTORS]);
+    let two = black_box(2.0f64);
+    let mask: u32 = if masked { 0x55 } else { 0xff };
     let t = Instant::now();
     let p = buf.as_mut_ptr();
-    let v = _mm512_set1_pd(black_box(2.0));
-    let k: __mmask8 = if masked { 0x55 } else { 0xff };
     for _ in 0..ITERS / 4 {
-        for j in 0..VECTORS {
-            // SAFETY: 8·j + 7 < 8·VECTORS, inside `buf`
-            _mm512_mask_storeu_pd(p.add(8 * j), k, v);
+        for j in (0..VECTORS).step_by(8) {
+            // SAFETY: eight 64-byte stores from element 8·j, j ≤ VECTORS − 8: inside `buf`;
+            // AVX-512 F is enabled for this function and present (checked by the caller)
+            asm!(
+                "vbroadcastsd {z}, {x}",
+                "kmovw {k}, {m:e}",
+                "vmovupd [{p}]{{{k}}}, {z}",
+                "vmovupd [{p} + 64]{{{k}}}, {z}",
+                "vmovupd [{p} + 128]{{{k}}}, {z}",
+                "vmovupd [{p} + 192]{{{k}}}, {z}",
+                "vmovupd [{p} + 256]{{{k}}}, {z}",
+                "vmovupd [{p} + 320]{{{k}}}, {z}",
+                "vmovupd [{p} + 384]{{{k}}}, {z}",
+                "vmovupd [{p} + 448]{{{k}}}, {z}",
+                p = in(reg) p.add(8 * j),
+                x = in(xmm_reg) two,
+                m = in(reg) mask,
+                z = out(zmm_reg) _,
+                k = out(kreg) _,
+                options(nostack),
+            );
         }
         black_box(&mut buf);
     }
@@ -184,7 +203,7 @@ fn main() {
             println!("{name:12}: {best:5.2} 4-lane instructions per ns (L1)");
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
-            for (name, masked) in [("store 512", false), ("k-masked 512", true)] {
+            for (name, masked) in [("512, 8 of 8", false), ("512, 4 of 8", true)] {
                 // SAFETY: AVX-512 F is present (checked above)
                 let best = (0..9)
                     .map(|_| unsafe { store512(masked) })
