@@ -71,65 +71,68 @@ unsafe fn run(kind: &str) -> f64 {
     lane_ops as f64 / t.elapsed().as_nanos() as f64
 }
 
-/// What [`mem_stream`] times.
-#[derive(Clone, Copy)]
-enum Mem {
-    Load,
-    Store,
-    MaskedStore,
-}
+/// One of the memory streams: its rate per nanosecond.
+type Stream = unsafe fn() -> f64;
 
-/// 4-lane loads, stores or masked stores per nanosecond, within a 4-KB buffer.
+/// A 4-KB buffer on a cache-line boundary (an `[f64; _]` alone is 8-byte aligned, and a vector
+/// that straddles two lines costs two accesses).
+#[repr(align(64))]
+struct Line([f64; 512]);
+
+/// 4-lane loads per nanosecond, within a 4-KB buffer.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn mem_stream(kind: Mem) -> f64 {
+unsafe fn load_stream() -> f64 {
     use std::arch::x86_64::*;
     const VECTORS: usize = 128;
-    let mut buf = black_box([1.0f64; 4 * VECTORS]);
+    let mut buf = black_box(Line([1.0; 4 * VECTORS]));
     let t = Instant::now();
-    let p = buf.as_mut_ptr();
-    if let Mem::MaskedStore = kind {
-        let v = _mm256_set1_pd(black_box(2.0));
-        // lanes 0 and 2 written, as a select in half the lanes would
-        let m = _mm256_set_epi64x(0, -1, 0, -1);
-        for _ in 0..ITERS / 4 {
-            for j in 0..VECTORS {
-                // SAFETY: 4·j + 3 < 4·VECTORS, inside `buf`
-                _mm256_maskstore_pd(p.add(4 * j), m, v);
-            }
-            black_box(&mut buf);
+    let p = buf.0.as_mut_ptr();
+    // eight accumulators by name, so that they stay in registers
+    let z = _mm256_setzero_pd();
+    let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7) = (z, z, z, z, z, z, z, z);
+    for _ in 0..ITERS / 4 {
+        for j in (0..VECTORS).step_by(8) {
+            // SAFETY: 4·(j + 7) + 3 < 4·VECTORS, inside `buf`
+            let q = p.add(4 * j);
+            a0 = _mm256_or_pd(a0, _mm256_loadu_pd(q));
+            a1 = _mm256_or_pd(a1, _mm256_loadu_pd(q.add(4)));
+            a2 = _mm256_or_pd(a2, _mm256_loadu_pd(q.add(8)));
+            a3 = _mm256_or_pd(a3, _mm256_loadu_pd(q.add(12)));
+            a4 = _mm256_or_pd(a4, _mm256_loadu_pd(q.add(16)));
+            a5 = _mm256_or_pd(a5, _mm256_loadu_pd(q.add(20)));
+            a6 = _mm256_or_pd(a6, _mm256_loadu_pd(q.add(24)));
+            a7 = _mm256_or_pd(a7, _mm256_loadu_pd(q.add(28)));
         }
-    } else if let Mem::Store = kind {
-        let v = _mm256_set1_pd(black_box(2.0));
-        for _ in 0..ITERS / 4 {
-            for j in 0..VECTORS {
-                // SAFETY: 4·j + 3 < 4·VECTORS, inside `buf`
+        black_box(&mut buf);
+    }
+    black_box((a0, a1, a2, a3, a4, a5, a6, a7));
+    (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
+}
+
+/// 4-lane stores per nanosecond, within a 4-KB buffer; with `MASKED`, masked stores of lanes 0
+/// and 2, as a select in half the lanes would be.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn store_stream<const MASKED: bool>() -> f64 {
+    use std::arch::x86_64::*;
+    const VECTORS: usize = 128;
+    let mut buf = black_box(Line([1.0; 4 * VECTORS]));
+    let v = _mm256_set1_pd(black_box(2.0));
+    let m = _mm256_set_epi64x(0, -1, 0, -1);
+    let t = Instant::now();
+    let p = buf.0.as_mut_ptr();
+    for _ in 0..ITERS / 4 {
+        for j in 0..VECTORS {
+            // SAFETY: 4·j + 3 < 4·VECTORS, inside `buf`
+            if MASKED {
+                _mm256_maskstore_pd(p.add(4 * j), m, v);
+            } else {
                 _mm256_storeu_pd(p.add(4 * j), v);
             }
-            // the stores must happen: the buffer may be read here
-            black_box(&mut buf);
         }
-    } else {
-        // eight accumulators by name, so that they stay in registers
-        let z = _mm256_setzero_pd();
-        let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7) =
-            (z, z, z, z, z, z, z, z);
-        for _ in 0..ITERS / 4 {
-            for j in (0..VECTORS).step_by(8) {
-                // SAFETY: 4·(j + 7) + 3 < 4·VECTORS, inside `buf`
-                let q = p.add(4 * j);
-                a0 = _mm256_or_pd(a0, _mm256_loadu_pd(q));
-                a1 = _mm256_or_pd(a1, _mm256_loadu_pd(q.add(4)));
-                a2 = _mm256_or_pd(a2, _mm256_loadu_pd(q.add(8)));
-                a3 = _mm256_or_pd(a3, _mm256_loadu_pd(q.add(12)));
-                a4 = _mm256_or_pd(a4, _mm256_loadu_pd(q.add(16)));
-                a5 = _mm256_or_pd(a5, _mm256_loadu_pd(q.add(20)));
-                a6 = _mm256_or_pd(a6, _mm256_loadu_pd(q.add(24)));
-                a7 = _mm256_or_pd(a7, _mm256_loadu_pd(q.add(28)));
-            }
-            black_box(&mut buf);
-        }
-        black_box((a0, a1, a2, a3, a4, a5, a6, a7));
+        // the stores must happen: the buffer may be read here
+        black_box(&mut buf);
     }
     (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
 }
@@ -142,11 +145,11 @@ unsafe fn mem_stream(kind: Mem) -> f64 {
 unsafe fn store512(masked: bool) -> f64 {
     use std::arch::asm;
     const VECTORS: usize = 64;
-    let mut buf = black_box([1.0f64; 8 * VECTORS]);
+    let mut buf = black_box(Line([1.0; 8 * VECTORS]));
     let two = black_box(2.0f64);
     let mask: u32 = if masked { 0x55 } else { 0xff };
     let t = Instant::now();
-    let p = buf.as_mut_ptr();
+    let p = buf.0.as_mut_ptr();
     for _ in 0..ITERS / 4 {
         for j in (0..VECTORS).step_by(8) {
             // SAFETY: eight 64-byte stores from element 8·j, j ≤ VECTORS − 8: inside `buf`;
@@ -191,15 +194,14 @@ fn main() {
                 best / 4.0
             );
         }
-        for (name, kind) in [
-            ("load", Mem::Load),
-            ("store", Mem::Store),
-            ("masked store", Mem::MaskedStore),
-        ] {
+        let streams: [(&str, Stream); 3] = [
+            ("load", load_stream),
+            ("store", store_stream::<false>),
+            ("masked store", store_stream::<true>),
+        ];
+        for (name, stream) in streams {
             // SAFETY: AVX2 is present (checked above)
-            let best = (0..9)
-                .map(|_| unsafe { mem_stream(kind) })
-                .fold(0.0, f64::max);
+            let best = (0..9).map(|_| unsafe { stream() }).fold(0.0, f64::max);
             println!("{name:12}: {best:5.2} 4-lane instructions per ns (L1)");
         }
         if std::arch::is_x86_feature_detected!("avx512f") {

@@ -571,8 +571,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         // at a sixth of a store's rate on AMD's cores: docs/performance.md)
         if stage_r {
             for l in 0..L {
-                let dt = self.dt64[l];
-                let t = k as f64 * dt;
+                let (t, dt) = (io.t[l], self.dt64[l]);
                 for (i, ts) in [t + dt * 0.5, t + dt].into_iter().enumerate() {
                     io.r_stage[i][l] = T::lit(step(ts, src.r_t0[l], src.r_amp[l]));
                     io.r_dot_stage[i][l] = T::zero();
@@ -581,8 +580,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         }
         if stage_d {
             for l in 0..L {
-                let dt = self.dt64[l];
-                let t = k as f64 * dt;
+                let (t, dt) = (io.t[l], self.dt64[l]);
                 for (i, ts) in [t, t + dt * 0.5, t + dt].into_iter().enumerate() {
                     io.d_stage[i][l] = T::lit(step(ts, src.d_t0[l], src.d_value[l]));
                 }
