@@ -102,7 +102,7 @@ for title, keep in groups.items():
     scalar = 0
     # the memory pipes: instructions that read or write memory (a load may be an arithmetic
     # instruction's operand), vector or not; a store's memory operand comes first in Intel syntax
-    reads = writes = 0
+    reads = writes = masked = 0
     for (f, a), ir in cost.items():
         if not keep(f or ""):
             continue
@@ -117,6 +117,8 @@ for title, keep in groups.items():
             if "PTR [" in first and mn.startswith(("mov", "vmov", "vmaskmov", "vextract",
                                                    "vpextr", "vscatter", "vpscatter")):
                 writes += ir
+                # AVX2's masked store, slow on AMD's cores (docs/performance.md)
+                masked += ir if mn.startswith(("vmaskmov", "vpmaskmov")) else 0
             else:
                 reads += ir
         if k in ARITH:
@@ -138,6 +140,7 @@ for title, keep in groups.items():
     # in the step, scalar arithmetic is a lane loop the compiler left scalar (a branch in its
     # body, a call): a few per trajectory-step are the batch's setup, tens are a loop
     print(f"  scalar arithmetic instructions (the sd/ss forms): {scalar / steps:.1f}")
-    print(f"  memory: {reads / steps:.0f} instructions that load, {writes / steps:.0f} that store")
+    print(f"  memory: {reads / steps:.0f} instructions that load, {writes / steps:.0f} that store"
+          f" ({masked / steps:.2f} of them masked stores)")
     if unknown:
         print(f"  ({unknown / steps:.1f} per step at addresses objdump did not list)")

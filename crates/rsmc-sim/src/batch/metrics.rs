@@ -128,11 +128,28 @@ impl<const L: usize> MetricsLanes<L> {
         r: &[f64; L],
         u: &[f64; L],
     ) {
-        let mut any = false;
+        // every lane live with a previous sample, as in every step but a lane's first and
+        // those after it finished: the loop with both flags known, where LLVM keeps no field
+        // but the tail's and the step response's (kept in place where a lane is not live, each
+        // field was a masked store in the AVX2 copy, at a sixth of a plain store's rate on
+        // AMD's cores: 13 per lane vector and step; now 1, the step response's last time)
+        let mut steady = true;
         for l in 0..L {
-            let ev = self.push_sums(l, live[l] != 0.0, t[l], q[l], r[l], u[l]);
-            self.event[l] = flag(ev);
-            any |= ev;
+            steady &= (live[l] != 0.0) & (self.n[l] > 0.0);
+        }
+        let mut any = false;
+        if steady {
+            for l in 0..L {
+                let ev = self.push_sums::<true>(l, true, t[l], q[l], r[l], u[l]);
+                self.event[l] = flag(ev);
+                any |= ev;
+            }
+        } else {
+            for l in 0..L {
+                let ev = self.push_sums::<false>(l, live[l] != 0.0, t[l], q[l], r[l], u[l]);
+                self.event[l] = flag(ev);
+                any |= ev;
+            }
         }
         if any {
             for l in 0..L {
@@ -146,17 +163,26 @@ impl<const L: usize> MetricsLanes<L> {
     /// [`MetricsAccumulator::push`] of lane `l` alone.
     #[inline]
     pub fn push(&mut self, l: usize, t: f64, q: f64, r: f64, u: f64) {
-        if self.push_sums(l, true, t, q, r, u) {
+        if self.push_sums::<false>(l, true, t, q, r, u) {
             self.response_event(l, t, q);
         }
     }
 
     /// The push of lane `l` (nothing where not `live`) but for the step response's events:
-    /// whether it has one, which [`Self::response_event`] then handles.
+    /// whether it has one, which [`Self::response_event`] then handles. `STEADY`: the lane is
+    /// live and has a previous sample.
     #[inline(always)]
-    fn push_sums(&mut self, l: usize, live: bool, t: f64, q: f64, r: f64, u: f64) -> bool {
+    fn push_sums<const STEADY: bool>(
+        &mut self,
+        l: usize,
+        live: bool,
+        t: f64,
+        q: f64,
+        r: f64,
+        u: f64,
+    ) -> bool {
         let e = r - q;
-        let has = self.n[l] > 0.0;
+        let has = STEADY || self.n[l] > 0.0;
         let d = increments(self.pt[l], self.pe[l], self.pu[l], t, e, u);
         let add = live & has;
         self.iae[l] = pick(add, self.iae[l] + d[0], self.iae[l]);
@@ -171,7 +197,9 @@ impl<const L: usize> MetricsLanes<L> {
         self.n[l] += flag(live);
         self.sum_e2[l] = pick(live, self.sum_e2[l] + e * e, self.sum_e2[l]);
         let tail = live & (t >= self.tail_start[l] - 1e-12);
-        self.tail_sum_e2[l] = pick(tail, self.tail_sum_e2[l] + e * e, self.tail_sum_e2[l]);
+        // the two below as the operand's select, not the field's, which would be a masked store:
+        // x + 0 is x, the sum of squares never being −0, and max(x, −∞) is x, x never NaN
+        self.tail_sum_e2[l] += if tail { e * e } else { 0.0 };
         self.tail_n[l] += flag(tail);
         self.max_abs_e[l] = pick(live, self.max_abs_e[l].max(e.abs()), self.max_abs_e[l]);
         self.max_abs_u[l] = pick(live, self.max_abs_u[l].max(u.abs()), self.max_abs_u[l]);
@@ -181,7 +209,7 @@ impl<const L: usize> MetricsLanes<L> {
         let have_y0 = self.has_y0[l] != 0.0;
         let measured = active & have_y0 & (self.inv_a[l] != 0.0);
         let rel = (q - self.y0[l]) * self.inv_a[l];
-        self.max_y_rel[l] = pick(measured, self.max_y_rel[l].max(rel), self.max_y_rel[l]);
+        self.max_y_rel[l] = self.max_y_rel[l].max(if measured { rel } else { f64::NEG_INFINITY });
         let inside = (rel - 1.0).abs() <= BAND;
         let was_inside = (self.prev_rel[l] - 1.0).abs() <= BAND;
         let crossing = (self.has_prev[l] == 0.0)
@@ -284,8 +312,22 @@ mod tests {
     /// 90 % and the band many times (an underdamped step with noise), lanes that stop at
     /// different steps (as parked lanes do), a step with nothing to measure (q(t0) at the final
     /// value), a step before, at and after t = 0, a NaN and the final instant pushed alone.
+    /// After step 17 a lane has stopped: the general loop of `push_all`.
     #[test]
     fn the_lanes_are_the_accumulators_bit_for_bit() {
+        let steps = 3000;
+        lanes_against_accumulators([steps, 1200, steps, 2999, 17, steps, steps, steps]);
+    }
+
+    /// As above with every lane live to the end: every push but the first in the steady loop
+    /// of `push_all` (every lane live with a previous sample), the NaN included.
+    #[test]
+    fn the_steady_lanes_are_the_accumulators_bit_for_bit() {
+        lanes_against_accumulators([3000; 8]);
+    }
+
+    /// 8 lanes of 3 000 steps, each stopping at its `stops` (3 000: the end).
+    fn lanes_against_accumulators(stops: [usize; 8]) {
         const L: usize = 8;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
         let dt = 1e-3;
@@ -293,7 +335,6 @@ mod tests {
         let t0s = [0.0, 0.0, 0.5, -0.2, 1.0, 0.0, 0.25, 0.0];
         // the last lane's step is to where it starts (A = 0)
         let finals = [0.1, -0.3, 0.1, 1.0, 0.05, 0.1, 2.0, 0.0];
-        let stops = [steps, 1200, steps, 2999, 17, steps, steps, steps];
         let noise = [0.0, 5e-3, 2e-3, 1e-2, 0.0, 3e-3, 1e-3, 0.0];
         let accs: [MetricsAccumulator; L] = std::array::from_fn(|l| {
             let st = StepSpec {

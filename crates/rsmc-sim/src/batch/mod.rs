@@ -1246,8 +1246,11 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         } = scratch;
         // --- the law at the sample (begin_step): estimates, discrete projection, eq. (38)
         self.h(&self.st.xh1, &self.st.xh2, h);
-        let (f_hat, mut g_hat) = Self::dot2(&self.st.w1, &self.st.w2, h);
+        let (f_hat, g_net) = Self::dot2(&self.st.w1, &self.st.w2, h);
         let mut projected = [false; L];
+        // ĝ after the reset, into an array of its own: written over ĝ of the network where
+        // kept, it was a masked store in the AVX2 copy
+        let mut g_hat: V<T, L> = splat(T::lit(0.0));
         {
             let mut hfh: V<T, L> = splat(T::lit(0.0));
             for jn in 0..N {
@@ -1261,15 +1264,16 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
             let mut c: V<T, L> = splat(T::lit(0.0));
             let mut any = false;
             for l in 0..L {
-                let act = (g_hat[l] < self.g_min[l])
+                let g = g_net[l];
+                let act = (g < self.g_min[l])
                     & (self.smooth[l] == T::lit(0.0))
-                    & !(hfh[l].is_nan() | (hfh[l] <= T::lit(0.0)) | !g_hat[l].is_finite());
+                    & !(hfh[l].is_nan() | (hfh[l] <= T::lit(0.0)) | !g.is_finite());
                 c[l] = if act {
-                    (self.g_min[l] - g_hat[l]) / hfh[l]
+                    (self.g_min[l] - g) / hfh[l]
                 } else {
                     T::lit(0.0)
                 };
-                g_hat[l] = if act { self.g_min[l] } else { g_hat[l] };
+                g_hat[l] = if act { self.g_min[l] } else { g };
                 projected[l] = act;
                 any |= act;
             }
