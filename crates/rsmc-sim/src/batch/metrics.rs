@@ -137,20 +137,11 @@ impl<const L: usize> MetricsLanes<L> {
         for l in 0..L {
             steady &= (live[l] != 0.0) & (self.n[l] > 0.0);
         }
-        let mut any = false;
-        if steady {
-            for l in 0..L {
-                let ev = self.push_sums::<true>(l, true, t[l], q[l], r[l], u[l]);
-                self.event[l] = flag(ev);
-                any |= ev;
-            }
+        let any = if steady {
+            self.push_lanes::<true>(live, t, q, r, u)
         } else {
-            for l in 0..L {
-                let ev = self.push_sums::<false>(l, live[l] != 0.0, t[l], q[l], r[l], u[l]);
-                self.event[l] = flag(ev);
-                any |= ev;
-            }
-        }
+            self.push_lanes::<false>(live, t, q, r, u)
+        };
         if any {
             for l in 0..L {
                 if self.event[l] != 0.0 {
@@ -158,6 +149,25 @@ impl<const L: usize> MetricsLanes<L> {
                 }
             }
         }
+    }
+
+    /// The push of every lane, the events marked in `event`: whether there is one.
+    #[inline(always)]
+    fn push_lanes<const STEADY: bool>(
+        &mut self,
+        live: &[f64; L],
+        t: &[f64; L],
+        q: &[f64; L],
+        r: &[f64; L],
+        u: &[f64; L],
+    ) -> bool {
+        let mut any = false;
+        for l in 0..L {
+            let ev = self.push_sums::<STEADY>(l, live[l] != 0.0, t[l], q[l], r[l], u[l]);
+            self.event[l] = flag(ev);
+            any |= ev;
+        }
+        any
     }
 
     /// [`MetricsAccumulator::push`] of lane `l` alone.
@@ -170,7 +180,7 @@ impl<const L: usize> MetricsLanes<L> {
 
     /// The push of lane `l` (nothing where not `live`) but for the step response's events:
     /// whether it has one, which [`Self::response_event`] then handles. `STEADY`: the lane is
-    /// live and has a previous sample.
+    /// known to be live with a previous sample (`live` then unread).
     #[inline(always)]
     fn push_sums<const STEADY: bool>(
         &mut self,
@@ -181,6 +191,7 @@ impl<const L: usize> MetricsLanes<L> {
         r: f64,
         u: f64,
     ) -> bool {
+        let live = STEADY || live;
         let e = r - q;
         let has = STEADY || self.n[l] > 0.0;
         let d = increments(self.pt[l], self.pe[l], self.pu[l], t, e, u);
