@@ -559,6 +559,7 @@ impl<T: Lane, const N: usize, const L: usize> Scratch<T, N, L> {
 
 /// What the later stages read from the sample, and x1d, ẋ1d at the stage's time (read by
 /// composite adaptation and η's adaptation).
+#[derive(Clone, Copy)]
 struct StageInputs<'a, T, const L: usize> {
     r: &'a V<T, L>,
     r_dot: &'a V<T, L>,
@@ -1432,39 +1433,49 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         for l in 0..L {
             half[l] = dt[l] * T::lit(0.5);
         }
-        match shape.sampled {
-            None => {
-                self.stage_fused::<G, F>(&half, k1, &d_stage[1], &inputs, k2);
-                self.stage_fused::<G, F>(&half, k2, &d_stage[1], &inputs, k3);
-                let inputs = StageInputs {
-                    r: &io.r_stage[1],
-                    r_dot: &io.r_dot_stage[1],
-                    ..inputs
-                };
-                self.stage_fused::<G, F>(&dt, k3, &d_stage[2], &inputs, k4);
-                self.combine(k1, k2, k3, k4, true);
-            }
-            Some(Sampled { substeps, rk4 }) => {
-                if rk4 {
-                    // the later stages against the sample held: y and x1d of the sample (the
-                    // stages' plant parts are computed and dropped)
-                    let held_inputs = StageInputs {
-                        r,
-                        r_dot,
-                        transparent: &[false; L],
+        // the three later stages: continuous, at the stages' own times; sampled with RK4,
+        // against the sample held (y and x1d of the sample; the stages' plant parts are
+        // computed and dropped). One stage body in a loop, not three inlined copies: the same
+        // speed in a third of the stages' code (docs/performance.md)
+        let continuous = shape.sampled.is_none();
+        if continuous || matches!(shape.sampled, Some(Sampled { rk4: true, .. })) {
+            let held_inputs = StageInputs {
+                r,
+                r_dot,
+                transparent: &[false; L],
+                ..inputs
+            };
+            let mut ks: [&mut Deriv<T, N, L>; 4] = [&mut *k1, &mut *k2, &mut *k3, &mut *k4];
+            for stage in 1..4 {
+                let at = usize::from(stage == 3);
+                let inputs = if continuous {
+                    StageInputs {
+                        r: &io.r_stage[at],
+                        r_dot: &io.r_dot_stage[at],
                         ..inputs
-                    };
-                    self.stage_fused::<G, F>(&half, k1, &d_stage[1], &held_inputs, k2);
-                    self.stage_fused::<G, F>(&half, k2, &d_stage[1], &held_inputs, k3);
-                    self.stage_fused::<G, F>(&dt, k3, &d_stage[2], &held_inputs, k4);
-                    self.combine(k1, k2, k3, k4, false);
+                    }
                 } else {
-                    self.euler_controller(k1);
-                }
-                let (tq, ka, kb, kc) = (&io.t, &mut k2.p, &mut k3.p, &mut k4.p);
-                self.p
-                    .plant_substeps(substeps, tq, &u_applied, [&mut k1.p, ka, kb, kc]);
+                    held_inputs
+                };
+                let c = if stage == 3 { &dt } else { &half };
+                let (done, rest) = ks.split_at_mut(stage);
+                self.stage_fused::<G, F>(c, done[stage - 1], &d_stage[1 + at], &inputs, rest[0]);
             }
+            let [k1, k2, k3, k4] = ks;
+            // `plant` a literal at each call: a flag read inside the combination's lane loop
+            // makes its plant stores masked
+            if continuous {
+                self.combine(k1, k2, k3, k4, true);
+            } else {
+                self.combine(k1, k2, k3, k4, false);
+            }
+        } else {
+            self.euler_controller(k1);
+        }
+        if let Some(Sampled { substeps, .. }) = shape.sampled {
+            let (tq, ka, kb, kc) = (&io.t, &mut k2.p, &mut k3.p, &mut k4.p);
+            self.p
+                .plant_substeps(substeps, tq, &u_applied, [&mut k1.p, ka, kb, kc]);
         }
         (u_applied, floor, saturated, nonfinite)
     }
