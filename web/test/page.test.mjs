@@ -7,7 +7,7 @@
 // screenshots under web/test-output/. Prints the slider-to-redraw time (not asserted).
 // Usage: node test/page.test.mjs RSMC_BIN
 import { spawn, execFileSync } from "node:child_process";
-import { mkdirSync, readFileSync, writeFileSync, mkdtempSync } from "node:fs";
+import { mkdirSync, readFileSync, writeFileSync, mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, dirname } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -18,6 +18,13 @@ const root = join(here, "../..");
 const bin = process.argv[2] || join(root, "target/debug/rsmc");
 const out = join(here, "../test-output");
 mkdirSync(out, { recursive: true });
+// the CLI's runs and the downloads go under one scratch directory, removed when the test exits
+// (kept when it fails, for a look)
+const scratch = mkdtempSync(join(tmpdir(), "rsmc-page-test-"));
+process.on("exit", (code) => {
+  if (code === 0 && !process.exitCode) rmSync(scratch, { recursive: true, force: true });
+  else console.error("kept for inspection: " + scratch);
+});
 
 function check(cond, what) {
   if (!cond) { console.error("FAIL: " + what); process.exitCode = 1; throw new Error(what); }
@@ -26,7 +33,7 @@ function check(cond, what) {
 
 // the CLI's metrics for the paper's step case with `sets`
 function cli(sets) {
-  const dir = mkdtempSync(join(tmpdir(), "rsmc-page-"));
+  const dir = mkdtempSync(join(scratch, "run-"));
   const args = ["run", join(root, "scenarios/paper-step.toml"), "--out", dir, "--no-plots", "--force"];
   for (const [k, v] of Object.entries(sets)) args.push("--set", `${k}=${v}`);
   execFileSync(bin, args, { stdio: "ignore" });
@@ -102,12 +109,12 @@ try {
   // the downloads: the scenario runs in the CLI to the page's numbers; the trace is the CLI's
   const fetchDownload = async (button) => {
     const [dl] = await Promise.all([page.waitForEvent("download"), page.click(button)]);
-    const p = join(mkdtempSync(join(tmpdir(), "rsmc-dl-")), dl.suggestedFilename());
+    const p = join(mkdtempSync(join(scratch, "dl-")), dl.suggestedFilename());
     await dl.saveAs(p);
     return p;
   };
   const tomlPath = await fetchDownload("#download-toml");
-  const dlDir = mkdtempSync(join(tmpdir(), "rsmc-dl-run-"));
+  const dlDir = mkdtempSync(join(scratch, "dl-run-"));
   execFileSync(bin, ["run", tomlPath, "--out", dlDir, "--force", "--no-plots"], { stdio: "ignore" });
   const fromToml = JSON.parse(readFileSync(join(dlDir, "metrics.json"), "utf8"));
   check(close(fromToml.iae, after.iae) && close(fromToml.settling_time_s, after.settling_time_s),

@@ -22,10 +22,37 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn tmp(tag: &str) -> PathBuf {
+/// A test's output directory under the system's temp directory: empty at the start, removed
+/// when the test ends — kept (and named on stderr) when it ends in a failure, for a look.
+struct Tmp(PathBuf);
+
+impl std::ops::Deref for Tmp {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Tmp {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Tmp {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept for inspection: {}", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+fn tmp(tag: &str) -> Tmp {
     let d = std::env::temp_dir().join(format!("rsmc-cli-test-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
-    d
+    Tmp(d)
 }
 
 fn text(o: &Output) -> String {
@@ -104,7 +131,6 @@ fn run_writes_trace_metrics_and_plots() {
         "--no-plots",
     ]);
     assert!(forced.status.success(), "{}", text(&forced));
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -144,7 +170,6 @@ fn compare_overlays_and_tabulates() {
     }
     assert!(out.join("compare.png").is_file() && out.join("compare.svg").is_file());
     assert!(out.join("metrics.md").is_file());
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -194,7 +219,6 @@ fn reproduce_writes_table_figures_and_report() {
         .map(|part| part.split("</svg>").last().unwrap_or(""))
         .collect();
     assert!(!prose.contains('`'), "a backtick in report.html");
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -234,7 +258,6 @@ fn bad_scenario_is_rejected_with_exit_code_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(!dir.join("c").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -306,7 +329,6 @@ fn params_lists_every_path_and_set_changes_a_run() {
         text(&o)
     );
     assert!(!bad.exists());
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -334,7 +356,6 @@ fn csv_files_quote_names_with_commas() {
         "{row}"
     );
     assert_eq!(csv.lines().next().unwrap().split(',').count(), 15);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `rsmc run` streams its trace: the files equal, byte for byte, those of the same run kept in
@@ -426,7 +447,6 @@ fn run_streams_the_trace_in_the_chosen_format_with_progress() {
         text(&o)
     );
     assert!(!d.exists(), "nothing written");
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// A trace that cannot be put in place is an I/O error naming the file (exit 4), and no
@@ -450,7 +470,6 @@ fn a_trace_that_cannot_be_written_is_named_and_leaves_nothing() {
         let name = e.unwrap().file_name().to_string_lossy().to_string();
         assert!(!name.contains(".tmp-"), "temporary left: {name}");
     }
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -542,8 +561,6 @@ fn run_on_an_arm_scenario_writes_its_files_and_refuses_bad_sets() {
         "{}",
         text(&o)
     );
-    let _ = std::fs::remove_dir_all(&out);
-    let _ = std::fs::remove_dir_all(&again);
 }
 
 #[test]
@@ -583,7 +600,6 @@ fn compare_on_arm_scenarios_tabulates_them_and_refuses_a_mix() {
         "{}",
         text(&o)
     );
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// `rsmc check`: a requirement against the trace a run wrote — satisfied (exit 0) and violated
@@ -673,7 +689,6 @@ fn check_judges_a_requirement_on_a_trace() {
     std::fs::write(&bad, "time,u\n0,1\n").unwrap();
     let o = rsmc(&["check", "u <= 1", bad.to_str().unwrap()]);
     assert!(text(&o).contains("no `t` column"), "{}", text(&o));
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]

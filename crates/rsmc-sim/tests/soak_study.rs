@@ -6,7 +6,9 @@ use rsmc_sim::Cancel;
 
 fn soak_file(body: &str) -> std::path::PathBuf {
     static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let dir = std::env::temp_dir().join(format!("rsmc-soak-test-{}", std::process::id()));
+    // under the target directory Cargo gives integration tests for their files, not /tmp
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("rsmc-soak-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let p = dir.join(format!("s{k}.toml"));
