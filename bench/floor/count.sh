@@ -14,12 +14,15 @@ scenario=${2:-}
 cargo build --release -q -p rsmc-sim --example batch_speed --example fp_peak
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
+declare -A step
 for precision in f64 f32; do
   echo "== $precision lanes: batch_speed $n avx2 ${scenario:-(the paper step)}"
   valgrind --tool=callgrind --dump-instr=yes --compress-pos=no --compress-strings=no \
     --callgrind-out-file="$out" target/release/examples/batch_speed "$n" avx2 $scenario \
     "--$precision" > /dev/null 2>&1
-  python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000))
+  counted=$(python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000)))
+  echo "$counted"
+  step[$precision]=$(echo "$counted" | awk '/^step /{print $(NF-3); exit}')
 done
 # a node loop vectorised around the lane loop shows as gathers of stride L (a seventh of the
 # step's time on AVX-512 once): count them in every copy of the kernel, statically, apart from
@@ -40,4 +43,12 @@ while read -r addr size _ _; do
 done < <(nm -S --demangle "$bin" | grep -E 'rsmc_sim::batch::run_(avx512|avx2)$')
 echo "gathers and scatters in the kernels' AVX2 and AVX-512 copies: $model in the model," \
   "$table in the noise's table lookups"
-target/release/examples/fp_peak
+peak=$(target/release/examples/fp_peak)
+echo "$peak"
+# the step's instructions at the rate of its own mix with no dependencies: the floor at the
+# present instruction count (docs/performance.md, "The floor at the step's instruction count")
+mix=$(echo "$peak" | awk '/^step.s mix/{print $4; exit}')
+for precision in f64 f32; do
+  awk -v i="${step[$precision]}" -v r="$mix" -v p="$precision" 'BEGIN {
+    printf "%s lanes: %d instructions per trajectory-step at %.2f per ns = %.0f ns per trajectory-step\n", p, i, r, i / r }'
+done

@@ -8,7 +8,9 @@
 //! which any of the vector pipes runs, so the loads bind), 4-lane stores and 4-lane masked
 //! stores (`vmaskmovpd`, which LLVM emits for a select of a quantity against itself), all
 //! within a 4-KB buffer that stays in the L1 — vector instructions per nanosecond, best of 9;
-//! where the CPU has AVX-512, `k`-masked 8-lane stores of all lanes and of half of them.
+//! where the CPU has AVX-512, `k`-masked 8-lane stores of all lanes and of half of them. Last,
+//! the AVX2 f64 step's own mix of instructions with nothing depending on anything: the rate
+//! that, with the step's count, gives its floor at its present instruction count.
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -137,6 +139,118 @@ unsafe fn store_stream<const MASKED: bool>() -> f64 {
     (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
 }
 
+/// Instructions of the AVX2 f64 step's own mix per nanosecond, nothing depending on anything
+/// but its own chain: a tenth of what callgrind counts per trajectory-step in
+/// `batch::run_avx2` (`bench/floor/count.sh`, 611 instructions), in the same proportions —
+/// 19 multiplies (5 with a memory operand), 16 adds (4), 7 stores, 5 loads, 2 broadcasts from
+/// memory, 3 blends, 2 compares, 4 other vector operations (`vandpd`), 3 integer and control —
+/// 61 instructions an iteration, spread evenly, the multiplies on six chains and the adds on
+/// five (three of each an iteration, so their latency is covered), loads from one half of a
+/// 4-KB buffer and stores to the other. Its rate is what this core's front end and pipes
+/// give the step's instruction count when its dependencies cost nothing: the kernel's floor
+/// at its present instruction count.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn mix_stream() -> f64 {
+    use std::arch::asm;
+    use std::arch::x86_64::*;
+    const PER_ITERATION: usize = 61;
+    let mut buf = black_box(Line([1.0; 512]));
+    let one = _mm256_set1_pd(black_box(1.0));
+    let c = _mm256_set1_pd(black_box(1.000_000_01));
+    let p = buf.0.as_mut_ptr();
+    let t = Instant::now();
+    // SAFETY: every access is within `buf` (loads below byte 2 048 + 32, stores from 2 048 to
+    // 3 968 + 32, of 4 096); AVX2 is enabled for this function and present (checked by the
+    // caller); the registers it writes are declared clobbered
+    asm!(
+                "2:",
+                "vmulpd ymm0, ymm0, ymm11",
+                "vaddpd ymm6, ymm6, ymm11",
+                "vmovupd ymmword ptr [{p} + 2048], ymm15",
+                "vmovupd ymm12, ymmword ptr [{p} + 0]",
+                "vmulpd ymm1, ymm1, ymmword ptr [{p} + 32]",
+                "vmulpd ymm2, ymm2, ymm11",
+                "vaddpd ymm7, ymm7, ymm11",
+                "vaddpd ymm8, ymm8, ymmword ptr [{p} + 64]",
+                "vandpd ymm14, ymm13, ymm15",
+                "vblendvpd ymm14, ymm12, ymm13, ymm15",
+                "vmulpd ymm3, ymm3, ymm11",
+                "vaddpd ymm9, ymm9, ymm11",
+                "vmovupd ymmword ptr [{p} + 2080], ymm15",
+                "vbroadcastsd ymm13, qword ptr [{p} + 24]",
+                "vcmpltpd ymm14, ymm12, ymm11",
+                "vmulpd ymm4, ymm4, ymm11",
+                "vaddpd ymm10, ymm10, ymm11",
+                "vmovupd ymm12, ymmword ptr [{p} + 128]",
+                "vmulpd ymm5, ymm5, ymmword ptr [{p} + 160]",
+                "vmulpd ymm0, ymm0, ymm11",
+                "vmovupd ymmword ptr [{p} + 2112], ymm15",
+                "vaddpd ymm6, ymm6, ymm11",
+                "vaddpd ymm7, ymm7, ymmword ptr [{p} + 192]",
+                "vandpd ymm14, ymm13, ymm15",
+                "vmulpd ymm1, ymm1, ymm11",
+                "vaddpd ymm8, ymm8, ymm11",
+                "vmulpd ymm2, ymm2, ymm11",
+                "vblendvpd ymm14, ymm12, ymm13, ymm15",
+                "add {q}, 1",
+                "vmovupd ymm13, ymmword ptr [{p} + 224]",
+                "vmulpd ymm3, ymm3, ymmword ptr [{p} + 256]",
+                "vmovupd ymmword ptr [{p} + 2144], ymm15",
+                "vmulpd ymm4, ymm4, ymm11",
+                "vaddpd ymm9, ymm9, ymm11",
+                "vmulpd ymm5, ymm5, ymm11",
+                "vaddpd ymm10, ymm10, ymm11",
+                "vaddpd ymm6, ymm6, ymmword ptr [{p} + 288]",
+                "vandpd ymm14, ymm13, ymm15",
+                "vmovupd ymmword ptr [{p} + 2176], ymm15",
+                "vmulpd ymm0, ymm0, ymm11",
+                "vmovupd ymm12, ymmword ptr [{p} + 320]",
+                "vmulpd ymm1, ymm1, ymmword ptr [{p} + 352]",
+                "vaddpd ymm7, ymm7, ymm11",
+                "vbroadcastsd ymm13, qword ptr [{p} + 96]",
+                "vcmpltpd ymm14, ymm12, ymm11",
+                "vmulpd ymm2, ymm2, ymm11",
+                "vmovupd ymmword ptr [{p} + 2208], ymm15",
+                "vaddpd ymm8, ymm8, ymm11",
+                "vmulpd ymm3, ymm3, ymm11",
+                "vblendvpd ymm14, ymm12, ymm13, ymm15",
+                "vaddpd ymm9, ymm9, ymm11",
+                "vaddpd ymm10, ymm10, ymmword ptr [{p} + 416]",
+                "vandpd ymm14, ymm13, ymm15",
+                "vmulpd ymm4, ymm4, ymm11",
+                "vmovupd ymm12, ymmword ptr [{p} + 448]",
+                "vmulpd ymm5, ymm5, ymmword ptr [{p} + 480]",
+                "vmovupd ymmword ptr [{p} + 2240], ymm15",
+                "vaddpd ymm6, ymm6, ymm11",
+                "vmulpd ymm0, ymm0, ymm11",
+                "dec {n}",
+                "jnz 2b",
+        p = in(reg) p,
+        n = inout(reg) ITERS => _,
+        q = inout(reg) 0usize => _,
+        inout("ymm0") one => _,
+        inout("ymm1") one => _,
+        inout("ymm2") one => _,
+        inout("ymm3") one => _,
+        inout("ymm4") one => _,
+        inout("ymm5") one => _,
+        inout("ymm6") one => _,
+        inout("ymm7") one => _,
+        inout("ymm8") one => _,
+        inout("ymm9") one => _,
+        inout("ymm10") one => _,
+        in("ymm11") c,
+        inout("ymm12") one => _,
+        inout("ymm13") one => _,
+        inout("ymm14") one => _,
+        in("ymm15") one,
+        options(nostack),
+    );
+    black_box(&mut buf);
+    (PER_ITERATION * ITERS) as f64 / t.elapsed().as_nanos() as f64
+}
+
 /// `k`-masked 8-lane stores writing all eight lanes (`masked` false) or half of them (AVX-512's
 /// form of a select against the stored value) per nanosecond, within a 4-KB buffer. In `asm!`: the
 /// AVX-512 intrinsics are newer than the crate's minimum Rust.
@@ -204,6 +318,11 @@ fn main() {
             let best = (0..9).map(|_| unsafe { stream() }).fold(0.0, f64::max);
             println!("{name:12}: {best:5.2} 4-lane instructions per ns (L1)");
         }
+        // SAFETY: AVX2 is present (checked above)
+        let best = (0..9).map(|_| unsafe { mix_stream() }).fold(0.0, f64::max);
+        println!(
+            "step's mix  : {best:5.2} instructions per ns (the AVX2 f64 step's, no dependencies)"
+        );
         if std::arch::is_x86_feature_detected!("avx512f") {
             for (name, masked) in [("512, 8 of 8", false), ("512, 4 of 8", true)] {
                 // SAFETY: AVX-512 F is present (checked above)

@@ -184,7 +184,7 @@ impl<const L: usize> Baseline<L> {
             ControllerSpec::Pid(c) => f(c),
             _ => 0.0,
         };
-        let v = |f: &dyn Fn(usize) -> f64| -> V<L> { std::array::from_fn(f) };
+        let v = |f: &dyn Fn(usize) -> f64| -> V<L> { super::V(std::array::from_fn(f)) };
         let mut p = Lanes::new(batch, cancel);
         // the PID reads x1d at each stage's time (in the continuous mode)
         p.stage_references = shape.law == BaselineLaw::Pid && shape.sampled.is_none();

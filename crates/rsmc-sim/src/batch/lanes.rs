@@ -341,7 +341,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
     pub fn new(batch: &[Scenario], cancel: Cancel) -> Self {
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
         let v = |f: &dyn Fn(&Scenario) -> f64| -> V<T, L> {
-            std::array::from_fn(|l| T::lit(f(lane(l))))
+            V(std::array::from_fn(|l| T::lit(f(lane(l)))))
         };
         let v64 =
             |f: &dyn Fn(&Scenario) -> f64| -> [f64; L] { std::array::from_fn(|l| f(lane(l))) };
@@ -865,10 +865,10 @@ mod tests {
         let mut v: Vec<u64> = Vec::new();
         let mut put = |x: &[T]| v.extend(x.iter().map(|x| x.to_f64_lossless().to_bits()));
         for x in [&io.y, &io.y_dot, &io.noise, &io.r, &io.r_dot, &io.r_ddot] {
-            put(x);
+            put(&x[..]);
         }
         for x in io.r_stage.iter().chain(&io.r_dot_stage).chain(&io.d_stage) {
-            put(x);
+            put(&x[..]);
         }
         for x in [&io.t, &io.q_t, &io.qd_t] {
             v.extend(x.iter().map(|x| x.to_bits()));

@@ -90,8 +90,27 @@ pub const LANES: usize = 32;
 /// cost twice as much (LLVM unrolls before it vectorises, as above).
 pub const NARROW_LANES: usize = 4;
 
-/// A quantity of every lane of an `L`-lane batch.
-type V<T, const L: usize> = [T; L];
+/// A quantity of every lane of an `L`-lane batch, on a 64-byte boundary: a vector load or store
+/// of a lane array then never straddles two cache lines (a split access costs the core two, and
+/// an `[f64; L]` alone sits wherever the stack or the allocator put its struct).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+struct V<T, const L: usize>([T; L]);
+
+impl<T, const L: usize> std::ops::Deref for V<T, L> {
+    type Target = [T; L];
+    #[inline(always)]
+    fn deref(&self) -> &[T; L] {
+        &self.0
+    }
+}
+
+impl<T, const L: usize> std::ops::DerefMut for V<T, L> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut [T; L] {
+        &mut self.0
+    }
+}
 
 /// How many of `n` scenarios each of `tasks` parallel tasks should take: enough to keep every
 /// task busy; a share of at most half of [`LANES`] goes in batches of [`NARROW_LANES`], which
@@ -572,12 +591,12 @@ struct StageInputs<'a, T, const L: usize> {
 
 #[inline(always)]
 fn splat<T: Copy, const L: usize>(x: T) -> V<T, L> {
-    [x; L]
+    V([x; L])
 }
 
 /// A lane vector of `f(l)` for every lane, rounded to the lanes' precision (exact in f64).
 fn lanes<T: Lane, const L: usize>(f: impl Fn(usize) -> f64) -> V<T, L> {
-    std::array::from_fn(|l| T::lit(f(l)))
+    V(std::array::from_fn(|l| T::lit(f(l))))
 }
 
 /// One component of the RK4 combination x + h/6 (k1 + 2 (k2 + k3) + k4), `six` = h/6, in the
@@ -668,19 +687,19 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
                 Rbf::<f64, N>::grid(b.centre_min, b.centre_max, b.b)
             })
             .collect();
-        let rk: V<f64, L> = std::array::from_fn(|l| {
+        let rk: V<f64, L> = V(std::array::from_fn(|l| {
             let b = c(l).rbf.b;
             1.0 / (2.0 * b * b)
-        });
-        let delta: V<f64, L> = std::array::from_fn(|l| {
+        }));
+        let delta: V<f64, L> = V(std::array::from_fn(|l| {
             let b = &c(l).rbf;
             (b.centre_max - b.centre_min) / (N as f64 - 1.0)
-        });
+        }));
         let gamma: [V<f64, L>; N] = std::array::from_fn(|jn| {
-            std::array::from_fn(|l| {
+            V(std::array::from_fn(|l| {
                 let cj = rbf[l].centres[jn][0];
                 (-2.0 * rk[l] * cj * cj).exp()
-            })
+            }))
         });
         let initial: Vec<ObserverState<f64, N, 0>> = (0..L)
             .map(|l| {
@@ -722,7 +741,7 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
         let per_w = |f: &dyn Fn(usize, usize) -> f64| -> [V<T, L>; 2] {
             [lanes(|l| f(l, 0)), lanes(|l| f(l, 1))]
         };
-        let composite: V<f64, L> = std::array::from_fn(|l| c(l).observer.composite);
+        let composite: V<f64, L> = V(std::array::from_fn(|l| c(l).observer.composite));
         // the direct formula's network (the fallback) in the lanes' precision
         let rbf_t: Vec<Rbf<T, N>> = (0..L)
             .map(|l| {
@@ -782,16 +801,16 @@ impl<T: Lane, const N: usize, const L: usize> Kernel<T, N, L> {
             smooth: lanes(|l| (c(l).observer.projection == ProjectionKind::Smooth) as u8 as f64),
             g_max: lanes(|l| c(l).observer.g_max),
             band: lanes(|l| c(l).observer.projection_band),
-            composite: composite.map(T::lit),
+            composite: V(composite.map(T::lit)),
             filter_a: lanes(|l| c(l).observer.filter_a),
             eta_gamma: lanes(|l| c(l).eta_gamma),
             eta_band: lanes(|l| c(l).eta_band),
             eta_min: lanes(|l| c(l).eta_min),
             eta_max: lanes(|l| c(l).eta_max),
-            rk: rk.map(T::lit),
+            rk: V(rk.map(T::lit)),
             c0: lanes(|l| c(l).rbf.centre_min),
-            delta: delta.map(T::lit),
-            gamma: gamma.map(|g| g.map(T::lit)),
+            delta: V(delta.map(T::lit)),
+            gamma: gamma.map(|g| V(g.map(T::lit))),
             rbf: rbf_t,
             shape,
         }
