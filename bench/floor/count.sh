@@ -4,7 +4,11 @@
 # noisy machine) and classified by their mnemonics from objdump, for f64 lanes and for f32
 # lanes; then this CPU's f64 vector add/mul throughput (`fp_peak`), timed. Valgrind has no
 # AVX-512, so the count is of the AVX2 path.
-# Usage: bench/floor/count.sh [SAMPLES [SCENARIO.toml]]
+# Last, the step's own instruction mix at its no-dependency rate (`fp_peak`): the floor at the
+# counted instructions, and ROUNDS rounds of that mix alternated with `batch_speed 1000 avx2`,
+# so that the step's share of the mix's rate is read from runs minutes apart on a host whose
+# speed drifts.
+# Usage: [ROUNDS=5] bench/floor/count.sh [SAMPLES [SCENARIO.toml]]
 #   SAMPLES: default 64, two wide batches of 5 000 steps each; SCENARIO: default the paper's step
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -52,3 +56,23 @@ for precision in f64 f32; do
   awk -v i="${step[$precision]}" -v r="$mix" -v p="$precision" 'BEGIN {
     printf "%s lanes: %d instructions per trajectory-step at %.2f per ns = %.0f ns per trajectory-step\n", p, i, r, i / r }'
 done
+# the step's rate as a share of the mix's, the two alternated
+rounds=${ROUNDS:-5}
+shares=()
+for r in $(seq "$rounds"); do
+  m=$(target/release/examples/fp_peak | awk '/^step.s mix/{print $4; exit}')
+  t=$(target/release/examples/batch_speed 1000 avx2 $scenario)
+  t64=$(echo "$t" | awk '/^batched/{print $3; exit}')
+  t32=$(echo "$t" | awk '/^f32/{print $3; exit}')
+  awk -v m="$m" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" -v r="$r" 'BEGIN {
+    printf "round %d: mix %.2f per ns; f64 %.1f ns, %.2f of the mix'"'"'s rate; f32 %.1f ns, %.2f\n",
+      r, m, a, i / a / m, b, j / b / m }'
+  shares+=("$(awk -v m="$m" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" \
+    'BEGIN { printf "%.4f %.4f", i / a / m, j / b / m }')")
+done
+# medians over the rounds (a round where something else shared the core is an outlier either way)
+if [ "$rounds" -gt 0 ]; then
+  median() { printf '%s\n' "${shares[@]}" | awk -v c="$1" '{ print $c }' | sort -g |
+    awk '{ v[NR] = $1 } END { printf "%.2f", v[int((NR + 1) / 2)] }'; }
+  echo "the step's share of its mix's rate, median of $rounds rounds: f64 $(median 1), f32 $(median 2)"
+fi
