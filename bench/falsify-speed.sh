@@ -11,8 +11,10 @@ cd "$(dirname "$0")/.."
 repeats=${1:-5}
 bins=("${2:-target/release/rsmc}")
 [ -n "${3:-}" ] && bins+=("$3")
+# Ctrl-C and SIGTERM end the run at once, its scratch removed (bench/lib.sh)
+source bench/lib.sh
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+scratch "$work"
 configs=("random 0" "cmaes 0" "cmaes 64")
 for c in "${configs[@]}"; do
   read -r method pop <<<"$c"
@@ -28,7 +30,7 @@ for c in "${configs[@]}"; do
   for _ in $(seq "$repeats"); do
     for b in "${bins[@]}"; do
       s=$(date +%s.%N)
-      "$b" falsify "$work/$method-$pop.toml" --out "$work/out" --force > /dev/null
+      run "$b" falsify "$work/$method-$pop.toml" --out "$work/out" --force > /dev/null
       times[$b]+="$(python3 -c "import time; print(time.time() - $s)") "
     done
   done

@@ -8,8 +8,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seeds=${1:-10}
 rsmc=target/release/rsmc
+# Ctrl-C and SIGTERM end the run at once, its scratch removed (bench/lib.sh)
+source bench/lib.sh
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+scratch "$work"
 echo "| preset | method | falsified (seeds) | median evaluations | evaluations (each seed) | lowest ρ | time (s) |"
 echo "|---|---|---|---|---|---|---|"
 for preset in rsmc smc pid robust; do
@@ -19,7 +21,7 @@ for preset in rsmc smc pid robust; do
       f="$work/$preset-$method-$seed.toml"
       sed -e "s#^scenario = \"../../#scenario = \"$PWD/#" -e "s/^method = .*/method = \"$method\"/" \
           -e "s/^seed = .*/seed = $seed/" "studies/falsify/falsify-$preset.toml" > "$f"
-      "$rsmc" falsify "$f" --out "$work/out" --force > /dev/null
+      run "$rsmc" falsify "$f" --out "$work/out" --force > /dev/null
       read -r after rho < <(python3 -c "
 import json; s = json.load(open('$work/out/summary.json'))
 print(s['falsified_after'] if s['falsified_after'] is not None else '-', s['lowest_rho'])")

@@ -20,16 +20,25 @@ repeats=${REPEATS:-3}
 extra=${ARGS:-}
 [ -x /usr/bin/time ] || { echo "needs GNU time (/usr/bin/time; Debian package 'time')" >&2; exit 1; }
 
-cargo build --release -q -p rsmc-cli
+# Ctrl-C and SIGTERM end the run at once, its runs' directories removed (bench/lib.sh)
+source bench/lib.sh
+run cargo build --release -q -p rsmc-cli
 new=target/release/rsmc
-scratch=${OUT:-$(mktemp -d)}
-trap 'rm -rf "$scratch"/run-*' EXIT
+if [ -n "${OUT:-}" ]; then
+    scratch=$OUT
+    mkdir -p "$scratch"
+    # shellcheck disable=SC2064
+    trap "bench_cleanup; rm -rf '$scratch'/run-* '$scratch'/measured '$scratch'/time '$scratch'/stderr" EXIT
+else
+    scratch=$(mktemp -d)
+    scratch "$scratch"
+fi
 
 # one run: prints "wall user peak_kB figure_kB trace_MB"
 measure() {
     local bin=$1 d=$2 dir="$scratch/run-$RANDOM"
     # shellcheck disable=SC2086
-    /usr/bin/time -f "%e %U %M" -o "$scratch/time" \
+    run /usr/bin/time -f "%e %U %M" -o "$scratch/time" \
         "$bin" run scenarios/paper-step.toml --set duration="$d" --out "$dir" $extra \
         >/dev/null 2>"$scratch/stderr" || { cat "$scratch/stderr" >&2; exit 1; }
     local fig trace
@@ -49,7 +58,8 @@ for d in "${durations[@]}"; do
     declare -A wall=() user=() peak=() fig=() trace=()
     for ((k = 0; k < repeats; k++)); do
         for b in "${bins[@]}"; do
-            read -r w u p f t < <(measure "$b" "$d")
+            measure "$b" "$d" > "$scratch/measured"
+            read -r w u p f t < "$scratch/measured"
             wall[$b]+="$w "; user[$b]+="$u "; peak[$b]+="$p "; fig[$b]=$f; trace[$b]=$t
         done
     done

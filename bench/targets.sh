@@ -9,34 +9,14 @@
 #   PEERS=0: leave out numba and JAX (bench/compare/run-batch.sh, ~3 min and a venv)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Ctrl-C and SIGTERM end the run at once, its scratch removed (bench/lib.sh)
+source bench/lib.sh
 runs=${1:-5}
-case "$runs" in
-'' | *[!0-9]* | 0)
-  echo "targets.sh: RUNS must be a whole number of at least 1, got '$runs'" >&2
-  exit 2
-  ;;
-esac
-
-# a child in the background and `wait` for it, so that a SIGTERM to this script ends the run
-# under way at once (bash runs a trap only after its foreground child has finished)
-child=
+whole_count RUNS "$runs"
 tmp=$(mktemp -d)
-cleanup() {
-  [ -n "$child" ] && kill "$child" 2>/dev/null || true
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-trap 'exit 130' INT
-trap 'exit 143' TERM
-run() {
-  "$@" &
-  child=$!
-  wait "$child"
-  child=
-}
+scratch "$tmp"
 
-isa=avx2
-grep -q -m1 avx512f /proc/cpuinfo && isa=avx512
+isa=$(widest_isa)
 echo "== building (release)"
 run cargo build --release -q -p rsmc-cli --bin rsmc
 run cargo build --release -q -p rsmc-sim --example batch_speed --example time_scenario

@@ -6,7 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$(cd ../.. && pwd)
-[ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/pip install -q numpy numba "jax[cpu]"
-(cd "$root" && cargo build --release -q -p rsmc-sim --example batch_peers)
-.venv/bin/python batch_peers.py "$root/target/release/examples/batch_peers" "${1:-4096}"
+# Ctrl-C and SIGTERM end the run at once (../lib.sh)
+source ../lib.sh
+[ -x .venv/bin/python ] || run python3 -m venv .venv
+run .venv/bin/pip install -q numpy numba "jax[cpu]"
+run env -C "$root" cargo build --release -q -p rsmc-sim --example batch_peers
+run .venv/bin/python batch_peers.py "$root/target/release/examples/batch_peers" "${1:-4096}"

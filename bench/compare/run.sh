@@ -5,19 +5,21 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$(cd ../.. && pwd)
+# Ctrl-C and SIGTERM end the run at once, its scratch removed (../lib.sh)
+source ../lib.sh
 
-[ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/pip install -q numpy scipy
+[ -x .venv/bin/python ] || run python3 -m venv .venv
+run .venv/bin/pip install -q numpy scipy
 if ! command -v octave >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   echo "installing octave (Debian) ..."
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends octave >/dev/null 2>&1 \
+  DEBIAN_FRONTEND=noninteractive run apt-get install -y -qq --no-install-recommends octave >/dev/null 2>&1 \
     || echo "octave did not install; the comparison runs without it"
 fi
 
-(cd "$root" && cargo build --release -q -p rsmc-sim --example time_scenario)
+run env -C "$root" cargo build --release -q -p rsmc-sim --example time_scenario
 scen=$(mktemp -d)
-trap 'rm -rf "$scen"' EXIT
+scratch "$scen"
 cp "$root/scenarios/paper-step.toml" "$scen/rk4.toml"
 sed -e 's/^rtol = .*/rtol = 1e-8/' -e 's/^atol = .*/atol = 1e-10/' \
   "$root/scenarios/paper-step-adaptive.toml" > "$scen/adaptive.toml"
-.venv/bin/python compare.py "$root/target/release/examples/time_scenario" "$scen"
+run .venv/bin/python compare.py "$root/target/release/examples/time_scenario" "$scen"

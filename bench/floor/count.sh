@@ -15,16 +15,19 @@ cd "$(dirname "$0")/../.."
 command -v valgrind >/dev/null || { echo "valgrind is needed (apt-get install valgrind)"; exit 1; }
 n=${1:-64}
 scenario=${2:-}
-cargo build --release -q -p rsmc-sim --example batch_speed --example fp_peak
+# Ctrl-C and SIGTERM end the run at once, its scratch removed (bench/lib.sh)
+source bench/lib.sh
 out=$(mktemp)
-trap 'rm -f "$out"' EXIT
+scratch "$out" "$out.txt"
+run cargo build --release -q -p rsmc-sim --example batch_speed --example fp_peak
 declare -A step
 for precision in f64 f32; do
   echo "== $precision lanes: batch_speed $n avx2 ${scenario:-(the paper step)}"
-  valgrind --tool=callgrind --dump-instr=yes --compress-pos=no --compress-strings=no \
+  run valgrind --tool=callgrind --dump-instr=yes --compress-pos=no --compress-strings=no \
     --callgrind-out-file="$out" target/release/examples/batch_speed "$n" avx2 $scenario \
     "--$precision" > /dev/null 2>&1
-  counted=$(python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000)))
+  run python3 bench/floor/fp_count.py "$out" target/release/examples/batch_speed $((n * 5000)) > "$out.txt"
+  counted=$(cat "$out.txt")
   echo "$counted"
   step[$precision]=$(echo "$counted" | awk '/^step /{print $(NF-3); exit}')
 done
@@ -47,7 +50,8 @@ while read -r addr size _ _; do
 done < <(nm -S --demangle "$bin" | grep -E 'rsmc_sim::batch::run_(avx512|avx2)$')
 echo "gathers and scatters in the kernels' AVX2 and AVX-512 copies: $model in the model," \
   "$table in the noise's table lookups"
-peak=$(target/release/examples/fp_peak)
+run target/release/examples/fp_peak > "$out.txt"
+peak=$(cat "$out.txt")
 echo "$peak"
 # the step's instructions at the rate of its own mix with no dependencies: the floor at the
 # present instruction count (docs/performance.md, "The floor at the step's instruction count")
@@ -60,8 +64,10 @@ done
 rounds=${ROUNDS:-5}
 shares=()
 for r in $(seq "$rounds"); do
-  m=$(target/release/examples/fp_peak | awk '/^step.s mix/{print $4; exit}')
-  t=$(target/release/examples/batch_speed 1000 avx2 $scenario)
+  run target/release/examples/fp_peak > "$out.txt"
+  m=$(awk '/^step.s mix/{print $4; exit}' "$out.txt")
+  run target/release/examples/batch_speed 1000 avx2 $scenario > "$out.txt"
+  t=$(cat "$out.txt")
   t64=$(echo "$t" | awk '/^batched/{print $3; exit}')
   t32=$(echo "$t" | awk '/^f32/{print $3; exit}')
   awk -v m="$m" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" -v r="$r" 'BEGIN {
