@@ -117,8 +117,16 @@ pub fn metrics_table(runs: &[&RunResult]) -> Table {
 
 /// CSV text from a header and rows of fields, quoted where a field needs it.
 pub fn csv_text<S: AsRef<str>>(header: &[&str], rows: &[Vec<S>]) -> String {
+    let mut text = csv_records(&[header.to_vec()]);
+    text.push_str(&csv_records(rows));
+    text
+}
+
+/// CSV records without a header, quoted as [`csv_text`] quotes them. A record's text does not
+/// depend on the records around it, so pieces of rows written apart (on several cores) and
+/// joined in order are the text of one writer.
+pub fn csv_records<S: AsRef<str>>(rows: &[Vec<S>]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let _ = w.write_record(header);
     for r in rows {
         let _ = w.write_record(r.iter().map(|s| s.as_ref()));
     }
@@ -200,5 +208,32 @@ mod tests {
     fn csv_quotes_fields_that_need_it() {
         let text = csv_text(&["a", "b"], &[vec!["x,y", "say \"hi\""]]);
         assert_eq!(text, "a,b\n\"x,y\",\"say \"\"hi\"\"\"\n");
+    }
+
+    #[test]
+    fn records_written_in_pieces_join_to_one_writers_text() {
+        let rows: Vec<Vec<String>> = (0..7)
+            .map(|i| {
+                vec![
+                    format!("{i}"),
+                    ["", "x,y", "say \"hi\"", "two\nlines", " pad "][i % 5].to_string(),
+                    format!("{:e}", 0.1 * i as f64),
+                ]
+            })
+            .collect();
+        // one csv::Writer over the header and every row, as csv_text wrote before the pieces
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(["i", "s", "x"]).unwrap();
+        for r in &rows {
+            w.write_record(r).unwrap();
+        }
+        let one = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(csv_text(&["i", "s", "x"], &rows), one);
+        for cut in 0..=rows.len() {
+            let joined = csv_records(&[vec!["i", "s", "x"]])
+                + &csv_records(&rows[..cut])
+                + &csv_records(&rows[cut..]);
+            assert_eq!(joined, one, "cut at {cut}");
+        }
     }
 }

@@ -89,6 +89,10 @@ pub struct ChunkRun<T> {
     pub results: Vec<T>,
     /// Results read back from chunks an earlier call finished.
     pub resumed: usize,
+    /// The text `Chunks::write` gives of each whole chunk of `results`, in order: the one
+    /// written to its part file, or for a chunk read back, its results written again (so that
+    /// it is this build's text). A chunk an interruption cut short has none.
+    pub texts: Vec<String>,
     /// Stopped by `cancel` before the range was done.
     pub interrupted: bool,
 }
@@ -108,6 +112,7 @@ pub fn run_chunks<T>(
     let mut out = ChunkRun {
         results: Vec::with_capacity((range.end - range.start) as usize),
         resumed: 0,
+        texts: Vec::new(),
         interrupted: false,
     };
     let mut start = range.start;
@@ -120,6 +125,7 @@ pub fn run_chunks<T>(
             let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
             let kept = (chunks.read)(&text, &p.display().to_string())?;
             out.resumed += kept.len();
+            out.texts.push((chunks.write)(&kept));
             out.results.extend(kept);
         } else {
             if cancel.is_cancelled() {
@@ -133,8 +139,10 @@ pub fn run_chunks<T>(
                     .extend(chunk.into_iter().filter(|r| (chunks.finished)(r)));
                 break;
             }
-            dir.write(&part, (chunks.write)(&chunk).as_bytes())?;
+            let text = (chunks.write)(&chunk);
+            dir.write(&part, text.as_bytes())?;
             dir.record(&unit, crate::RunStatus::Completed.name())?;
+            out.texts.push(text);
             out.results.extend(chunk);
         }
         progress(end - range.start);

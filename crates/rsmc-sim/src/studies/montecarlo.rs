@@ -554,24 +554,58 @@ pub(crate) fn csv_header(study: &Study) -> Vec<String> {
     h
 }
 
+/// Samples a piece of `samples.csv` formats on one core.
+const CSV_PIECE: usize = 256;
+
 /// `samples.csv`: one row per sample with its index, seed and drawn values, full precision
-/// (every number reads back to the same bits).
+/// (every number reads back to the same bits). The rows are formatted in pieces over the
+/// cores — the shortest round-trip digits of ~20 floats a sample were most of a study's
+/// serial time after its runs, done once per chunk and once more for the whole file — and
+/// joined in order, which is the text of one writer ([`crate::io::report::csv_records`]).
 pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
+    use rayon::prelude::*;
     let header = csv_header(study);
-    let rows: Vec<Vec<String>> = samples
-        .iter()
-        .map(|s| {
-            let mut r = vec![s.index.to_string(), s.seed.to_string()];
-            r.extend(s.values.iter().map(|x| num(*x)));
-            r.push(s.status.name().to_string());
-            r.push(s.passed.to_string());
-            r.extend(s.metrics.iter().map(|x| num(*x)));
-            r.push(s.failure.clone());
-            r
+    let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    let pieces: Vec<String> = samples
+        .par_chunks(CSV_PIECE)
+        .map(|piece| {
+            let rows: Vec<Vec<String>> = piece.iter().map(sample_fields).collect();
+            crate::io::report::csv_records(&rows)
         })
         .collect();
+    let mut text = crate::io::report::csv_text::<&str>(&hdr, &[]);
+    text.reserve(pieces.iter().map(String::len).sum());
+    for p in &pieces {
+        text.push_str(p);
+    }
+    text
+}
+
+/// `samples.csv` from the texts of its chunks (each [`samples_csv`] of a chunk, in order):
+/// the header once, then each chunk's rows — the bytes `samples_csv` of all the samples
+/// gives, without formatting every float a second time. `None` if a text does not start
+/// with the header.
+fn joined_parts(study: &Study, texts: &[String]) -> Option<String> {
+    let header = csv_header(study);
     let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-    crate::io::report::csv_text(&hdr, &rows)
+    let head = crate::io::report::csv_text::<&str>(&hdr, &[]);
+    let mut text = String::with_capacity(texts.iter().map(String::len).sum());
+    text.push_str(&head);
+    for t in texts {
+        text.push_str(t.strip_prefix(head.as_str())?);
+    }
+    Some(text)
+}
+
+/// The fields of one sample's row of `samples.csv`, in [`csv_header`]'s order.
+fn sample_fields(s: &Sample) -> Vec<String> {
+    let mut r = vec![s.index.to_string(), s.seed.to_string()];
+    r.extend(s.values.iter().map(|x| num(*x)));
+    r.push(s.status.name().to_string());
+    r.push(s.passed.to_string());
+    r.extend(s.metrics.iter().map(|x| num(*x)));
+    r.push(s.failure.clone());
+    r
 }
 
 /// Reads `samples.csv` back (for merging shards and resuming).
@@ -873,6 +907,73 @@ mod tests {
         assert!((pearson(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]) - 1.0).abs() < 1e-15);
     }
 
+    /// 600 made-up samples of mc-rsmc's shape (three of `samples_csv`'s pieces and part of a
+    /// fourth): full-precision floats, NaN, and failures that need quoting.
+    fn made_up_samples() -> (Study, Vec<Sample>) {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../studies/mc-rsmc.toml");
+        let study = Study::from_file(Path::new(path)).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(7);
+        let samples = (0..600u64)
+            .map(|i| Sample {
+                index: i,
+                seed: rng.random(),
+                values: (0..study.vary.len()).map(|_| rng.random::<f64>()).collect(),
+                status: if i % 97 == 3 {
+                    RunStatus::Failed
+                } else {
+                    RunStatus::Completed
+                },
+                passed: i % 3 == 0,
+                metrics: (0..study.metric_names.len())
+                    .map(|k| {
+                        if (i + k as u64) % 41 == 0 {
+                            f64::NAN
+                        } else {
+                            rng.random::<f64>() * 1e-7
+                        }
+                    })
+                    .collect(),
+                failure: ["", "|q| = 1e3, exceeded", "say \"no\"", "two\nlines"][(i % 4) as usize]
+                    .into(),
+            })
+            .collect();
+        (study, samples)
+    }
+
+    #[test]
+    fn samples_csv_in_pieces_is_one_writers_text() {
+        let (study, samples) = made_up_samples();
+        // the text one csv writer gives of the header and every row
+        let header = csv_header(&study);
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&header).unwrap();
+        for s in &samples {
+            w.write_record(sample_fields(s)).unwrap();
+        }
+        let one = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(samples_csv(&study, &samples), one);
+        // and read back, the same samples (NaN as NaN)
+        let back = read_samples_csv(&study, &one, "samples.csv").unwrap();
+        assert_eq!(samples_csv(&study, &back), one);
+    }
+
+    #[test]
+    fn the_parts_joined_are_samples_csv_of_all() {
+        let (study, samples) = made_up_samples();
+        let texts: Vec<String> = [0..100, 100..356, 356..357, 357..600]
+            .into_iter()
+            .map(|r| samples_csv(&study, &samples[r]))
+            .collect();
+        assert_eq!(
+            joined_parts(&study, &texts).as_deref(),
+            Some(samples_csv(&study, &samples).as_str())
+        );
+        assert_eq!(joined_parts(&study, &[]).unwrap(), samples_csv(&study, &[]));
+        // a text that does not start with this study's header is not joined
+        let foreign = texts[1].replacen("index", "indices", 1);
+        assert_eq!(joined_parts(&study, &[texts[0].clone(), foreign]), None);
+    }
+
     #[test]
     fn mixing_gives_distinct_streams() {
         let a: Vec<u64> = (0..1000).map(|i| mix(1, i)).collect();
@@ -958,7 +1059,8 @@ pub fn run_in_dir(
         ));
     }
     let all = done.results;
-    dir.write("samples.csv", samples_csv(&study, &all).as_bytes())?;
+    let text = joined_parts(&study, &done.texts).unwrap_or_else(|| samples_csv(&study, &all));
+    dir.write("samples.csv", text.as_bytes())?;
     let summary = match shard {
         Some(sh) => {
             let info = ShardInfo {
