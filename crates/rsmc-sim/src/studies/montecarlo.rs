@@ -564,8 +564,6 @@ const CSV_PIECE: usize = 256;
 /// joined in order, which is the text of one writer ([`crate::io::report::csv_records`]).
 pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
     use rayon::prelude::*;
-    let header = csv_header(study);
-    let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
     let pieces: Vec<String> = samples
         .par_chunks(CSV_PIECE)
         .map(|piece| {
@@ -573,7 +571,7 @@ pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
             crate::io::report::csv_records(&rows)
         })
         .collect();
-    let mut text = crate::io::report::csv_text::<&str>(&hdr, &[]);
+    let mut text = header_line(study);
     text.reserve(pieces.iter().map(String::len).sum());
     for p in &pieces {
         text.push_str(p);
@@ -586,15 +584,18 @@ pub fn samples_csv(study: &Study, samples: &[Sample]) -> String {
 /// gives, without formatting every float a second time. `None` if a text does not start
 /// with the header.
 fn joined_parts(study: &Study, texts: &[String]) -> Option<String> {
-    let header = csv_header(study);
-    let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-    let head = crate::io::report::csv_text::<&str>(&hdr, &[]);
+    let head = header_line(study);
     let mut text = String::with_capacity(texts.iter().map(String::len).sum());
     text.push_str(&head);
     for t in texts {
         text.push_str(t.strip_prefix(head.as_str())?);
     }
     Some(text)
+}
+
+/// `samples.csv`'s header as CSV text, its line ending included.
+fn header_line(study: &Study) -> String {
+    crate::io::report::csv_records(&[csv_header(study)])
 }
 
 /// The fields of one sample's row of `samples.csv`, in [`csv_header`]'s order.
