@@ -8,6 +8,7 @@
 //! | topic | module | paper |
 //! |---|---|---|
 //! | scalar type | [`real`] | — |
+//! | exp and sin with the platform's bits, inline | [`maths`] | — |
 //! | single-link robot | [`plant`] | eqs. (1)–(3) |
 //! | serial arms: RNEA, CRBA, ABA (Featherstone) | [`arm`] | — (docs/arms.md) |
 //! | RBF network | [`rbf`] | eqs. (5), (7) |
@@ -19,13 +20,18 @@
 //! | one step of plant + controller | [`closed_loop`] | — |
 #![no_std]
 #![warn(missing_docs)]
-#![forbid(unsafe_code)]
+// `unsafe` only in `maths::glibc`, to run its FMA code after checking that the CPU has FMA.
+#![deny(unsafe_code)]
 // Index loops over several equal-length arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
+
+#[cfg(any(feature = "std", test))]
+extern crate std;
 
 pub mod arm;
 pub mod closed_loop;
 pub mod controller;
+pub mod maths;
 pub mod observer;
 pub mod ode;
 pub mod pid;

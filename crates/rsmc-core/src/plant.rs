@@ -47,16 +47,17 @@ impl<T: Real> SingleLink<T> {
     }
 
     /// `f(x) = −m g l sin(x1) / (2J)` (eq. 2), a function of the angle alone.
-    #[inline]
+    #[inline(always)]
     pub fn f_of(&self, q: T) -> T {
-        -(self.m * self.gravity * self.l * q.sin()) / (T::lit(2.0) * self.j)
+        -(self.m * self.gravity * self.l * q.sin_inline()) / (T::lit(2.0) * self.j)
     }
 }
 
 impl<T: Real> Plant<T> for SingleLink<T> {
     type State = [T; 2];
 
-    #[inline]
+    // always inlined, so that the engine's AVX2 copy inlines the sin's FMA code (src/maths)
+    #[inline(always)]
     fn derivative(&self, x: &[T; 2], u: T, d: T) -> [T; 2] {
         // eq. (3): ẋ = A x + b (f + g u + d)
         [x[1], self.f_of(x[0]) + u / self.j + d]
@@ -65,7 +66,7 @@ impl<T: Real> Plant<T> for SingleLink<T> {
     fn joint(&self, x: &[T; 2]) -> [T; 2] {
         *x
     }
-    #[inline]
+    #[inline(always)]
     fn f(&self, x: &[T; 2]) -> T {
         self.f_of(x[0])
     }

@@ -82,7 +82,7 @@ impl<T: Real, const N: usize> Rbf<T, N> {
         for (o, c) in out.iter_mut().zip(self.centres.iter()) {
             let d1 = x[0] - c[0];
             let d2 = x[1] - c[1];
-            *o = (-(d1 * d1 + d2 * d2) * self.inv_two_b2).exp();
+            *o = (-(d1 * d1 + d2 * d2) * self.inv_two_b2).exp_inline();
         }
         out
     }
@@ -100,8 +100,8 @@ impl<T: Real, const N: usize> Rbf<T, N> {
             let limit = T::lit(60.0);
             let n = T::lit(N as f64);
             if a_arg.abs() < limit && (rho_arg * n).abs() < limit {
-                let a = a_arg.exp();
-                let rho = rho_arg.exp();
+                let a = a_arg.exp_inline();
+                let rho = rho_arg.exp_inline();
                 // ρ^j by a product tree (depth ⌈log2 j⌉ instead of a chain of j products):
                 // one trajectory is latency-bound, so short dependency chains are what count
                 let mut pw = [T::one(); N];

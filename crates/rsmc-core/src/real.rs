@@ -9,6 +9,11 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn lit(x: f64) -> Self;
     /// Converts back to `f64` (exact for both implementations).
     fn to_f64_lossless(self) -> f64;
+    /// e^x, the same bits as [`Float::exp`]; inline for `f64` where [`crate::maths`] carries
+    /// the platform's algorithm. The model's hot path (the regressor) calls this.
+    fn exp_inline(self) -> Self;
+    /// sin x, the same bits as [`Float::sin`]; inline for `f64` as [`Real::exp_inline`].
+    fn sin_inline(self) -> Self;
 }
 
 impl Real for f64 {
@@ -20,6 +25,14 @@ impl Real for f64 {
     fn to_f64_lossless(self) -> f64 {
         self
     }
+    #[inline(always)]
+    fn exp_inline(self) -> Self {
+        crate::maths::exp(self)
+    }
+    #[inline(always)]
+    fn sin_inline(self) -> Self {
+        crate::maths::sin(self)
+    }
 }
 
 impl Real for f32 {
@@ -30,6 +43,14 @@ impl Real for f32 {
     #[inline(always)]
     fn to_f64_lossless(self) -> f64 {
         self as f64
+    }
+    #[inline(always)]
+    fn exp_inline(self) -> Self {
+        Float::exp(self)
+    }
+    #[inline(always)]
+    fn sin_inline(self) -> Self {
+        Float::sin(self)
     }
 }
 

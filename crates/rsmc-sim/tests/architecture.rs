@@ -376,3 +376,32 @@ fn every_example_the_docs_and_scripts_run_exists() {
         assert!(found, "{file} names example `{name}`, which no crate has");
     }
 }
+
+/// rsmc-core's invariants: `no_std`, and `unsafe` nowhere but `maths/glibc.rs` (which runs its
+/// FMA code after checking that the CPU has FMA), with the crate denying it elsewhere.
+#[test]
+fn rsmc_core_is_no_std_and_unsafe_only_in_its_fma_maths() {
+    let core = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rsmc-core/src");
+    let lib = std::fs::read_to_string(core.join("lib.rs")).unwrap();
+    assert!(lib.contains("#![no_std]") && lib.contains("#![deny(unsafe_code)]"));
+    let mut with_unsafe = BTreeSet::new();
+    let mut stack = vec![core.clone()];
+    while let Some(p) = stack.pop() {
+        if p.is_dir() {
+            stack.extend(std::fs::read_dir(&p).unwrap().map(|e| e.unwrap().path()));
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            let code = text.lines().filter(|l| !l.trim_start().starts_with("//"));
+            let attribute = |l: &str| l.trim_start().starts_with("#![deny(unsafe_code)]");
+            if code.clone().any(|l| l.contains("unsafe") && !attribute(l)) {
+                let rel = p
+                    .strip_prefix(&core)
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned();
+                with_unsafe.insert(rel.replace('\\', "/"));
+            }
+        }
+    }
+    assert_eq!(with_unsafe, BTreeSet::from(["maths/glibc.rs".to_string()]));
+}

@@ -1,0 +1,70 @@
+//! `exp` and `sin` for `f64` with the platform maths library's bits, computed inline.
+//!
+//! The scalar engine's step makes twelve maths calls (two `exp` for the RBF regressor and one
+//! `sin` for the plant, in each of four RK4 stages), and under the x86-64 calling convention
+//! each call clobbers every vector register. Where rsmc knows the platform's algorithm — glibc
+//! (2.28 and later) on x86-64 Linux — this module carries it: the same operations in the same
+//! order, fused exactly where glibc's build fuses them, so every result is glibc's to the bit
+//! (the tests compare them over millions of arguments, in both of glibc's variants), and
+//! Table 1 and every scalar result keep their bits. Elsewhere (other platforms, `no_std`, the
+//! firmware's `libm`) the functions are the platform's own, called.
+//!
+//! glibc picks its variant when it loads: compiled with fused multiply–add where the CPU has
+//! FMA and AVX2, without otherwise. [`exp`] and [`sin`] take the same decision, so the bits
+//! match glibc's on either kind of CPU and in either copy of the scalar engine (the baseline
+//! copy on an FMA machine fuses through the `fma` instruction glibc's own `fma` uses).
+//!
+//! Arguments outside the range the inline code covers — |x| below 2⁻⁵⁴ or from 512 up, and
+//! non-finite values, for `exp`; |x| below 2⁻²⁶ (where `sin x = x`) or from 0.855 up for `sin`
+//! — go to the library call.
+
+#[cfg(all(
+    feature = "std",
+    target_arch = "x86_64",
+    target_os = "linux",
+    target_env = "gnu"
+))]
+mod glibc;
+#[cfg(all(
+    feature = "std",
+    target_arch = "x86_64",
+    target_os = "linux",
+    target_env = "gnu"
+))]
+mod tables;
+#[cfg(all(
+    feature = "std",
+    target_arch = "x86_64",
+    target_os = "linux",
+    target_env = "gnu"
+))]
+pub use glibc::{exp, sin};
+
+#[cfg(not(all(
+    feature = "std",
+    target_arch = "x86_64",
+    target_os = "linux",
+    target_env = "gnu"
+)))]
+pub use platform::{exp, sin};
+
+/// Everywhere else: the platform's own functions, called.
+#[cfg(not(all(
+    feature = "std",
+    target_arch = "x86_64",
+    target_os = "linux",
+    target_env = "gnu"
+)))]
+mod platform {
+    /// e^x, the platform's.
+    #[inline(always)]
+    pub fn exp(x: f64) -> f64 {
+        num_traits::Float::exp(x)
+    }
+
+    /// sin x, the platform's.
+    #[inline(always)]
+    pub fn sin(x: f64) -> f64 {
+        num_traits::Float::sin(x)
+    }
+}
