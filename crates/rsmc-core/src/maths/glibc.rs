@@ -1,5 +1,4 @@
 //! glibc's `exp` and `sin` (x86-64, glibc 2.28 and later), written out so that they inline.
-#![allow(unsafe_code)]
 //!
 //! **exp** is the algorithm glibc took from Arm's optimized-routines (Szabolcs Nagy, 2018):
 //! with N = 128, x = k·ln2/N + r, |r| ≤ ln2/2N, e^x = 2^(k/N)·e^r; 2^(k/N) is
@@ -16,6 +15,8 @@
 //! that feeds a sum — and `*_plain`, its build without FMA; [`exp`] and [`sin`] pick the one
 //! glibc picked when it was loaded (FMA and AVX2 usable). The constants are the published ones
 //! (as bit patterns); the tables are computed from their definitions (`tools/maths-tables.py`).
+//! The crate's one `unsafe`: calling the FMA builds, after checking that the CPU has FMA.
+#![allow(unsafe_code)]
 
 use super::tables::{EXP, SINCOS};
 use core::sync::atomic::{AtomicU8, Ordering};
