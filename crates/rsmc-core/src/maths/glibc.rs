@@ -11,9 +11,10 @@
 //! of sin x_i, cos x_i split in two doubles each ([`super::tables::SINCOS`]), and
 //! sin x = sin x_i + (cos x_i · sin y − sin x_i · (1 − cos y)) with short polynomials in y.
 //!
-//! Each has two bodies, `*_fused` — glibc's FMA build, where the compiler fuses every product
-//! that feeds a sum — and `*_plain`, its build without FMA; [`exp`] and [`sin`] pick the one
-//! glibc picked when it was loaded (FMA and AVX2 usable). The constants are the published ones
+//! Each has one body, generic over glibc's two builds through [`fma_or_not`]: `*_fused` runs it
+//! as glibc's FMA build (where the compiler fuses every product that feeds a sum), `*_plain` as
+//! its build without FMA; [`exp`] and [`sin`] pick the one glibc picked when it was loaded (FMA
+//! and AVX2 usable). The constants are the published ones
 //! (as bit patterns); the tables are computed from their definitions (`tools/maths-tables.py`).
 //! The crate's one `unsafe`: calling the FMA builds, after checking that the CPU has FMA.
 #![allow(unsafe_code)]
@@ -88,35 +89,47 @@ fn exp_table(ki: u64) -> (f64, u64) {
     (f64::from_bits(EXP[j]), EXP[j + 1].wrapping_add(ki << 45))
 }
 
-/// e^x, glibc's FMA build, for 2⁻⁵⁴ ≤ |x| < 512. Compiled for FMA wherever it is called from,
-/// so that each `mul_add` is the instruction (inlined into a caller compiled for FMA, such as
-/// the scalar engine's AVX2 copy; called from any other).
+/// a·b + c as glibc's build computes it: rounded once (`FUSED`, the FMA build, where GCC fuses
+/// every product that feeds a sum) or twice (the build without FMA).
+#[inline(always)]
+fn fma_or_not<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// e^x for 2⁻⁵⁴ ≤ |x| < 512, in glibc's build with (`F`) or without FMA.
+#[inline(always)]
+fn exp_body<const F: bool>(x: f64) -> f64 {
+    let kd = fma_or_not::<F>(INV_LN2_N, x, SHIFT);
+    let ki = kd.to_bits();
+    let kd = kd - SHIFT;
+    let r = fma_or_not::<F>(kd, NEG_LN2_LO_N, fma_or_not::<F>(kd, NEG_LN2_HI_N, x));
+    let (tail, sbits) = exp_table(ki);
+    let r2 = r * r;
+    let p23 = fma_or_not::<F>(r, C3, C2);
+    let p45 = fma_or_not::<F>(r, C5, C4);
+    // tail + r + r²·(C2 + r·C3) + r⁴·(C4 + r·C5)
+    let tmp = fma_or_not::<F>(r2 * r2, p45, fma_or_not::<F>(r2, p23, tail + r));
+    let scale = f64::from_bits(sbits);
+    fma_or_not::<F>(scale, tmp, scale)
+}
+
+/// e^x, glibc's FMA build. Compiled for FMA wherever it is called from, so that each `mul_add`
+/// is the instruction (inlined into a caller compiled for FMA, such as the scalar engine's AVX2
+/// copy; called from any other).
 #[target_feature(enable = "fma")]
 #[inline]
 pub(super) fn exp_fused(x: f64) -> f64 {
-    let kd = INV_LN2_N.mul_add(x, SHIFT);
-    let ki = kd.to_bits();
-    let kd = kd - SHIFT;
-    let r = kd.mul_add(NEG_LN2_LO_N, kd.mul_add(NEG_LN2_HI_N, x));
-    let (tail, sbits) = exp_table(ki);
-    let r2 = r * r;
-    let tmp = (r2 * r2).mul_add(r.mul_add(C5, C4), r2.mul_add(r.mul_add(C3, C2), tail + r));
-    let scale = f64::from_bits(sbits);
-    scale.mul_add(tmp, scale)
+    exp_body::<true>(x)
 }
 
-/// e^x, glibc's build without FMA, for 2⁻⁵⁴ ≤ |x| < 512.
+/// e^x, glibc's build without FMA.
 #[inline(always)]
 pub(super) fn exp_plain(x: f64) -> f64 {
-    let kd = INV_LN2_N * x + SHIFT;
-    let ki = kd.to_bits();
-    let kd = kd - SHIFT;
-    let r = x + kd * NEG_LN2_HI_N + kd * NEG_LN2_LO_N;
-    let (tail, sbits) = exp_table(ki);
-    let r2 = r * r;
-    let tmp = tail + r + r2 * (C2 + r * C3) + r2 * r2 * (C4 + r * C5);
-    let scale = f64::from_bits(sbits);
-    scale + scale * tmp
+    exp_body::<false>(x)
 }
 
 /// e^x with glibc's bits.
@@ -155,41 +168,37 @@ fn sincos_entry(a: f64) -> ([f64; 4], f64) {
     (e, a - (u - BIG))
 }
 
-/// sin x, glibc's FMA build, for 2⁻²⁶ ≤ |x| < 0.855; compiled for FMA as [`exp_fused`].
-#[target_feature(enable = "fma")]
-#[inline]
-pub(super) fn sin_fused(x: f64) -> f64 {
+/// sin x for 2⁻²⁶ ≤ |x| < 0.855, in glibc's build with (`F`) or without FMA.
+#[inline(always)]
+fn sin_body<const F: bool>(x: f64) -> f64 {
     if x.abs() < 0.126 {
         let xx = x * x;
-        let p = S5
-            .mul_add(xx, S4)
-            .mul_add(xx, S3)
-            .mul_add(xx, S2)
-            .mul_add(xx, S1);
+        let mut p = S5;
+        for s in [S4, S3, S2, S1] {
+            p = fma_or_not::<F>(p, xx, s);
+        }
         return x + (p * x) * xx;
     }
     let ([sn, ssn, cs, ccs], y) = sincos_entry(x.abs());
     let yy = y * y;
-    let s = y + (y * yy) * yy.mul_add(SN5, SN3);
-    let c = yy * yy.mul_add(yy.mul_add(CS6, CS4), CS2);
-    let cor = cs.mul_add(s, (-sn).mul_add(c, s.mul_add(ccs, ssn)));
+    let s = y + (y * yy) * fma_or_not::<F>(yy, SN5, SN3);
+    let c = yy * fma_or_not::<F>(yy, fma_or_not::<F>(yy, CS6, CS4), CS2);
+    // (ssn + s·ccs − sn·c) + cs·s
+    let cor = fma_or_not::<F>(cs, s, fma_or_not::<F>(-sn, c, fma_or_not::<F>(s, ccs, ssn)));
     (sn + cor).copysign(x)
 }
 
-/// sin x, glibc's build without FMA, for 2⁻²⁶ ≤ |x| < 0.855.
+/// sin x, glibc's FMA build; compiled for FMA as [`exp_fused`].
+#[target_feature(enable = "fma")]
+#[inline]
+pub(super) fn sin_fused(x: f64) -> f64 {
+    sin_body::<true>(x)
+}
+
+/// sin x, glibc's build without FMA.
 #[inline(always)]
 pub(super) fn sin_plain(x: f64) -> f64 {
-    if x.abs() < 0.126 {
-        let xx = x * x;
-        let p = (((S5 * xx + S4) * xx + S3) * xx + S2) * xx + S1;
-        return x + (p * x) * xx;
-    }
-    let ([sn, ssn, cs, ccs], y) = sincos_entry(x.abs());
-    let yy = y * y;
-    let s = y + (y * yy) * (SN3 + yy * SN5);
-    let c = yy * (CS2 + yy * (CS4 + yy * CS6));
-    let cor = (ssn + s * ccs - sn * c) + cs * s;
-    (sn + cor).copysign(x)
+    sin_body::<false>(x)
 }
 
 /// sin x with glibc's bits.

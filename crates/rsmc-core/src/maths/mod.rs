@@ -24,53 +24,42 @@
 //! non-finite values, for `exp`; |x| below 2⁻²⁶ (where `sin x = x`) or from 0.855 up for `sin`
 //! — go to the library call.
 
-#[cfg(all(
-    feature = "std",
-    target_arch = "x86_64",
-    target_os = "linux",
-    target_env = "gnu"
-))]
-mod glibc;
-#[cfg(all(
-    feature = "std",
-    target_arch = "x86_64",
-    target_os = "linux",
-    target_env = "gnu"
-))]
-mod tables;
-#[cfg(all(
-    feature = "std",
-    target_arch = "x86_64",
-    target_os = "linux",
-    target_env = "gnu"
-))]
-pub use glibc::{exp, sin};
+/// `glibc: { … }` items for x86-64 Linux with glibc and `std` (where rsmc carries glibc's
+/// algorithms), `other: { … }` items for every other build: one condition, written once.
+macro_rules! by_platform {
+    (glibc: { $($g:item)* } other: { $($o:item)* }) => {
+        $(
+            #[cfg(all(feature = "std", target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
+            $g
+        )*
+        $(
+            #[cfg(not(all(feature = "std", target_arch = "x86_64", target_os = "linux", target_env = "gnu")))]
+            $o
+        )*
+    };
+}
 
-#[cfg(not(all(
-    feature = "std",
-    target_arch = "x86_64",
-    target_os = "linux",
-    target_env = "gnu"
-)))]
-pub use platform::{exp, sin};
-
-/// Everywhere else: the platform's own functions, called.
-#[cfg(not(all(
-    feature = "std",
-    target_arch = "x86_64",
-    target_os = "linux",
-    target_env = "gnu"
-)))]
-mod platform {
-    /// e^x, the platform's.
-    #[inline(always)]
-    pub fn exp(x: f64) -> f64 {
-        num_traits::Float::exp(x)
+by_platform! {
+    glibc: {
+        mod glibc;
+        mod tables;
+        pub use glibc::{exp, sin};
     }
+    other: {
+        pub use platform::{exp, sin};
+        /// Everywhere else: the platform's own functions, called.
+        mod platform {
+            /// e^x, the platform's.
+            #[inline(always)]
+            pub fn exp(x: f64) -> f64 {
+                num_traits::Float::exp(x)
+            }
 
-    /// sin x, the platform's.
-    #[inline(always)]
-    pub fn sin(x: f64) -> f64 {
-        num_traits::Float::sin(x)
+            /// sin x, the platform's.
+            #[inline(always)]
+            pub fn sin(x: f64) -> f64 {
+                num_traits::Float::sin(x)
+            }
+        }
     }
 }
