@@ -55,30 +55,37 @@ peak=$(cat "$out.txt")
 echo "$peak"
 # the step's instructions at the rate of its own mix with no dependencies: the floor at the
 # present instruction count (docs/performance.md, "The floor at the step's instruction count")
-mix=$(echo "$peak" | awk '/^step.s mix/{print $4; exit}')
+mix=$(echo "$peak" | awk '/^step.s mix  :/{print $4; exit}')
+# and at the rate of the same mix in a loop about as large as the step's hot code (above): the
+# floor once the front end fetches and decodes it anew each time round (docs/performance.md,
+# "The step's code and the front end")
+wide=$(echo "$peak" | awk '/^step.s mix at the step.s code size/{print $8; exit}')
 for precision in f64 f32; do
-  awk -v i="${step[$precision]}" -v r="$mix" -v p="$precision" 'BEGIN {
-    printf "%s lanes: %d instructions per trajectory-step at %.2f per ns = %.0f ns per trajectory-step\n", p, i, r, i / r }'
+  awk -v i="${step[$precision]}" -v r="$mix" -v w="$wide" -v p="$precision" 'BEGIN {
+    printf "%s lanes: %d instructions per trajectory-step at %.2f per ns = %.0f ns per trajectory-step; at the step'"'"'s code size, %.2f per ns = %.0f ns\n", p, i, r, i / r, w, i / w }'
 done
-# the step's rate as a share of the mix's, the two alternated
+# the step's rate as a share of the mix's (short loop, and at the step's code size), the two
+# alternated
 rounds=${ROUNDS:-5}
 shares=()
 for r in $(seq "$rounds"); do
   run target/release/examples/fp_peak > "$out.txt"
-  m=$(awk '/^step.s mix/{print $4; exit}' "$out.txt")
+  m=$(awk '/^step.s mix  :/{print $4; exit}' "$out.txt")
+  w=$(awk '/^step.s mix at the step.s code size/{print $8; exit}' "$out.txt")
   run target/release/examples/batch_speed 1000 avx2 $scenario > "$out.txt"
   t=$(cat "$out.txt")
   t64=$(echo "$t" | awk '/^batched/{print $3; exit}')
   t32=$(echo "$t" | awk '/^f32/{print $3; exit}')
-  awk -v m="$m" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" -v r="$r" 'BEGIN {
-    printf "round %d: mix %.2f per ns; f64 %.1f ns, %.2f of the mix'"'"'s rate; f32 %.1f ns, %.2f\n",
-      r, m, a, i / a / m, b, j / b / m }'
-  shares+=("$(awk -v m="$m" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" \
-    'BEGIN { printf "%.4f %.4f", i / a / m, j / b / m }')")
+  awk -v m="$m" -v w="$w" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" -v r="$r" 'BEGIN {
+    printf "round %d: mix %.2f per ns (%.2f at the step'"'"'s code size); f64 %.1f ns, %.2f of the mix'"'"'s rate (%.2f); f32 %.1f ns, %.2f (%.2f)\n",
+      r, m, w, a, i / a / m, i / a / w, b, j / b / m, j / b / w }'
+  shares+=("$(awk -v m="$m" -v w="$w" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" \
+    'BEGIN { printf "%.4f %.4f %.4f %.4f", i / a / m, j / b / m, i / a / w, j / b / w }')")
 done
 # medians over the rounds (a round where something else shared the core is an outlier either way)
 if [ "$rounds" -gt 0 ]; then
   median() { printf '%s\n' "${shares[@]}" | awk -v c="$1" '{ print $c }' | sort -g |
     awk '{ v[NR] = $1 } END { printf "%.2f", v[int((NR + 1) / 2)] }'; }
-  echo "the step's share of its mix's rate, median of $rounds rounds: f64 $(median 1), f32 $(median 2)"
+  echo "the step's share of its mix's rate, median of $rounds rounds: f64 $(median 1), f32 $(median 2);" \
+    "of the mix's at the step's code size: f64 $(median 3), f32 $(median 4)"
 fi

@@ -1,13 +1,16 @@
 """Executed instructions of the batched kernel by kind, per trajectory-step: the callgrind
 count of every instruction (`--dump-instr=yes`) joined with its mnemonic from objdump.
 
-Usage: fp_count.py CALLGRIND_OUT BINARY TRAJECTORY_STEPS
+Usage: fp_count.py CALLGRIND_OUT BINARY TRAJECTORY_STEPS [LANES]
 Prints, for the step's own code (the kernel inlined into its instruction set's copy,
 `rsmc_sim::batch::run_avx2` and its siblings) and for the per-lane bookkeeping (the functions
 it calls), the executed instructions by class and the floating-point lane-operations they
 carry: a ymm instruction is 4 lane-operations on f64 (`pd`) and 8 on f32 (`ps`), an xmm 2 or
 4, a scalar form (`sd`, `ss`) 1. Exits non-zero when the step's code is not found (a renamed
-kernel must not pass as zero instructions).
+kernel must not pass as zero instructions). Last, the step's hot code: the instructions of
+the step executed at least once in every step of a batch of LANES lanes (default 32, the
+batched engine's wide batch), and their bytes — what the core's front end fetches and decodes
+each batch-step (docs/performance.md, "The step's code and the front end").
 """
 import collections
 import re
@@ -15,6 +18,7 @@ import subprocess
 import sys
 
 out, binary, steps = sys.argv[1], sys.argv[2], float(sys.argv[3])
+lanes_per_batch = int(sys.argv[4]) if len(sys.argv) > 4 else 32
 
 # self cost per (object, function, address); the line after `calls=` is a call's inclusive
 # cost, attributed to the call instruction, and is skipped
@@ -144,3 +148,14 @@ for title, keep in groups.items():
           f" ({masked / steps:.2f} of them masked stores)")
     if unknown:
         print(f"  ({unknown / steps:.1f} per step at addresses objdump did not list)")
+
+# the step's hot code: executed at least once a batch-step (a tolerance of 5 % for the last,
+# partly filled batch); an instruction's bytes are the distance to the next one objdump lists
+batch_steps = steps / lanes_per_batch
+starts = sorted(dis)
+size = {a: b - a for a, b in zip(starts, starts[1:])}
+hot = [a for (f, a), ir in cost.items() if is_step(f or "") and ir >= 0.95 * batch_steps]
+hot_bytes = sum(size.get(a, 0) for a in hot)
+print(f"hot code of the step: {len(hot)} instructions executed in every step of a batch of "
+      f"{lanes_per_batch} lanes, {hot_bytes} bytes ({hot_bytes / 1024:.1f} KB)")
+

@@ -10,7 +10,9 @@
 //! within a 4-KB buffer that stays in the L1 — vector instructions per nanosecond, best of 9;
 //! where the CPU has AVX-512, `k`-masked 8-lane stores of all lanes and of half of them. Last,
 //! the AVX2 f64 step's own mix of instructions with nothing depending on anything: the rate
-//! that, with the step's count, gives its floor at its present instruction count.
+//! that, with the step's count, gives its floor at its present instruction count — in a short
+//! loop, and as loops of 16 to 96 copies (5.6 to 33 KB of code), the step's own size among
+//! them, where the core's front end no longer replays the loop decoded.
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -76,6 +78,9 @@ unsafe fn run(kind: &str) -> f64 {
 /// One of the memory streams: its rate per nanosecond.
 type Stream = unsafe fn() -> f64;
 
+/// One of the mix's loops: its rate per nanosecond and its bytes.
+type MixLoop = unsafe fn() -> (f64, usize);
+
 /// A 4-KB buffer on a cache-line boundary (an `[f64; _]` alone is 8-byte aligned, and a vector
 /// that straddles two lines costs two accesses).
 #[repr(align(64))]
@@ -139,117 +144,190 @@ unsafe fn store_stream<const MASKED: bool>() -> f64 {
     (VECTORS * (ITERS / 4)) as f64 / t.elapsed().as_nanos() as f64
 }
 
-/// Instructions of the AVX2 f64 step's own mix per nanosecond, nothing depending on anything
-/// but its own chain: a tenth of what callgrind counts per trajectory-step in
-/// `batch::run_avx2` (`bench/floor/count.sh`, 611 instructions), in the same proportions —
-/// 19 multiplies (5 with a memory operand), 16 adds (4), 7 stores, 5 loads, 2 broadcasts from
-/// memory, 3 blends, 2 compares, 4 other vector operations (`vandpd`), 3 integer and control —
-/// 61 instructions an iteration, spread evenly, the multiplies on six chains and the adds on
-/// five (three of each an iteration, so their latency is covered), loads from one half of a
-/// 4-KB buffer and stores to the other. Its rate is what this core's front end and pipes
-/// give the step's instruction count when its dependencies cost nothing: the kernel's floor
-/// at its present instruction count.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn mix_stream() -> f64 {
-    use std::arch::asm;
-    use std::arch::x86_64::*;
-    const PER_ITERATION: usize = 61;
-    let mut buf = black_box(Line([1.0; 512]));
-    let one = _mm256_set1_pd(black_box(1.0));
-    let c = _mm256_set1_pd(black_box(1.000_000_01));
-    let p = buf.0.as_mut_ptr();
-    let t = Instant::now();
-    // SAFETY: every access is within `buf` (loads below byte 2 048 + 32, stores from 2 048 to
-    // 3 968 + 32, of 4 096); AVX2 is enabled for this function and present (checked by the
-    // caller); the registers it writes are declared clobbered
-    asm!(
+/// The AVX2 f64 step's own mix of instructions, one tenth of what callgrind counts per
+/// trajectory-step in `batch::run_avx2` (`bench/floor/count.sh`, 611 instructions then), in the
+/// same proportions — 19 multiplies (5 with a memory operand), 16 adds (4), 7 stores, 5 loads,
+/// 2 broadcasts from memory, 3 blends, 2 compares, 4 other vector operations (`vandpd`), 3
+/// integer and control (with the loop's `dec` and `jnz`) — spread evenly, the multiplies on six
+/// chains and the adds on five (three of each a block, so their latency is covered), loads
+/// from one half of a 4-KB buffer and stores to the other. 59 instructions; the loop adds two.
+macro_rules! step_mix_block {
+    () => {
+        concat!(
+            "vmulpd ymm0, ymm0, ymm11\n",
+            "vaddpd ymm6, ymm6, ymm11\n",
+            "vmovupd ymmword ptr [{p} + 2048], ymm15\n",
+            "vmovupd ymm12, ymmword ptr [{p} + 0]\n",
+            "vmulpd ymm1, ymm1, ymmword ptr [{p} + 32]\n",
+            "vmulpd ymm2, ymm2, ymm11\n",
+            "vaddpd ymm7, ymm7, ymm11\n",
+            "vaddpd ymm8, ymm8, ymmword ptr [{p} + 64]\n",
+            "vandpd ymm14, ymm13, ymm15\n",
+            "vblendvpd ymm14, ymm12, ymm13, ymm15\n",
+            "vmulpd ymm3, ymm3, ymm11\n",
+            "vaddpd ymm9, ymm9, ymm11\n",
+            "vmovupd ymmword ptr [{p} + 2080], ymm15\n",
+            "vbroadcastsd ymm13, qword ptr [{p} + 24]\n",
+            "vcmpltpd ymm14, ymm12, ymm11\n",
+            "vmulpd ymm4, ymm4, ymm11\n",
+            "vaddpd ymm10, ymm10, ymm11\n",
+            "vmovupd ymm12, ymmword ptr [{p} + 128]\n",
+            "vmulpd ymm5, ymm5, ymmword ptr [{p} + 160]\n",
+            "vmulpd ymm0, ymm0, ymm11\n",
+            "vmovupd ymmword ptr [{p} + 2112], ymm15\n",
+            "vaddpd ymm6, ymm6, ymm11\n",
+            "vaddpd ymm7, ymm7, ymmword ptr [{p} + 192]\n",
+            "vandpd ymm14, ymm13, ymm15\n",
+            "vmulpd ymm1, ymm1, ymm11\n",
+            "vaddpd ymm8, ymm8, ymm11\n",
+            "vmulpd ymm2, ymm2, ymm11\n",
+            "vblendvpd ymm14, ymm12, ymm13, ymm15\n",
+            "add {q}, 1\n",
+            "vmovupd ymm13, ymmword ptr [{p} + 224]\n",
+            "vmulpd ymm3, ymm3, ymmword ptr [{p} + 256]\n",
+            "vmovupd ymmword ptr [{p} + 2144], ymm15\n",
+            "vmulpd ymm4, ymm4, ymm11\n",
+            "vaddpd ymm9, ymm9, ymm11\n",
+            "vmulpd ymm5, ymm5, ymm11\n",
+            "vaddpd ymm10, ymm10, ymm11\n",
+            "vaddpd ymm6, ymm6, ymmword ptr [{p} + 288]\n",
+            "vandpd ymm14, ymm13, ymm15\n",
+            "vmovupd ymmword ptr [{p} + 2176], ymm15\n",
+            "vmulpd ymm0, ymm0, ymm11\n",
+            "vmovupd ymm12, ymmword ptr [{p} + 320]\n",
+            "vmulpd ymm1, ymm1, ymmword ptr [{p} + 352]\n",
+            "vaddpd ymm7, ymm7, ymm11\n",
+            "vbroadcastsd ymm13, qword ptr [{p} + 96]\n",
+            "vcmpltpd ymm14, ymm12, ymm11\n",
+            "vmulpd ymm2, ymm2, ymm11\n",
+            "vmovupd ymmword ptr [{p} + 2208], ymm15\n",
+            "vaddpd ymm8, ymm8, ymm11\n",
+            "vmulpd ymm3, ymm3, ymm11\n",
+            "vblendvpd ymm14, ymm12, ymm13, ymm15\n",
+            "vaddpd ymm9, ymm9, ymm11\n",
+            "vaddpd ymm10, ymm10, ymmword ptr [{p} + 416]\n",
+            "vandpd ymm14, ymm13, ymm15\n",
+            "vmulpd ymm4, ymm4, ymm11\n",
+            "vmovupd ymm12, ymmword ptr [{p} + 448]\n",
+            "vmulpd ymm5, ymm5, ymmword ptr [{p} + 480]\n",
+            "vmovupd ymmword ptr [{p} + 2240], ymm15\n",
+            "vaddpd ymm6, ymm6, ymm11\n",
+            "vmulpd ymm0, ymm0, ymm11\n",
+        )
+    };
+}
+
+/// [`step_mix_block`] eight times over.
+macro_rules! eight_blocks {
+    () => {
+        concat!(
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!()
+        )
+    };
+}
+
+/// Defines `$name`: instructions of the AVX2 f64 step's own mix per nanosecond, nothing
+/// depending on anything but its own chain, with `$body` ([`step_mix_block`] `$blocks` times)
+/// as one loop, and that loop's bytes. In a short loop (one block) its rate is what this core's
+/// pipes give the step's instruction count when its dependencies cost nothing: the kernel's
+/// floor at its present instruction count. A core decodes a short loop once and then replays it
+/// from its cache of decoded instructions (AMD's op cache holds about 4 000); code the size of
+/// the step's — `fp_count.py`'s "hot code", executed every batch-step: 4 243 instructions and
+/// 26 635 bytes in the f64 step when this was written — is fetched and decoded anew each time
+/// round, which can give fewer instructions a cycle. The longer loops say how many.
+macro_rules! mix_stream {
+    ($name:ident, $blocks:expr, $body:expr) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn $name() -> (f64, usize) {
+            use std::arch::asm;
+            use std::arch::x86_64::*;
+            let iters = ITERS / $blocks;
+            let mut buf = black_box(Line([1.0; 512]));
+            let one = _mm256_set1_pd(black_box(1.0));
+            let c = _mm256_set1_pd(black_box(1.000_000_01));
+            let p = buf.0.as_mut_ptr();
+            let (start, end): (usize, usize);
+            let t = Instant::now();
+            // SAFETY: every access is within `buf` (loads below byte 2 048 + 32, stores from
+            // 2 048 to 3 968 + 32, of 4 096); AVX2 is enabled for this function and present
+            // (checked by the caller); the registers it writes are declared clobbered
+            asm!(
+                "lea {start}, [rip + 2f]",
+                "lea {end}, [rip + 3f]",
                 "2:",
-                "vmulpd ymm0, ymm0, ymm11",
-                "vaddpd ymm6, ymm6, ymm11",
-                "vmovupd ymmword ptr [{p} + 2048], ymm15",
-                "vmovupd ymm12, ymmword ptr [{p} + 0]",
-                "vmulpd ymm1, ymm1, ymmword ptr [{p} + 32]",
-                "vmulpd ymm2, ymm2, ymm11",
-                "vaddpd ymm7, ymm7, ymm11",
-                "vaddpd ymm8, ymm8, ymmword ptr [{p} + 64]",
-                "vandpd ymm14, ymm13, ymm15",
-                "vblendvpd ymm14, ymm12, ymm13, ymm15",
-                "vmulpd ymm3, ymm3, ymm11",
-                "vaddpd ymm9, ymm9, ymm11",
-                "vmovupd ymmword ptr [{p} + 2080], ymm15",
-                "vbroadcastsd ymm13, qword ptr [{p} + 24]",
-                "vcmpltpd ymm14, ymm12, ymm11",
-                "vmulpd ymm4, ymm4, ymm11",
-                "vaddpd ymm10, ymm10, ymm11",
-                "vmovupd ymm12, ymmword ptr [{p} + 128]",
-                "vmulpd ymm5, ymm5, ymmword ptr [{p} + 160]",
-                "vmulpd ymm0, ymm0, ymm11",
-                "vmovupd ymmword ptr [{p} + 2112], ymm15",
-                "vaddpd ymm6, ymm6, ymm11",
-                "vaddpd ymm7, ymm7, ymmword ptr [{p} + 192]",
-                "vandpd ymm14, ymm13, ymm15",
-                "vmulpd ymm1, ymm1, ymm11",
-                "vaddpd ymm8, ymm8, ymm11",
-                "vmulpd ymm2, ymm2, ymm11",
-                "vblendvpd ymm14, ymm12, ymm13, ymm15",
-                "add {q}, 1",
-                "vmovupd ymm13, ymmword ptr [{p} + 224]",
-                "vmulpd ymm3, ymm3, ymmword ptr [{p} + 256]",
-                "vmovupd ymmword ptr [{p} + 2144], ymm15",
-                "vmulpd ymm4, ymm4, ymm11",
-                "vaddpd ymm9, ymm9, ymm11",
-                "vmulpd ymm5, ymm5, ymm11",
-                "vaddpd ymm10, ymm10, ymm11",
-                "vaddpd ymm6, ymm6, ymmword ptr [{p} + 288]",
-                "vandpd ymm14, ymm13, ymm15",
-                "vmovupd ymmword ptr [{p} + 2176], ymm15",
-                "vmulpd ymm0, ymm0, ymm11",
-                "vmovupd ymm12, ymmword ptr [{p} + 320]",
-                "vmulpd ymm1, ymm1, ymmword ptr [{p} + 352]",
-                "vaddpd ymm7, ymm7, ymm11",
-                "vbroadcastsd ymm13, qword ptr [{p} + 96]",
-                "vcmpltpd ymm14, ymm12, ymm11",
-                "vmulpd ymm2, ymm2, ymm11",
-                "vmovupd ymmword ptr [{p} + 2208], ymm15",
-                "vaddpd ymm8, ymm8, ymm11",
-                "vmulpd ymm3, ymm3, ymm11",
-                "vblendvpd ymm14, ymm12, ymm13, ymm15",
-                "vaddpd ymm9, ymm9, ymm11",
-                "vaddpd ymm10, ymm10, ymmword ptr [{p} + 416]",
-                "vandpd ymm14, ymm13, ymm15",
-                "vmulpd ymm4, ymm4, ymm11",
-                "vmovupd ymm12, ymmword ptr [{p} + 448]",
-                "vmulpd ymm5, ymm5, ymmword ptr [{p} + 480]",
-                "vmovupd ymmword ptr [{p} + 2240], ymm15",
-                "vaddpd ymm6, ymm6, ymm11",
-                "vmulpd ymm0, ymm0, ymm11",
+                $body,
                 "dec {n}",
                 "jnz 2b",
-        p = in(reg) p,
-        n = inout(reg) ITERS => _,
-        q = inout(reg) 0usize => _,
-        inout("ymm0") one => _,
-        inout("ymm1") one => _,
-        inout("ymm2") one => _,
-        inout("ymm3") one => _,
-        inout("ymm4") one => _,
-        inout("ymm5") one => _,
-        inout("ymm6") one => _,
-        inout("ymm7") one => _,
-        inout("ymm8") one => _,
-        inout("ymm9") one => _,
-        inout("ymm10") one => _,
-        in("ymm11") c,
-        inout("ymm12") one => _,
-        inout("ymm13") one => _,
-        inout("ymm14") one => _,
-        in("ymm15") one,
-        options(nostack),
-    );
-    black_box(&mut buf);
-    (PER_ITERATION * ITERS) as f64 / t.elapsed().as_nanos() as f64
+                "3:",
+                p = in(reg) p,
+                n = inout(reg) iters => _,
+                q = inout(reg) 0usize => _,
+                start = out(reg) start,
+                end = out(reg) end,
+                inout("ymm0") one => _,
+                inout("ymm1") one => _,
+                inout("ymm2") one => _,
+                inout("ymm3") one => _,
+                inout("ymm4") one => _,
+                inout("ymm5") one => _,
+                inout("ymm6") one => _,
+                inout("ymm7") one => _,
+                inout("ymm8") one => _,
+                inout("ymm9") one => _,
+                inout("ymm10") one => _,
+                in("ymm11") c,
+                inout("ymm12") one => _,
+                inout("ymm13") one => _,
+                inout("ymm14") one => _,
+                in("ymm15") one,
+                options(nostack),
+            );
+            let ns = t.elapsed().as_nanos() as f64;
+            black_box(&mut buf);
+            (((59 * $blocks + 2) * iters) as f64 / ns, end - start)
+        }
+    };
 }
+
+/// [`step_mix_block`] 16 and 32 times over.
+macro_rules! sixteen_blocks {
+    () => {
+        concat!(eight_blocks!(), eight_blocks!())
+    };
+}
+macro_rules! thirty_two_blocks {
+    () => {
+        concat!(sixteen_blocks!(), sixteen_blocks!())
+    };
+}
+
+mix_stream!(mix_1, 1, step_mix_block!());
+mix_stream!(mix_16, 16, sixteen_blocks!());
+mix_stream!(mix_32, 32, thirty_two_blocks!());
+mix_stream!(mix_40, 40, concat!(thirty_two_blocks!(), eight_blocks!()));
+mix_stream!(mix_48, 48, concat!(thirty_two_blocks!(), sixteen_blocks!()));
+mix_stream!(
+    mix_64,
+    64,
+    concat!(thirty_two_blocks!(), thirty_two_blocks!())
+);
+mix_stream!(
+    mix_96,
+    96,
+    concat!(
+        thirty_two_blocks!(),
+        thirty_two_blocks!(),
+        thirty_two_blocks!()
+    )
+);
 
 /// `k`-masked 8-lane stores writing all eight lanes (`masked` false) or half of them (AVX-512's
 /// form of a select against the stored value) per nanosecond, within a 4-KB buffer. In `asm!`: the
@@ -318,10 +396,40 @@ fn main() {
             let best = (0..9).map(|_| unsafe { stream() }).fold(0.0, f64::max);
             println!("{name:12}: {best:5.2} 4-lane instructions per ns (L1)");
         }
-        // SAFETY: AVX2 is present (checked above)
-        let best = (0..9).map(|_| unsafe { mix_stream() }).fold(0.0, f64::max);
+        // SAFETY (each `run()`): AVX2 is present (checked above)
+        let best = |run: MixLoop| {
+            (0..9)
+                .map(|_| unsafe { run() })
+                .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+        };
+        let (rate, bytes) = best(mix_1);
         println!(
-            "step's mix  : {best:5.2} instructions per ns (the AVX2 f64 step's, no dependencies)"
+            "step's mix  : {rate:5.2} instructions per ns (the AVX2 f64 step's, no dependencies; \
+             a loop of {bytes} bytes)"
+        );
+        let sizes: [(usize, MixLoop); 6] = [
+            (16, mix_16),
+            (32, mix_32),
+            (40, mix_40),
+            (48, mix_48),
+            (64, mix_64),
+            (96, mix_96),
+        ];
+        let mut at_step_size = (0.0, 0);
+        for (blocks, run) in sizes {
+            let (rate, bytes) = best(run);
+            println!(
+                "step's mix, {blocks:2} blocks a loop ({:4.1} KB): {rate:5.2} instructions per ns",
+                bytes as f64 / 1024.0
+            );
+            if blocks == 64 {
+                at_step_size = (rate, bytes);
+            }
+        }
+        let (rate, bytes) = at_step_size;
+        println!(
+            "step's mix at the step's code size: {rate:5.2} instructions per ns (64 blocks, a \
+             loop of {bytes} bytes)"
         );
         if std::arch::is_x86_feature_detected!("avx512f") {
             for (name, masked) in [("512, 8 of 8", false), ("512, 4 of 8", true)] {
