@@ -4,7 +4,8 @@
 # noisy machine) and classified by their mnemonics from objdump, for f64 lanes and for f32
 # lanes; then this CPU's f64 vector add/mul throughput (`fp_peak`), timed. Valgrind has no
 # AVX-512, so the count is of the AVX2 path.
-# Last, the step's own instruction mix at its no-dependency rate (`fp_peak`): the floor at the
+# Last, the step's own instruction mix at its no-dependency rate (`fp_peak`), in a short loop
+# and in one about as large as the step's hot code (which fp_count.py prints): the floors at the
 # counted instructions, and ROUNDS rounds of that mix alternated with `batch_speed 1000 avx2`,
 # so that the step's share of the mix's rate is read from runs minutes apart on a host whose
 # speed drifts.

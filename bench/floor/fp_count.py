@@ -158,4 +158,3 @@ hot = [a for (f, a), ir in cost.items() if is_step(f or "") and ir >= 0.95 * bat
 hot_bytes = sum(size.get(a, 0) for a in hot)
 print(f"hot code of the step: {len(hot)} instructions executed in every step of a batch of "
       f"{lanes_per_batch} lanes, {hot_bytes} bytes ({hot_bytes / 1024:.1f} KB)")
-
