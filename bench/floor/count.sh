@@ -5,8 +5,9 @@
 # lanes; then this CPU's f64 vector add/mul throughput (`fp_peak`), timed. Valgrind has no
 # AVX-512, so the count is of the AVX2 path.
 # Last, the step's own instruction mix at its no-dependency rate (`fp_peak`), in a short loop
-# and in one about as large as the step's hot code (which fp_count.py prints): the floors at the
-# counted instructions, and ROUNDS rounds of that mix alternated with `batch_speed 1000 avx2`,
+# and in one about as large as the step's hot code (which fp_count.py prints), and laid out as
+# the f64 step runs its code (a straight-line part once, short loops many times): the floors at
+# the counted instructions, and ROUNDS rounds of that mix alternated with `batch_speed 1000 avx2`,
 # so that the step's share of the mix's rate is read from runs minutes apart on a host whose
 # speed drifts.
 # Usage: [ROUNDS=5] bench/floor/count.sh [SAMPLES [SCENARIO.toml]]
@@ -61,10 +62,16 @@ mix=$(echo "$peak" | awk '/^step.s mix  :/{print $4; exit}')
 # floor once the front end fetches and decodes it anew each time round (docs/performance.md,
 # "The step's code and the front end")
 wide=$(echo "$peak" | awk '/^step.s mix at the step.s code size/{print $8; exit}')
+# and laid out as the f64 step runs its code (its straight-line part once a round, its lane
+# loops 8 times): the floor where the front end decodes the straight-line part anew each round
+# and replays the loops (docs/performance.md, "The step's code and the front end")
+shaped=$(echo "$peak" | awk '/^step.s mix as the step runs it, 40 blocks/{print $(NF-3); exit}')
 for precision in f64 f32; do
   awk -v i="${step[$precision]}" -v r="$mix" -v w="$wide" -v p="$precision" 'BEGIN {
     printf "%s lanes: %d instructions per trajectory-step at %.2f per ns = %.0f ns per trajectory-step; at the step'"'"'s code size, %.2f per ns = %.0f ns\n", p, i, r, i / r, w, i / w }'
 done
+awk -v i="${step[f64]}" -v s="$shaped" 'BEGIN {
+  printf "f64 lanes, laid out as the step runs it: %.2f per ns = %.0f ns per trajectory-step\n", s, i / s }'
 # the step's rate as a share of the mix's (short loop, and at the step's code size), the two
 # alternated
 rounds=${ROUNDS:-5}
@@ -73,20 +80,22 @@ for r in $(seq "$rounds"); do
   run target/release/examples/fp_peak > "$out.txt"
   m=$(awk '/^step.s mix  :/{print $4; exit}' "$out.txt")
   w=$(awk '/^step.s mix at the step.s code size/{print $8; exit}' "$out.txt")
+  s=$(awk '/^step.s mix as the step runs it, 40 blocks/{print $(NF-3); exit}' "$out.txt")
   run target/release/examples/batch_speed 1000 avx2 $scenario > "$out.txt"
   t=$(cat "$out.txt")
   t64=$(echo "$t" | awk '/^batched/{print $3; exit}')
   t32=$(echo "$t" | awk '/^f32/{print $3; exit}')
-  awk -v m="$m" -v w="$w" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" -v r="$r" 'BEGIN {
-    printf "round %d: mix %.2f per ns (%.2f at the step'"'"'s code size); f64 %.1f ns, %.2f of the mix'"'"'s rate (%.2f); f32 %.1f ns, %.2f (%.2f)\n",
-      r, m, w, a, i / a / m, i / a / w, b, j / b / m, j / b / w }'
-  shares+=("$(awk -v m="$m" -v w="$w" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" \
-    'BEGIN { printf "%.4f %.4f %.4f %.4f", i / a / m, j / b / m, i / a / w, j / b / w }')")
+  awk -v m="$m" -v w="$w" -v s="$s" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" -v r="$r" 'BEGIN {
+    printf "round %d: mix %.2f per ns (%.2f at the step'"'"'s code size, %.2f laid out as the f64 step); f64 %.1f ns, %.2f of the mix'"'"'s rate (%.2f, %.2f); f32 %.1f ns, %.2f (%.2f)\n",
+      r, m, w, s, a, i / a / m, i / a / w, i / a / s, b, j / b / m, j / b / w }'
+  shares+=("$(awk -v m="$m" -v w="$w" -v s="$s" -v a="$t64" -v b="$t32" -v i="${step[f64]}" -v j="${step[f32]}" \
+    'BEGIN { printf "%.4f %.4f %.4f %.4f %.4f", i / a / m, j / b / m, i / a / w, j / b / w, i / a / s }')")
 done
 # medians over the rounds (a round where something else shared the core is an outlier either way)
 if [ "$rounds" -gt 0 ]; then
   median() { printf '%s\n' "${shares[@]}" | awk -v c="$1" '{ print $c }' | sort -g |
     awk '{ v[NR] = $1 } END { printf "%.2f", v[int((NR + 1) / 2)] }'; }
   echo "the step's share of its mix's rate, median of $rounds rounds: f64 $(median 1), f32 $(median 2);" \
-    "of the mix's at the step's code size: f64 $(median 3), f32 $(median 4)"
+    "of the mix's at the step's code size: f64 $(median 3), f32 $(median 4);" \
+    "of the mix's laid out as the f64 step: f64 $(median 5)"
 fi

@@ -12,7 +12,9 @@
 //! the AVX2 f64 step's own mix of instructions with nothing depending on anything: the rate
 //! that, with the step's count, gives its floor at its present instruction count — in a short
 //! loop, and as loops of 16 to 96 copies (5.6 to 33 KB of code), the step's own size among
-//! them, where the core's front end no longer replays the loop decoded.
+//! them, where the core's front end no longer replays the loop decoded; and laid out as the f64
+//! step runs its code — a straight-line part once a round, short loops 8 times — with that part
+//! at its size today and cut to three fifths and to a fifth.
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -234,16 +236,19 @@ macro_rules! eight_blocks {
 }
 
 /// Defines `$name`: instructions of the AVX2 f64 step's own mix per nanosecond, nothing
-/// depending on anything but its own chain, with `$body` ([`step_mix_block`] `$blocks` times)
-/// as one loop, and that loop's bytes. In a short loop (one block) its rate is what this core's
+/// depending on anything but its own chain, run as `$body` (asm from label `2` to its
+/// `jnz 2b`, [`step_mix_block`] `$blocks` times a round and `$control` instructions of loop
+/// control), and that code's bytes. In a short loop (one block) its rate is what this core's
 /// pipes give the step's instruction count when its dependencies cost nothing: the kernel's
 /// floor at its present instruction count. A core decodes a short loop once and then replays it
 /// from its cache of decoded instructions (AMD's op cache holds about 4 000); code the size of
 /// the step's — `fp_count.py`'s "hot code", executed every batch-step: 4 243 instructions and
 /// 26 635 bytes in the f64 step when this was written — is fetched and decoded anew each time
-/// round, which can give fewer instructions a cycle. The longer loops say how many.
-macro_rules! mix_stream {
-    ($name:ident, $blocks:expr, $body:expr) => {
+/// round, which can give fewer instructions a cycle. The longer loops ([`one_loop`]) say how
+/// many where every instruction is decoded anew; the step's own layout ([`step_layout`]), where
+/// its loops are replayed and its straight-line part is not.
+macro_rules! mix_fn {
+    ($name:ident, $blocks:expr, $control:expr, $body:expr) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2")]
         unsafe fn $name() -> (f64, usize) {
@@ -258,18 +263,21 @@ macro_rules! mix_stream {
             let t = Instant::now();
             // SAFETY: every access is within `buf` (loads below byte 2 048 + 32, stores from
             // 2 048 to 3 968 + 32, of 4 096); AVX2 is enabled for this function and present
-            // (checked by the caller); the registers it writes are declared clobbered
+            // (checked by the caller); the registers it writes are declared clobbered. `i` and
+            // `j` are the step layout's loop counters, zeroed outside the timed code by the
+            // other layouts, which have none
             asm!(
+                "xor {i:e}, {i:e}",
+                "xor {j:e}, {j:e}",
                 "lea {start}, [rip + 2f]",
                 "lea {end}, [rip + 3f]",
-                "2:",
                 $body,
-                "dec {n}",
-                "jnz 2b",
                 "3:",
                 p = in(reg) p,
                 n = inout(reg) iters => _,
                 q = inout(reg) 0usize => _,
+                i = out(reg) _,
+                j = out(reg) _,
                 start = out(reg) start,
                 end = out(reg) end,
                 inout("ymm0") one => _,
@@ -292,12 +300,70 @@ macro_rules! mix_stream {
             );
             let ns = t.elapsed().as_nanos() as f64;
             black_box(&mut buf);
-            (((59 * $blocks + 2) * iters) as f64 / ns, end - start)
+            (((59 * $blocks + $control) * iters) as f64 / ns, end - start)
         }
     };
 }
 
-/// [`step_mix_block`] 16 and 32 times over.
+/// `$blocks` as one loop: the loop adds two instructions a round.
+macro_rules! one_loop {
+    ($blocks:expr) => {
+        concat!("2:\n", $blocks, "dec {n}\n", "jnz 2b\n")
+    };
+}
+
+/// The step's mix laid out as the f64 step's hot code is executed (`fp_count.py`'s counts per
+/// batch-step): `$once` run once a round (the step's 2 332 instructions run once a batch-step:
+/// 40 blocks), a loop of 13 blocks run 8 times (its 779 run once per lane vector), and 3 times
+/// over 12 blocks (its 717 run once per later stage) each followed by a loop of 5 blocks run 8
+/// times (its 300, once per stage and lane vector): with 40 blocks once, 70 blocks of code and
+/// 300 executed a round, the step's proportions. If the core replays the short loops decoded
+/// while it decodes the straight-line part anew each round, this runs near the short loop's
+/// rate; if it decodes the whole anew, near one long loop's of its size. 8 × 13 + 3 × (12 + 8 ×
+/// 5) blocks a round beside `$once`, and 77 instructions of loop control: the outer loop's 2,
+/// the lane loop's `mov` and 8 × 2, the stage loop's `mov` and 3 × (its inner loop's `mov`,
+/// 8 × 2, its own 2).
+macro_rules! step_layout {
+    ($once:expr) => {
+        concat!(
+            "2:\n",
+            $once,
+            "mov {j}, 8\n",
+            "4:\n",
+            eight_blocks!(),
+            four_blocks!(),
+            step_mix_block!(),
+            "dec {j}\n",
+            "jnz 4b\n",
+            "mov {i}, 3\n",
+            "5:\n",
+            eight_blocks!(),
+            four_blocks!(),
+            "mov {j}, 8\n",
+            "6:\n",
+            four_blocks!(),
+            step_mix_block!(),
+            "dec {j}\n",
+            "jnz 6b\n",
+            "dec {i}\n",
+            "jnz 5b\n",
+            "dec {n}\n",
+            "jnz 2b\n"
+        )
+    };
+}
+
+/// [`step_mix_block`] 4, 16 and 32 times over.
+macro_rules! four_blocks {
+    () => {
+        concat!(
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!(),
+            step_mix_block!()
+        )
+    };
+}
 macro_rules! sixteen_blocks {
     () => {
         concat!(eight_blocks!(), eight_blocks!())
@@ -309,24 +375,58 @@ macro_rules! thirty_two_blocks {
     };
 }
 
-mix_stream!(mix_1, 1, step_mix_block!());
-mix_stream!(mix_16, 16, sixteen_blocks!());
-mix_stream!(mix_32, 32, thirty_two_blocks!());
-mix_stream!(mix_40, 40, concat!(thirty_two_blocks!(), eight_blocks!()));
-mix_stream!(mix_48, 48, concat!(thirty_two_blocks!(), sixteen_blocks!()));
-mix_stream!(
+/// The blocks a round of [`step_layout`] beside its straight-line part, and its loop control.
+const LAYOUT_LOOPS: usize = 8 * 13 + 3 * (12 + 8 * 5);
+const LAYOUT_CONTROL: usize = 77;
+
+mix_fn!(mix_1, 1, 2, one_loop!(step_mix_block!()));
+mix_fn!(mix_16, 16, 2, one_loop!(sixteen_blocks!()));
+mix_fn!(mix_32, 32, 2, one_loop!(thirty_two_blocks!()));
+mix_fn!(
+    mix_40,
+    40,
+    2,
+    one_loop!(concat!(thirty_two_blocks!(), eight_blocks!()))
+);
+mix_fn!(
+    mix_48,
+    48,
+    2,
+    one_loop!(concat!(thirty_two_blocks!(), sixteen_blocks!()))
+);
+mix_fn!(
     mix_64,
     64,
-    concat!(thirty_two_blocks!(), thirty_two_blocks!())
+    2,
+    one_loop!(concat!(thirty_two_blocks!(), thirty_two_blocks!()))
 );
-mix_stream!(
+mix_fn!(
     mix_96,
     96,
-    concat!(
+    2,
+    one_loop!(concat!(
         thirty_two_blocks!(),
         thirty_two_blocks!(),
         thirty_two_blocks!()
-    )
+    ))
+);
+mix_fn!(
+    mix_step_40,
+    40 + LAYOUT_LOOPS,
+    LAYOUT_CONTROL,
+    step_layout!(concat!(thirty_two_blocks!(), eight_blocks!()))
+);
+mix_fn!(
+    mix_step_24,
+    24 + LAYOUT_LOOPS,
+    LAYOUT_CONTROL,
+    step_layout!(concat!(sixteen_blocks!(), eight_blocks!()))
+);
+mix_fn!(
+    mix_step_8,
+    8 + LAYOUT_LOOPS,
+    LAYOUT_CONTROL,
+    step_layout!(eight_blocks!())
 );
 
 /// `k`-masked 8-lane stores writing all eight lanes (`masked` false) or half of them (AVX-512's
@@ -425,6 +525,15 @@ fn main() {
             if blocks == 64 {
                 at_step_size = (rate, bytes);
             }
+        }
+        let shaped: [(usize, MixLoop); 3] = [(40, mix_step_40), (24, mix_step_24), (8, mix_step_8)];
+        for (once, run) in shaped {
+            let (rate, bytes) = best(run);
+            println!(
+                "step's mix as the step runs it, {once:2} blocks once a round ({:4.1} KB): \
+                 {rate:5.2} instructions per ns",
+                bytes as f64 / 1024.0
+            );
         }
         let (rate, bytes) = at_step_size;
         println!(
