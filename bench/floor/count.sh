@@ -64,7 +64,7 @@ mix=$(echo "$peak" | awk '/^step.s mix  :/{print $4; exit}')
 wide=$(echo "$peak" | awk '/^step.s mix at the step.s code size/{print $8; exit}')
 # and laid out as the f64 step runs its code (its straight-line part once a round, its lane
 # loops 8 times): the floor where the front end decodes the straight-line part anew each round
-# and replays the loops (docs/performance.md, "The step's code and the front end")
+# and replays the loops (docs/performance.md, "The step's code laid out as it runs")
 shaped=$(echo "$peak" | awk '/^step.s mix as the step runs it, 40 blocks/{print $(NF-3); exit}')
 for precision in f64 f32; do
   awk -v i="${step[$precision]}" -v r="$mix" -v w="$wide" -v p="$precision" 'BEGIN {
@@ -72,8 +72,8 @@ for precision in f64 f32; do
 done
 awk -v i="${step[f64]}" -v s="$shaped" 'BEGIN {
   printf "f64 lanes, laid out as the step runs it: %.2f per ns = %.0f ns per trajectory-step\n", s, i / s }'
-# the step's rate as a share of the mix's (short loop, and at the step's code size), the two
-# alternated
+# the step's rate as a share of the mix's (short loop, at the step's code size, laid out as the
+# f64 step), the two alternated
 rounds=${ROUNDS:-5}
 shares=()
 for r in $(seq "$rounds"); do

@@ -320,9 +320,8 @@ macro_rules! one_loop {
 /// 300 executed a round, the step's proportions. If the core replays the short loops decoded
 /// while it decodes the straight-line part anew each round, this runs near the short loop's
 /// rate; if it decodes the whole anew, near one long loop's of its size. 8 × 13 + 3 × (12 + 8 ×
-/// 5) blocks a round beside `$once`, and 77 instructions of loop control: the outer loop's 2,
-/// the lane loop's `mov` and 8 × 2, the stage loop's `mov` and 3 × (its inner loop's `mov`,
-/// 8 × 2, its own 2).
+/// 5) blocks a round beside `$once` ([`LAYOUT_LOOPS`]), and [`LAYOUT_CONTROL`] instructions
+/// of loop control.
 macro_rules! step_layout {
     ($once:expr) => {
         concat!(
@@ -377,7 +376,9 @@ macro_rules! thirty_two_blocks {
 
 /// The blocks a round of [`step_layout`] beside its straight-line part, and its loop control.
 const LAYOUT_LOOPS: usize = 8 * 13 + 3 * (12 + 8 * 5);
-const LAYOUT_CONTROL: usize = 77;
+/// The outer loop's `dec`/`jnz`, the lane loop's `mov` and 8 × 2, the stage loop's `mov` and 3 ×
+/// (its inner loop's `mov`, 8 × 2, its own 2).
+const LAYOUT_CONTROL: usize = 2 + (1 + 8 * 2) + 1 + 3 * (1 + 8 * 2 + 2);
 
 mix_fn!(mix_1, 1, 2, one_loop!(step_mix_block!()));
 mix_fn!(mix_16, 16, 2, one_loop!(sixteen_blocks!()));
