@@ -55,7 +55,9 @@ fn loop_steps(n: usize) -> f64 {
             y: x.0[0],
             q_dot: x.0[1],
         };
-        closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, k as f64 * 1e-4, 1e-4);
+        let t = k as f64 * 1e-4;
+        let r0 = inputs.0.reference.sample(t);
+        closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, r0, t, 1e-4);
     }
     x.0[0]
 }

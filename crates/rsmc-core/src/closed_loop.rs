@@ -4,7 +4,7 @@
 //! through [`LoopInputs`].
 
 use crate::controller::{ControlOutput, Controller, Measurement};
-use crate::ode::rk4_step_with_k1;
+use crate::ode::OdeState;
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{RefSample, Reference};
@@ -56,14 +56,24 @@ impl<T: Real, P: Plant<T>> LoopInputs<T, P::State> for (IdealInputs<T>, &P) {
 /// One RK4 step of `ẋ = (plant(x_p, u, d(t)), controller(x_c, y))` from `t` over `dt`.
 ///
 /// * At the sample the controller's state is projected and its law evaluated on `m0` (the
-///   sensor's sample at `t`), sharing h(x̂) with the first stage ([`Controller::begin_step`]).
+///   sensor's sample at `t`) and `r0` (the reference at `t`, which the caller has sampled for
+///   its own row), sharing h(x̂) with the first stage ([`Controller::begin_step`]).
 /// * `u` (after [`LoopInputs::actuate`]) and σ(ỹ) are held over the four stages: the
 ///   zero-order hold of a digital controller (docs/model.md §4). Re-evaluating sign(ỹ) at
 ///   every stage leaves a numerical steady-state offset.
 /// * Inside the step the measurement follows the plant through [`LoopInputs::measure`], and
-///   the reference and the disturbance are evaluated at each stage's time.
+///   the reference and the disturbance are evaluated at each stage's time — once for each of
+///   the times t + dt/2 (the second and third stages share it) and t + dt, as the batched
+///   kernel does.
+///
+/// The stages are [`crate::ode::rk4_step_with_k1`]'s, operation for operation (the same stage
+/// times, the same `axpy` and [`OdeState::rk4_combine`]): written out here only so that the
+/// inputs at t + dt/2 are sampled once. `r0` is taken by value: by reference the engine's
+/// step-reference run measured 1.07× slower for the same instructions (docs/performance.md,
+/// "Kept: each input sampled once a stage time").
 ///
 /// Returns the law's output at the sample and the torque that was applied.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn closed_loop_rk4_step<T: Real, P: Plant<T>, C: Controller<T>, I: LoopInputs<T, P::State>>(
     plant: &P,
@@ -71,24 +81,39 @@ pub fn closed_loop_rk4_step<T: Real, P: Plant<T>, C: Controller<T>, I: LoopInput
     inputs: &I,
     x: &mut (P::State, C::State),
     m0: &Measurement<T>,
+    r0: RefSample<T>,
     t: T,
     dt: T,
 ) -> (ControlOutput<T>, T) {
-    let (out, dc1) = ctl.begin_step(&mut x.1, m0, &inputs.reference(t));
+    let (out, dc1) = ctl.begin_step(&mut x.1, m0, &r0);
     let u = inputs.actuate(out.u);
     let k1 = (plant.derivative(&x.0, u, inputs.disturbance(t)), dc1);
-    *x = rk4_step_with_k1(
-        #[inline(always)]
-        |ts: T, s: &(P::State, C::State)| {
-            // the controller's derivative first: its chain (x̂ → two exp → h → f̂, ĝ → x̂̇) is
-            // the stage's longest, the plant's one sin fits beside it (docs/performance.md)
-            let dc = ctl.derivative(&s.1, &inputs.measure(&s.0), &inputs.reference(ts), &out);
-            (plant.derivative(&s.0, u, inputs.disturbance(ts)), dc)
-        },
-        t,
-        x,
-        dt,
-        &k1,
-    );
+    let half = dt * T::lit(0.5);
+    let (t_mid, t_end) = (t + half, t + dt);
+    // the reference and the disturbance at each later stage's time
+    let mid = (inputs.reference(t_mid), inputs.disturbance(t_mid));
+    let end = (inputs.reference(t_end), inputs.disturbance(t_end));
+    let k2 = stage_derivative(plant, ctl, inputs, (&out, u), &x.axpy(half, &k1), &mid);
+    let k3 = stage_derivative(plant, ctl, inputs, (&out, u), &x.axpy(half, &k2), &mid);
+    let k4 = stage_derivative(plant, ctl, inputs, (&out, u), &x.axpy(dt, &k3), &end);
+    *x = x.rk4_combine(dt, &k1, &k2, &k3, &k4);
     (out, u)
+}
+
+/// The closed loop's derivative at one later RK4 stage of [`closed_loop_rk4_step`] with state
+/// `s`: the controller's (with the law's output `held.0` held) and the plant's under the held
+/// torque `held.1`, with the reference and the disturbance `at` the stage's time.
+#[inline(always)]
+fn stage_derivative<T: Real, P: Plant<T>, C: Controller<T>, I: LoopInputs<T, P::State>>(
+    plant: &P,
+    ctl: &C,
+    inputs: &I,
+    held: (&ControlOutput<T>, T),
+    s: &(P::State, C::State),
+    at: &(RefSample<T>, T),
+) -> (P::State, C::State) {
+    // the controller's derivative first: its chain (x̂ → two exp → h → f̂, ĝ → x̂̇) is the
+    // stage's longest, the plant's one sin fits beside it (docs/performance.md)
+    let dc = ctl.derivative(&s.1, &inputs.measure(&s.0), &at.0, held.0);
+    (plant.derivative(&s.0, held.1, at.1), dc)
 }

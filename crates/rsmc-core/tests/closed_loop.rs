@@ -26,7 +26,9 @@ fn run<T: Real>(duration: f64, dt: f64) -> (f64, f64) {
             y: x.0[0],
             q_dot: x.0[1],
         };
-        closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, T::lit(k as f64 * dt), h);
+        let t = T::lit(k as f64 * dt);
+        let r0 = inputs.0.reference.sample(t);
+        closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, r0, t, h);
         q_max = q_max.max(x.0[0].to_f64_lossless());
     }
     ((x.0[0].to_f64_lossless() - 0.1).abs(), q_max)

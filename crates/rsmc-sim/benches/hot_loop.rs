@@ -72,10 +72,11 @@ fn closed_loop_step(c: &mut Criterion) {
         y: 0.03,
         q_dot: 0.2,
     };
+    let r0 = inputs.0.reference.sample(0.5);
     c.bench_function("closed_loop_rk4_step/f64", |b| {
         b.iter(|| {
             let mut x = *black_box(&x0);
-            closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, 0.5, 1e-4);
+            closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, r0, 0.5, 1e-4);
             x
         })
     });
@@ -102,12 +103,13 @@ fn step_chains(c: &mut Criterion) {
             let dt = 1e-4;
             for k in 0..1000 {
                 let t = k as f64 * dt;
+                let r0 = inputs.0.reference.sample(t);
                 for xi in x.iter_mut() {
                     let m0 = Measurement {
                         y: xi.0[0],
                         q_dot: xi.0[1],
                     };
-                    closed_loop_rk4_step(plant, ctl, inputs, xi, &m0, t, dt);
+                    closed_loop_rk4_step(plant, ctl, inputs, xi, &m0, r0, t, dt);
                 }
             }
         }

@@ -363,7 +363,7 @@ pub fn simulate_into_portable<P: Plant<f64>, C: Controller<f64>>(
                     u_max: env.u_max,
                 };
                 let mut x = (xp, xc);
-                let (out, u) = closed_loop_rk4_step(plant, ctl, &inputs, &mut x, &meas, t, dt);
+                let (out, u) = closed_loop_rk4_step(plant, ctl, &inputs, &mut x, &meas, r, t, dt);
                 (xp, xc) = x;
                 (out, u)
             }
