@@ -32,9 +32,11 @@ bench_cleanup() {
     kill $pids 2>/dev/null || true
     # an `rsmc` stopped so finishes its result directory (nothing lost): let the children
     # end, for up to two seconds, before their scratch goes
+    # (a process that has ended but waits to be reaped — a compiler whose cargo is gone, now
+    # init's child — counts as ended)
     for i in $(seq 40); do
       for p in $pids; do
-        kill -0 "$p" 2>/dev/null && break
+        kill -0 "$p" 2>/dev/null && [ "$(ps -o stat= -p "$p" 2>/dev/null | cut -c1)" != Z ] && break
         p=
       done
       [ -z "$p" ] && break

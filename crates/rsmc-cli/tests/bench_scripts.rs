@@ -30,6 +30,65 @@ fn alive(pid: u32) -> bool {
     }
 }
 
+/// Starts `script` in bash with `LIB` (bench/lib.sh) and `D` (the directory `d`) set.
+fn spawn(script: &str, d: &Path) -> std::process::Child {
+    Command::new("bash")
+        .arg("-c")
+        .arg(script)
+        .env("LIB", lib())
+        .env("D", d)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("bash runs")
+}
+
+/// Waits for the script to write the pid of the process it started to `file` (written whole,
+/// by a rename), and returns it once that process runs.
+fn started(file: &Path, what: &str) -> u32 {
+    let start = Instant::now();
+    while !file.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the script's {what} never started"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let pid: u32 = std::fs::read_to_string(file)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    while !alive(pid) {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the script's {what} {pid} never ran"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    pid
+}
+
+/// Sends `sig` to the script and returns its exit code, failing unless it exits within a
+/// second; also returns the instant the signal was sent.
+fn signal_and_wait(script: &mut std::process::Child, sig: libc::c_int) -> (i32, Instant) {
+    // SAFETY: kill(2) on our own child's pid; no memory is shared with the callee
+    let rc = unsafe { libc::kill(script.id() as libc::pid_t, sig) };
+    assert_eq!(rc, 0);
+    let sent = Instant::now();
+    let code = loop {
+        if let Some(s) = script.try_wait().unwrap() {
+            break s.code().unwrap_or(-1);
+        }
+        assert!(
+            sent.elapsed() < Duration::from_secs(1),
+            "the script did not stop within a second of signal {sig}"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    (code, sent)
+}
+
 /// Starts a script that sources bench/lib.sh, registers a scratch directory and runs a
 /// 30-s child through `run`; sends `sig` once the child is running, and checks what is left.
 fn stops_on(sig: libc::c_int, expected_code: i32) {
@@ -43,45 +102,9 @@ touch "$s/partial"
 run bash -c 'echo $$ > "$D/child.tmp" && mv "$D/child.tmp" "$D/child" && exec sleep 30'
 touch "$D/finished"
 "#;
-    let mut script_proc = Command::new("bash")
-        .arg("-c")
-        .arg(script)
-        .env("LIB", lib())
-        .env("D", &d)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("bash runs");
-    let child_file = d.join("child");
-    let start = Instant::now();
-    while !child_file.exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "the script's child never started"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let child: u32 = std::fs::read_to_string(&child_file)
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
-    assert!(alive(child), "the child runs before the signal");
-
-    // SAFETY: kill(2) on our own child's pid; no memory is shared with the callee
-    let rc = unsafe { libc::kill(script_proc.id() as libc::pid_t, sig) };
-    assert_eq!(rc, 0);
-    let sent = Instant::now();
-    let code = loop {
-        if let Some(s) = script_proc.try_wait().unwrap() {
-            break s.code().unwrap_or(-1);
-        }
-        assert!(
-            sent.elapsed() < Duration::from_secs(1),
-            "the script did not stop within a second of signal {sig}"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let mut script_proc = spawn(script, &d);
+    let child = started(&d.join("child"), "child");
+    let (code, sent) = signal_and_wait(&mut script_proc, sig);
     assert_eq!(code, expected_code, "exit code after signal {sig}");
     // the child is stopped, not orphaned: gone (or reaped) within the same second
     while alive(child) {
@@ -111,6 +134,28 @@ fn sigterm_stops_a_bench_script_and_its_child_within_a_second() {
 #[test]
 fn sigint_stops_a_bench_script_and_its_child_within_a_second() {
     stops_on(libc::SIGINT, 130);
+}
+
+/// A child that has a child of its own (cargo and its rustc): on the signal both are stopped,
+/// the grandchild is left an orphan that has ended but waits for init to reap it, and the
+/// script must not wait on it as if it still ran (it did, for its two seconds' grace, before).
+#[test]
+fn an_ended_grandchild_awaiting_its_reaper_does_not_hold_the_stop() {
+    let d = tmp("orphan");
+    let script = r#"
+set -euo pipefail
+source "$LIB"
+run bash -c 'bash -c "exec sleep 30" & echo $! > "$D/grandchild.tmp" && mv "$D/grandchild.tmp" "$D/grandchild"; wait'
+"#;
+    let mut script_proc = spawn(script, &d);
+    let grandchild = started(&d.join("grandchild"), "grandchild");
+    let (code, _) = signal_and_wait(&mut script_proc, libc::SIGTERM);
+    assert_eq!(code, 143);
+    assert!(
+        !alive(grandchild),
+        "the grandchild {grandchild} was stopped"
+    );
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
