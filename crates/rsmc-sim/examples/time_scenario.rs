@@ -1,6 +1,8 @@
 //! Times a scenario in-process: `time_scenario FILE [REPEATS]` runs it REPEATS times (default
-//! 21) and prints one JSON line with the median and minimum wall time and the step metrics.
-//! Used by `bench/compare/run.sh` for the side-by-side with Python and Octave.
+//! 21) and prints one JSON line with the median and minimum wall time, the step metrics and the
+//! number of steps.
+//! Used by `bench/compare/run.sh` for the side-by-side with Python and Octave, and by
+//! `bench/scalar-ab.sh` for a revision against the working tree.
 
 use std::time::Instant;
 
@@ -30,7 +32,7 @@ fn main() {
     let r = last.expect("at least one run");
     let m = &r.output.metrics;
     println!(
-        "{{\"median_s\": {:e}, \"min_s\": {:e}, \"repeats\": {}, \"rise_time_s\": {:e}, \"settling_time_s\": {:e}, \"overshoot_pct\": {:e}, \"iae\": {:e}, \"ise\": {:e}}}",
+        "{{\"median_s\": {:e}, \"min_s\": {:e}, \"repeats\": {}, \"rise_time_s\": {:e}, \"settling_time_s\": {:e}, \"overshoot_pct\": {:e}, \"iae\": {:e}, \"ise\": {:e}, \"steps\": {}}}",
         times[times.len() / 2],
         times[0],
         times.len(),
@@ -38,6 +40,7 @@ fn main() {
         m.settling_time_s.unwrap_or(f64::NAN),
         m.overshoot_pct.unwrap_or(f64::NAN),
         m.iae,
-        m.ise
+        m.ise,
+        r.output.counters.steps
     );
 }
