@@ -47,21 +47,17 @@ run cargo build --release -q -p rsmc-sim --example time_scenario
 a=$dir/release/examples/time_scenario
 b=target/release/examples/time_scenario
 
-# the steps of a scenario's run, as the working tree's build counts them
-steps_of() {
-  run "$b" "$1" 1 > "$tmp/one"
-  python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["steps"])' "$tmp/one"
-}
-
 if command -v valgrind > /dev/null; then
   echo "== instructions a step (callgrind, the whole run over its steps)"
   for f in "${scenarios[@]}"; do
-    n=$(steps_of "$f")
-    for which in rev tree; do
-      bin=$a
-      [ "$which" = tree ] && bin=$b
+    # the working tree's first: its JSON has the run's steps (an older build's may not)
+    for which in tree rev; do
+      bin=$b
+      [ "$which" = rev ] && bin=$a
       run valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" "$bin" "$f" 1 \
-        > /dev/null 2> "$tmp/vg"
+        > "$tmp/out" 2> "$tmp/vg"
+      [ "$which" = tree ] &&
+        n=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["steps"])' "$tmp/out")
       ir=$(sed -n 's/.*I *refs: *//p' "$tmp/vg" | tr -d ,)
       printf '   %-34s %-5s %8.0f\n' "$f" "$which" "$(awk -v i="$ir" -v n="$n" 'BEGIN { print i / n }')"
     done
