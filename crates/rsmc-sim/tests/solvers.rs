@@ -229,3 +229,68 @@ fn the_engines_instruction_set_copies_agree_to_the_bit() {
         assert!(dispatched == portable, "{tag}: the two copies differ");
     }
 }
+
+/// The engine's loop is the core's closed-loop step and nothing else: the paper's sine run
+/// (10 kHz, where three steps in four end at exactly the next one's t, and the engine reuses
+/// that reference sample) gives, row for row and bit for bit, what `closed_loop_rk4_step`
+/// gives driven by `IdealInputs`, which samples every input afresh at every stage.
+#[test]
+fn the_engine_is_the_core_step_with_every_input_sampled_afresh() {
+    use rsmc_core::controller::{Controller, Measurement};
+    use rsmc_core::{closed_loop_rk4_step, IdealInputs, Plant};
+    use rsmc_sim::scenario::{setup, spec::ControllerSpec};
+    use rsmc_sim::sim::engine::simulate_into;
+    use rsmc_sim::sim::trace::Trace;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut sc = Scenario::from_file(&root.join("paper-sine.toml")).unwrap();
+    sc.set("duration", 2.0).unwrap();
+    let ControllerSpec::RsmcNq(c) = &sc.controller else {
+        panic!("paper-sine.toml is an RSMC scenario")
+    };
+    let ctl = setup::rsmc::<7, 0>(c);
+    let (plant, cfg, x0) = (
+        setup::plant(&sc),
+        setup::loop_config(&sc),
+        setup::plant_x0(&sc),
+    );
+    let mut env = setup::environment(&sc);
+    let reference = env.reference;
+    let mut trace = Trace::default();
+    simulate_into(&plant, x0, &ctl, &mut env, &cfg, &mut trace);
+
+    let inputs = (IdealInputs { reference }, &plant);
+    let mut x = (x0, ctl.initial_state());
+    let every = cfg.output_every.get();
+    let steps = (cfg.duration / cfg.dt).round() as usize;
+    let (mut rows, mut reused) = (0, 0);
+    for k in 0..steps {
+        let t = k as f64 * cfg.dt;
+        reused += usize::from((k + 1) as f64 * cfg.dt == t + cfg.dt);
+        let j = plant.joint(&x.0);
+        let m0 = Measurement {
+            y: j[0],
+            q_dot: j[1],
+        };
+        let r0 = reference.sample(t);
+        let q_before = j[0];
+        let (_, u) = closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, r0, t, cfg.dt);
+        if k % every == 0 {
+            let row = &trace.rows[k / every];
+            let want = [t, q_before, r0.r, r0.r_dot, u];
+            let got = [row.t, row.q, row.q_d, row.q_dot_d, row.u];
+            assert!(
+                want.iter()
+                    .zip(&got)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "step {k}: the core's {want:?}, the engine's {got:?}"
+            );
+            rows += 1;
+        }
+    }
+    assert_eq!(rows, steps / every);
+    // the case the reuse is for, and the case where it must not happen, both occur
+    assert!(
+        reused > steps / 2 && reused < steps,
+        "{reused} of {steps} steps"
+    );
+}

@@ -13,6 +13,7 @@
 //!
 //! The loop allocates nothing per step: the trace is pre-sized and the metrics are streamed.
 
+use std::cell::Cell;
 use std::num::NonZeroUsize;
 
 use rsmc_core::controller::{ControlOutput, Controller, Discretization, Measurement};
@@ -170,6 +171,9 @@ fn row<P: Plant<f64>>(
 struct StepInputs<'a, P> {
     plant: &'a P,
     reference: &'a Reference<f64>,
+    /// The last reference sample taken and its time: the step's last, at t + dt, is the next
+    /// step's at t whenever the two times are the same number.
+    last: &'a Cell<(f64, RefSample<f64>)>,
     disturbance: &'a Disturbance,
     sample: Measurement<f64>,
     noise: [f64; 2],
@@ -192,7 +196,9 @@ impl<P: Plant<f64>> LoopInputs<f64, P::State> for StepInputs<'_, P> {
     }
     #[inline]
     fn reference(&self, t: f64) -> RefSample<f64> {
-        self.reference.sample(t)
+        let r = self.reference.sample(t);
+        self.last.set((t, r));
+        r
     }
     #[inline]
     fn disturbance(&self, t: f64) -> f64 {
@@ -338,13 +344,17 @@ pub fn simulate_into_portable<P: Plant<f64>, C: Controller<f64>>(
     let sub = cfg.plant_substeps.max(1);
     let h_plant = dt / sub as f64;
     let mut last_u = 0.0;
+    let last_ref = Cell::new((f64::NAN, RefSample::default()));
     let mut countdown = 0u64;
     let probe = rec.wants_adaptation();
 
     for k in 0..steps {
         let t = k as f64 * dt;
         let meas = env.sensor.sample(plant.joint(&xp));
-        let r = reference.sample(t);
+        let r = match last_ref.get() {
+            (tl, rl) if tl == t => rl,
+            _ => reference.sample(t),
+        };
         env.disturbance.begin_step();
         let xp_t = xp;
         let xc_t = if probe { Some(xc) } else { None };
@@ -356,6 +366,7 @@ pub fn simulate_into_portable<P: Plant<f64>, C: Controller<f64>>(
                 let inputs = StepInputs {
                     plant,
                     reference: &reference,
+                    last: &last_ref,
                     disturbance: &env.disturbance,
                     sample: meas,
                     noise: env.sensor.noise(),
