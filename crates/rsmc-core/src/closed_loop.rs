@@ -15,7 +15,9 @@ pub trait LoopInputs<T: Real, S> {
     /// The measurement the controller sees at an intermediate RK4 stage with plant state `xp`
     /// (the sample taken at the start of the step is passed separately).
     fn measure(&self, xp: &S) -> Measurement<T>;
-    /// x1d(t) and its derivatives at time `t` (sampled at each stage's time).
+    /// x1d(t) and its derivatives at time `t` (sampled at each stage's time). Inputs may hand
+    /// any value to a controller whose derivative does not read it
+    /// ([`crate::Controller::derivative_reads_reference`]); the simulator's hand it zeros.
     fn reference(&self, t: T) -> RefSample<T>;
     /// d(t), the disturbance of eq. (3).
     fn disturbance(&self, t: T) -> T;

@@ -93,6 +93,14 @@ pub trait Controller<T: Real> {
         held: &ControlOutput<T>,
     ) -> Self::State;
 
+    /// Whether [`Self::derivative`] reads its reference sample `r`. Where it does not, the
+    /// inputs of [`crate::closed_loop_rk4_step`] need not sample the reference at the later
+    /// stages' times (the simulator's do not, as its batched kernel does not): the state's bits
+    /// are the same whatever `r` is passed. `true` unless the controller says otherwise.
+    fn derivative_reads_reference(&self) -> bool {
+        true
+    }
+
     /// The output and the derivative at the same state and measurement — the first stage of
     /// an integration step. Controllers override it to share work between the two (the RSMC
     /// evaluates h(x̂) once).

@@ -186,6 +186,13 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
         self.law_and_first_stage(x, &self.observer.estimates(x), m, r)
     }
 
+    /// Only composite adaptation (s_y) and an adaptive η (s) read the reference inside a step
+    /// ([`Self::stage`]); the published law and the other options do not.
+    #[inline(always)]
+    fn derivative_reads_reference(&self) -> bool {
+        self.observer.params.composite != T::zero() || self.eta_adaptation.is_some()
+    }
+
     #[inline(always)]
     fn begin_step(
         &self,

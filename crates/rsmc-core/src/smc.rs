@@ -73,4 +73,9 @@ impl<T: Real> Controller<T> for ClassicSmc<T> {
 
     #[inline]
     fn derivative(&self, _x: &(), _m: &Measurement<T>, _r: &RefSample<T>, _h: &ControlOutput<T>) {}
+
+    /// No state, so nothing to read.
+    fn derivative_reads_reference(&self) -> bool {
+        false
+    }
 }

@@ -230,33 +230,29 @@ fn the_engines_instruction_set_copies_agree_to_the_bit() {
     }
 }
 
-/// The engine's loop is the core's closed-loop step and nothing else: the paper's sine run
-/// (10 kHz, where three steps in four end at exactly the next one's t, and the engine reuses
-/// that reference sample) gives, row for row and bit for bit, what `closed_loop_rk4_step`
-/// gives driven by `IdealInputs`, which samples every input afresh at every stage.
-#[test]
-fn the_engine_is_the_core_step_with_every_input_sampled_afresh() {
-    use rsmc_core::controller::{Controller, Measurement};
+/// `sc` through the engine and through `closed_loop_rk4_step` driven by `IdealInputs`, which
+/// samples every input afresh at every stage; every row's t, q, q_d, q̇_d and u must be the
+/// same bits. Returns how many steps ended at exactly the next one's t (where the engine
+/// reuses its last reference sample, if it took one).
+fn engine_against_core_step<C: rsmc_core::controller::Controller<f64>>(
+    tag: &str,
+    sc: &Scenario,
+    ctl: &C,
+) -> usize {
+    use rsmc_core::controller::Measurement;
     use rsmc_core::{closed_loop_rk4_step, IdealInputs, Plant};
-    use rsmc_sim::scenario::{setup, spec::ControllerSpec};
+    use rsmc_sim::scenario::setup;
     use rsmc_sim::sim::engine::simulate_into;
     use rsmc_sim::sim::trace::Trace;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-    let mut sc = Scenario::from_file(&root.join("paper-sine.toml")).unwrap();
-    sc.set("duration", 2.0).unwrap();
-    let ControllerSpec::RsmcNq(c) = &sc.controller else {
-        panic!("paper-sine.toml is an RSMC scenario")
-    };
-    let ctl = setup::rsmc::<7, 0>(c);
     let (plant, cfg, x0) = (
-        setup::plant(&sc),
-        setup::loop_config(&sc),
-        setup::plant_x0(&sc),
+        setup::plant(sc),
+        setup::loop_config(sc),
+        setup::plant_x0(sc),
     );
-    let mut env = setup::environment(&sc);
+    let mut env = setup::environment(sc);
     let reference = env.reference;
     let mut trace = Trace::default();
-    simulate_into(&plant, x0, &ctl, &mut env, &cfg, &mut trace);
+    simulate_into(&plant, x0, ctl, &mut env, &cfg, &mut trace);
 
     let inputs = (IdealInputs { reference }, &plant);
     let mut x = (x0, ctl.initial_state());
@@ -272,25 +268,87 @@ fn the_engine_is_the_core_step_with_every_input_sampled_afresh() {
             q_dot: j[1],
         };
         let r0 = reference.sample(t);
-        let q_before = j[0];
-        let (_, u) = closed_loop_rk4_step(&plant, &ctl, &inputs, &mut x, &m0, r0, t, cfg.dt);
+        let (_, u) = closed_loop_rk4_step(&plant, ctl, &inputs, &mut x, &m0, r0, t, cfg.dt);
         if k % every == 0 {
             let row = &trace.rows[k / every];
-            let want = [t, q_before, r0.r, r0.r_dot, u];
+            let want = [t, j[0], r0.r, r0.r_dot, u];
             let got = [row.t, row.q, row.q_d, row.q_dot_d, row.u];
             assert!(
                 want.iter()
                     .zip(&got)
                     .all(|(a, b)| a.to_bits() == b.to_bits()),
-                "step {k}: the core's {want:?}, the engine's {got:?}"
+                "{tag}, step {k}: the core's {want:?}, the engine's {got:?}"
             );
             rows += 1;
         }
     }
-    assert_eq!(rows, steps / every);
-    // the case the reuse is for, and the case where it must not happen, both occur
-    assert!(
-        reused > steps / 2 && reused < steps,
-        "{reused} of {steps} steps"
-    );
+    assert_eq!(rows, steps / every, "{tag}");
+    reused
+}
+
+/// The engine's loop is the core's closed-loop step and nothing else, on sines at 10 kHz: the
+/// engine reuses a step's last reference sample (at t + dt) as the next step's where the two
+/// times are the same number, and hands the stages zeros for the reference where the
+/// controller's derivative does not read it (the published law, the SMC). Each case's rows
+/// are, bit for bit, those of the core step with every input sampled afresh — a reuse one ulp
+/// off in time fails it, and so would a derivative that read the zeros.
+#[test]
+fn the_engine_is_the_core_step_with_every_input_sampled_afresh() {
+    use rsmc_core::controller::Controller;
+    use rsmc_sim::scenario::{setup, spec::ControllerSpec};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let load = |f: &str, sets: &[(&str, &str)]| {
+        let mut sc = Scenario::from_file(&root.join(f)).unwrap();
+        sc.set("duration", 2.0).unwrap();
+        for (path, v) in sets {
+            sc.set_text(path, v).unwrap();
+        }
+        sc
+    };
+    let sine = [("reference.kind", "sine"), ("reference.amplitude", "0.5")];
+    let cases = [
+        ("published law", load("paper-sine.toml", &[])),
+        (
+            "composite adaptation",
+            load(
+                "paper-sine.toml",
+                &[("controller.observer.composite", "0.5")],
+            ),
+        ),
+        (
+            "adaptive eta",
+            load("robust-sine.toml", &[("controller.adaptive_eta", "true")]),
+        ),
+        ("classic SMC", load("paper-step-smc.toml", &sine)),
+        ("PID", load("pid-step.toml", &sine)),
+    ];
+    let mut readers = 0;
+    for (tag, sc) in &cases {
+        let steps = (sc.duration / sc.simulation.dt).round() as usize;
+        let (reused, reads) = match &sc.controller {
+            ControllerSpec::RsmcNq(c) => {
+                let ctl = setup::rsmc::<7, 0>(c);
+                let reused = engine_against_core_step(tag, sc, &ctl);
+                (reused, ctl.derivative_reads_reference())
+            }
+            ControllerSpec::Smc(c) => {
+                let ctl = setup::smc(c, setup::plant(sc).gravity);
+                let reused = engine_against_core_step(tag, sc, &ctl);
+                (reused, ctl.derivative_reads_reference())
+            }
+            ControllerSpec::Pid(c) => (engine_against_core_step(tag, sc, c), true),
+        };
+        readers += usize::from(reads);
+        // the case the reuse is for, and the case where it must not happen, both occur
+        assert!(
+            reused > steps / 2 && reused < steps,
+            "{tag}: {reused} of {steps}"
+        );
+        assert_eq!(
+            reads,
+            !matches!(*tag, "published law" | "classic SMC"),
+            "{tag}"
+        );
+    }
+    assert_eq!(readers, 3);
 }

@@ -174,6 +174,9 @@ struct StepInputs<'a, P> {
     /// The last reference sample taken and its time: the step's last, at t + dt, is the next
     /// step's at t whenever the two times are the same number.
     last: &'a Cell<(f64, RefSample<f64>)>,
+    /// Whether the controller's derivative reads the reference inside the step
+    /// ([`Controller::derivative_reads_reference`]); where not, the stages get zeros.
+    stage_reference: bool,
     disturbance: &'a Disturbance,
     sample: Measurement<f64>,
     noise: [f64; 2],
@@ -196,6 +199,9 @@ impl<P: Plant<f64>> LoopInputs<f64, P::State> for StepInputs<'_, P> {
     }
     #[inline]
     fn reference(&self, t: f64) -> RefSample<f64> {
+        if !self.stage_reference {
+            return RefSample::default();
+        }
         let r = self.reference.sample(t);
         self.last.set((t, r));
         r
@@ -345,6 +351,7 @@ pub fn simulate_into_portable<P: Plant<f64>, C: Controller<f64>>(
     let h_plant = dt / sub as f64;
     let mut last_u = 0.0;
     let last_ref = Cell::new((f64::NAN, RefSample::default()));
+    let stage_reference = ctl.derivative_reads_reference();
     let mut countdown = 0u64;
     let probe = rec.wants_adaptation();
 
@@ -367,6 +374,7 @@ pub fn simulate_into_portable<P: Plant<f64>, C: Controller<f64>>(
                     plant,
                     reference: &reference,
                     last: &last_ref,
+                    stage_reference,
                     disturbance: &env.disturbance,
                     sample: meas,
                     noise: env.sensor.noise(),
