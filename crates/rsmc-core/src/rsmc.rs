@@ -187,7 +187,7 @@ impl<T: Real, const N: usize, const M: usize> Controller<T> for RsmcNq<T, N, M> 
     }
 
     /// Only composite adaptation (s_y) and an adaptive η (s) read the reference inside a step
-    /// ([`Self::stage`]); the published law and the other options do not.
+    /// (in its stage derivative); the published law and the other options do not.
     #[inline(always)]
     fn derivative_reads_reference(&self) -> bool {
         self.observer.params.composite != T::zero() || self.eta_adaptation.is_some()
