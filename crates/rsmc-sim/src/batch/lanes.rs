@@ -10,7 +10,7 @@
 //! one), the bits each lane's sensor would draw.
 
 use rsmc_core::controller::Measurement;
-use rsmc_core::Reference;
+use rsmc_core::{RefSample, Reference};
 
 use super::metrics::MetricsLanes;
 use super::precision::Lane;
@@ -324,6 +324,10 @@ pub(super) struct Lanes<T, const L: usize> {
     sources: Option<StepSources<L>>,
     disturbances: [Disturbance; L],
     references: [Reference<f64>; L],
+    /// Each lane's last reference sample at a stage time and that time: the step's last, at
+    /// t + dt, is the next step's at t whenever the two times are the same number (as in the
+    /// scalar engine).
+    last_references: [(f64, RefSample<f64>); L],
     accs: [MetricsAccumulator; L],
     // the metrics in lanes where every reference is a step (then `accs` stay as they began)
     metrics_lanes: Option<Box<MetricsLanes<L>>>,
@@ -384,6 +388,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             sources,
             disturbances: std::array::from_fn(|l| Disturbance::new(lane(l).disturbance)),
             references: std::array::from_fn(|l| lane(l).reference),
+            last_references: [(f64::NAN, RefSample::default()); L],
             accs,
             metrics_lanes,
             counters: [Counters::default(); L],
@@ -621,7 +626,10 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             io.y_dot[l] = T::lit(m.q_dot);
             io.noise[l] = T::lit(noise);
             io.transparent[l] = self.sensors[l].is_transparent();
-            let rs = self.references[l].sample(t);
+            let rs = match self.last_references[l] {
+                (tl, rl) if tl == t => rl,
+                _ => self.references[l].sample(t),
+            };
             io.r[l] = T::lit(rs.r);
             io.r_dot[l] = T::lit(rs.r_dot);
             io.r_ddot[l] = T::lit(rs.r_ddot);
@@ -631,6 +639,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                     let rs = self.references[l].sample(ts);
                     io.r_stage[i][l] = T::lit(rs.r);
                     io.r_dot_stage[i][l] = T::lit(rs.r_dot);
+                    self.last_references[l] = (ts, rs);
                 }
             }
             let dist = &mut self.disturbances[l];
@@ -947,6 +956,58 @@ mod tests {
                     bits(&ib),
                     "{stream}, rate {rate}, stage references {stage}, k = {k}"
                 );
+            }
+        }
+    }
+
+    /// The lane-by-lane path reuses a step's last reference sample (t + dt) as the next
+    /// step's at t where the two times are the same number: every sample it hands out is, bit
+    /// for bit, the reference sampled afresh at that time — on sines at 10 kHz (where three
+    /// steps in four reuse) and 1 kHz, the stage references on and off.
+    #[test]
+    fn a_reused_reference_sample_is_the_fresh_one() {
+        const L: usize = 4;
+        let batch: Vec<Scenario> = (0..L)
+            .map(|l| {
+                let mut s = Scenario::minimal("sine", 1.0, ReferenceKind::Sine);
+                s.set("simulation.dt", [1e-4, 1e-3, 1e-4, 3e-4][l]).unwrap();
+                s.set("reference.omega", 1.0 + 2.0 * l as f64).unwrap();
+                s.set("reference.phase", 0.3 * l as f64).unwrap();
+                s
+            })
+            .collect();
+        for stage in [false, true] {
+            let mut lanes = Lanes::<f64, L>::new(&batch, Cancel::never());
+            assert!(lanes.sources.is_none(), "sines go lane by lane");
+            lanes.stage_references = stage;
+            let mut io = LaneIo::<f64, L>::default();
+            let mut reused = 0;
+            for k in 0..2_000u64 {
+                lanes.sample_lanes(k, &mut io);
+                for l in 0..L {
+                    let (dt, rf) = (lanes.dt64[l], &lanes.references[l]);
+                    let t = k as f64 * dt;
+                    reused += usize::from(stage && (k + 1) as f64 * dt == t + dt);
+                    let fresh = rf.sample(t);
+                    let got = [io.r[l], io.r_dot[l], io.r_ddot[l]];
+                    let want = [fresh.r, fresh.r_dot, fresh.r_ddot];
+                    assert!(
+                        got.iter()
+                            .zip(&want)
+                            .all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "lane {l}, k = {k}, stage {stage}: {got:?} against {want:?}"
+                    );
+                    if stage {
+                        for (i, ts) in [t + dt * 0.5, t + dt].into_iter().enumerate() {
+                            let f = rf.sample(ts);
+                            assert_eq!(io.r_stage[i][l].to_bits(), f.r.to_bits(), "k = {k}");
+                            assert_eq!(io.r_dot_stage[i][l].to_bits(), f.r_dot.to_bits());
+                        }
+                    }
+                }
+            }
+            if stage {
+                assert!(reused > 4_000 && reused < 8_000, "{reused} reuses");
             }
         }
     }
