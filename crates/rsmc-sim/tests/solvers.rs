@@ -152,28 +152,40 @@ fn step_disturbance_is_rejected() {
 }
 
 /// One run of `ctl` on `sc` through the dispatched engine (the AVX2 + FMA copy on a CPU that
-/// has them) or the baseline copy, as text (`{:?}` of an f64 is its shortest round-trip form,
-/// so equal text is equal bits).
-fn copy_output<C: rsmc_core::controller::Controller<f64>>(
+/// has them) or the baseline copy: its output and its trace.
+fn engine_run<C: rsmc_core::controller::Controller<f64>>(
     sc: &Scenario,
     ctl: &C,
     portable: bool,
-) -> String {
+) -> (
+    rsmc_sim::sim::engine::RunOutput,
+    rsmc_sim::sim::trace::Trace,
+) {
     use rsmc_sim::scenario::setup;
     use rsmc_sim::sim::engine::{simulate_into, simulate_into_portable};
-    use rsmc_sim::sim::trace::Trace;
     let (plant, cfg, x0) = (
         setup::plant(sc),
         setup::loop_config(sc),
         setup::plant_x0(sc),
     );
     let mut env = setup::environment(sc);
-    let mut trace = Trace::default();
+    let mut trace = rsmc_sim::sim::trace::Trace::default();
     let o = if portable {
         simulate_into_portable(&plant, x0, ctl, &mut env, &cfg, &mut trace)
     } else {
         simulate_into(&plant, x0, ctl, &mut env, &cfg, &mut trace)
     };
+    (o, trace)
+}
+
+/// [`engine_run`] as text (`{:?}` of an f64 is its shortest round-trip form, so equal text is
+/// equal bits).
+fn copy_output<C: rsmc_core::controller::Controller<f64>>(
+    sc: &Scenario,
+    ctl: &C,
+    portable: bool,
+) -> String {
+    let (o, trace) = engine_run(sc, ctl, portable);
     assert!(trace.rows.len() > 100, "{} rows", trace.rows.len());
     format!("{:?}\n{:?}\n{:?}", o.metrics, o.counters, trace.rows)
 }
@@ -242,17 +254,13 @@ fn engine_against_core_step<C: rsmc_core::controller::Controller<f64>>(
     use rsmc_core::controller::Measurement;
     use rsmc_core::{closed_loop_rk4_step, IdealInputs, Plant};
     use rsmc_sim::scenario::setup;
-    use rsmc_sim::sim::engine::simulate_into;
-    use rsmc_sim::sim::trace::Trace;
+    let (_, trace) = engine_run(sc, ctl, false);
     let (plant, cfg, x0) = (
         setup::plant(sc),
         setup::loop_config(sc),
         setup::plant_x0(sc),
     );
-    let mut env = setup::environment(sc);
-    let reference = env.reference;
-    let mut trace = Trace::default();
-    simulate_into(&plant, x0, ctl, &mut env, &cfg, &mut trace);
+    let reference = setup::environment(sc).reference;
 
     let inputs = (IdealInputs { reference }, &plant);
     let mut x = (x0, ctl.initial_state());

@@ -639,7 +639,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                     let rs = self.references[l].sample(ts);
                     io.r_stage[i][l] = T::lit(rs.r);
                     io.r_dot_stage[i][l] = T::lit(rs.r_dot);
-                    self.last_references[l] = (ts, rs);
+                    if i == 1 {
+                        self.last_references[l] = (ts, rs);
+                    }
                 }
             }
             let dist = &mut self.disturbances[l];
