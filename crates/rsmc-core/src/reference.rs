@@ -46,10 +46,30 @@ pub enum Reference<T> {
     },
 }
 
+impl<T: Real> RefSample<T> {
+    /// The sine reference's sample from sin and cos of its argument ωt + φ
+    /// ([`Reference::Sine`]).
+    #[inline(always)]
+    pub fn of_sine(amplitude: T, omega: T, offset: T, sn: T, cs: T) -> Self {
+        RefSample {
+            r: offset + amplitude * sn,
+            r_dot: amplitude * omega * cs,
+            r_ddot: -amplitude * omega * omega * sn,
+        }
+    }
+}
+
 impl<T: Real> Reference<T> {
     /// Samples the reference at time `t`.
     #[inline]
     pub fn sample(&self, t: T) -> RefSample<T> {
+        self.sample_with(t, |x| x.sin_cos())
+    }
+
+    /// [`Self::sample`] with a sine's sin and cos of ωt + φ from `sin_cos` (the batched
+    /// engine's lane maths; the platform's in [`Self::sample`]).
+    #[inline(always)]
+    pub fn sample_with(&self, t: T, sin_cos: impl Fn(T) -> (T, T)) -> RefSample<T> {
         match *self {
             Reference::Step { amplitude, t0 } => RefSample {
                 r: if t >= t0 { amplitude } else { T::zero() },
@@ -62,12 +82,8 @@ impl<T: Real> Reference<T> {
                 phase,
                 offset,
             } => {
-                let (sn, cs) = (omega * t + phase).sin_cos();
-                RefSample {
-                    r: offset + amplitude * sn,
-                    r_dot: amplitude * omega * cs,
-                    r_ddot: -amplitude * omega * omega * sn,
-                }
+                let (sn, cs) = sin_cos(omega * t + phase);
+                RefSample::of_sine(amplitude, omega, offset, sn, cs)
             }
             Reference::QuinticStep {
                 amplitude,

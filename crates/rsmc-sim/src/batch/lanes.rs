@@ -1,13 +1,14 @@
 //! What every controller's kernel shares: the plant of eqs. (1)–(3) in lanes, and per lane the
 //! scalar engine's own sensor, reference, disturbance, metrics, checks, status and a
 //! requirement's monitor — the bookkeeping around the vector step, lane by lane, so that it is
-//! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]). Where every
-//! lane's reference is a step, its disturbance none, a constant or a step and its sensor
-//! transparent, the inputs are sampled in one loop over the lanes ([`StepSources`]) and the
-//! metrics accumulated in lanes ([`MetricsLanes`]), the same operations on each lane; the
-//! checks then run lane by lane only at the steps where one is due. The sensors' noise is
-//! drawn in lanes where it can be ([`LaneNoise`] on the Philox stream, [`LanePcg`] on the PCG
-//! one), the bits each lane's sensor would draw.
+//! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]). The metrics
+//! are accumulated in lanes ([`MetricsLanes`]), the same operations on each lane, and the
+//! checks run lane by lane only at the steps where one is due. Where every lane's reference is
+//! a step or a sine, its disturbance none, a constant or a step and its sensor transparent, the
+//! inputs are sampled in loops over the lanes ([`LaneSources`]). The sensors' noise is drawn
+//! in lanes where it can be ([`LaneNoise`] on the Philox stream, [`LanePcg`] on the PCG one),
+//! the bits each lane's sensor would draw. A sine reference's sin and cos are
+//! [`vmath::sin_cos`]'s in either path ([`reference_sample`]).
 
 use rsmc_core::controller::Measurement;
 use rsmc_core::{RefSample, Reference};
@@ -21,7 +22,7 @@ use crate::sim::disturbance::{Disturbance, Shape};
 use crate::sim::engine::{Counters, RunOutput, Status};
 use crate::sim::metrics::{MetricsAccumulator, StepSpec};
 use crate::sim::sensor::{philox_noise, NoiseStream, Sensor};
-use crate::sim::{pcg, philox};
+use crate::sim::{pcg, philox, vmath};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -242,14 +243,30 @@ impl<const L: usize> LanePcg<L> {
     }
 }
 
-/// The inputs of a batch whose every lane has a step reference (`x1d = A` from t0), a
-/// disturbance that is none, a constant or a step, and a transparent sensor (no quantisation,
-/// no delay) — every Monte Carlo study here: sampled in one loop over the lanes that vectorises
-/// ([`Lanes::sample_steps`]), the scalar engine's operations on each (a sample is the joint
-/// plus the sensor's noise draw; a step is `if t ≥ t0 { A } else { 0 }`), so the same bits.
-struct StepSources<const L: usize> {
+/// The inputs of a batch whose every lane has a disturbance that is none, a constant or a step,
+/// and a transparent sensor (no quantisation, no delay) — every Monte Carlo study, sweep and
+/// tuning run here: sampled in loops over the lanes that vectorise
+/// ([`Lanes::sample_in_lanes`]), the scalar engine's operations on each (a sample is the joint
+/// plus the sensor's noise draw; a step is `if t ≥ t0 { A } else { 0 }`), so the same bits. A
+/// sine reference's sin and cos come from [`vmath::sin_cos_each`] across the lanes, a quintic
+/// step's sample lane by lane: [`reference_sample`]'s bits either way, which the lane-by-lane
+/// path gives too.
+struct LaneSources<const L: usize> {
     r_amp: [f64; L],
     r_t0: [f64; L],
+    // a sine's A, ω, φ, c (0 in another lane); 1 where the lane's reference is not a step (its
+    // x1d is `LaneSources::at`'s), 1 where it is a quintic step: flags as f64, as in
+    // `MetricsLanes`, so that the loops that read them vectorise
+    s_amp: [f64; L],
+    s_omega: [f64; L],
+    s_phase: [f64; L],
+    s_offset: [f64; L],
+    smooth: [f64; L],
+    quintic: [f64; L],
+    any_sine: bool,
+    any_quintic: bool,
+    // some lane's reference is not a step
+    smooth_any: bool,
     // d as a step: none is 0 from −∞, a constant its value from −∞
     d_value: [f64; L],
     d_t0: [f64; L],
@@ -259,12 +276,21 @@ struct StepSources<const L: usize> {
     draws: bool,
 }
 
-impl<const L: usize> StepSources<L> {
+impl<const L: usize> LaneSources<L> {
     fn of(batch: &[Scenario], sensors: &[Sensor; L], lane_noise: bool) -> Option<Self> {
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
-        let mut src = StepSources {
+        let mut src = LaneSources {
             r_amp: [0.0; L],
             r_t0: [0.0; L],
+            s_amp: [0.0; L],
+            s_omega: [0.0; L],
+            s_phase: [0.0; L],
+            s_offset: [0.0; L],
+            smooth: [0.0; L],
+            quintic: [0.0; L],
+            any_sine: false,
+            any_quintic: false,
+            smooth_any: false,
             d_value: [0.0; L],
             d_t0: [f64::NEG_INFINITY; L],
             ideal: [0.0; L],
@@ -272,10 +298,24 @@ impl<const L: usize> StepSources<L> {
         };
         for l in 0..L {
             let sc = lane(l);
-            let Reference::Step { amplitude, t0 } = sc.reference else {
-                return None;
-            };
-            (src.r_amp[l], src.r_t0[l]) = (amplitude, t0);
+            match sc.reference {
+                Reference::Step { amplitude, t0 } => (src.r_amp[l], src.r_t0[l]) = (amplitude, t0),
+                Reference::Sine {
+                    amplitude,
+                    omega,
+                    phase,
+                    offset,
+                } => {
+                    (src.s_amp[l], src.s_omega[l]) = (amplitude, omega);
+                    (src.s_phase[l], src.s_offset[l]) = (phase, offset);
+                    src.smooth[l] = 1.0;
+                    src.any_sine = true;
+                }
+                Reference::QuinticStep { .. } => {
+                    (src.smooth[l], src.quintic[l]) = (1.0, 1.0);
+                    src.any_quintic = true;
+                }
+            }
             match sc.disturbance {
                 Shape::None => {}
                 Shape::Constant { value } => src.d_value[l] = value,
@@ -289,8 +329,58 @@ impl<const L: usize> StepSources<L> {
             src.ideal[l] = if ideal { 1.0 } else { 0.0 };
             src.draws |= !ideal && !lane_noise;
         }
+        src.smooth_any = src.any_sine || src.any_quintic;
         Some(src)
     }
+
+    /// x1d, ẋ1d and ẍ1d at each lane's time `ts` where its reference is not a step,
+    /// [`reference_sample`]'s bits (zeros, unread, in a step lane): the sines across the lanes
+    /// where some lane has one, then the quintic steps lane by lane.
+    #[inline(always)]
+    fn at(&self, references: &[Reference<f64>; L], ts: &[f64; L]) -> [[f64; L]; 3] {
+        let mut out = if self.any_sine {
+            self.sines(ts)
+        } else {
+            [[0.0; L]; 3]
+        };
+        if self.any_quintic {
+            for l in 0..L {
+                if self.quintic[l] != 0.0 {
+                    let s = reference_sample(&references[l], ts[l]);
+                    (out[0][l], out[1][l], out[2][l]) = (s.r, s.r_dot, s.r_ddot);
+                }
+            }
+        }
+        out
+    }
+
+    /// x1d, ẋ1d and ẍ1d of every lane's sine at its time `ts` (those of A = 0 in another
+    /// lane), [`reference_sample`]'s bits.
+    #[inline(always)]
+    fn sines(&self, ts: &[f64; L]) -> [[f64; L]; 3] {
+        let mut x = [0.0; L];
+        for l in 0..L {
+            x[l] = self.s_omega[l] * ts[l] + self.s_phase[l];
+        }
+        let (mut sn, mut cs) = ([0.0; L], [0.0; L]);
+        vmath::sin_cos_each(&x, &mut sn, &mut cs);
+        let mut out = [[0.0; L]; 3];
+        for l in 0..L {
+            let (a, w, c) = (self.s_amp[l], self.s_omega[l], self.s_offset[l]);
+            let s = RefSample::of_sine(a, w, c, sn[l], cs[l]);
+            (out[0][l], out[1][l], out[2][l]) = (s.r, s.r_dot, s.r_ddot);
+        }
+        out
+    }
+}
+
+/// A lane's reference at `t` as the batch samples it: the scenario's own
+/// ([`Reference::sample`]) but for a sine's sin and cos, which are [`vmath::sin_cos`]'s —
+/// the bits [`LaneSources::sines`] gives in lanes. (The scalar engine's are the platform's:
+/// the two engines' x1d differ by an ulp or so, within the 1e-9 they are held to.)
+#[inline(always)]
+fn reference_sample(r: &Reference<f64>, t: f64) -> RefSample<f64> {
+    r.sample_with(t, vmath::sin_cos)
 }
 
 /// The plant and the bookkeeping of an `L`-lane batch (padded with copies of its last
@@ -321,16 +411,19 @@ pub(super) struct Lanes<T, const L: usize> {
     lane_noise: Option<LaneNoise<L>>,
     lane_pcg: Option<LanePcg<L>>,
     // the inputs in lanes where they can be
-    sources: Option<StepSources<L>>,
+    sources: Option<LaneSources<L>>,
     disturbances: [Disturbance; L],
     references: [Reference<f64>; L],
     /// Each lane's last reference sample at a stage time and that time: the step's last, at
     /// t + dt, is the next step's at t whenever the two times are the same number (as in the
     /// scalar engine).
     last_references: [(f64, RefSample<f64>); L],
-    accs: [MetricsAccumulator; L],
-    // the metrics in lanes where every reference is a step (then `accs` stay as they began)
-    metrics_lanes: Option<Box<MetricsLanes<L>>>,
+    /// The same in [`Self::sample_in_lanes`]: the lanes' times of their last stage sample and
+    /// its x1d, ẋ1d, ẍ1d ([`LaneSources::at`]), reused where every lane's time is the same
+    /// number again.
+    last_at: ([f64; L], [[f64; L]; 3]),
+    // the metrics, in lanes for every reference
+    metrics: Box<MetricsLanes<L>>,
     counters: [Counters; L],
     status: [Status; L],
     cancel: Cancel,
@@ -354,7 +447,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         let params: Vec<_> = (0..L).map(|l| &lane(l).sensor).collect();
         let lane_noise = LaneNoise::of(&sensors, &params);
         let lane_pcg = LanePcg::of(&sensors, &params).filter(|_| lane_noise.is_none());
-        let sources = StepSources::of(batch, &sensors, lane_noise.is_some() || lane_pcg.is_some());
+        let sources = LaneSources::of(batch, &sensors, lane_noise.is_some() || lane_pcg.is_some());
         // the PCG stream in lanes feeds the step batches' inputs alone (the others' sensors
         // draw lane by lane, in `sample_lanes`)
         let lane_pcg = lane_pcg.filter(|_| sources.is_some());
@@ -366,7 +459,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 StepSpec::of(&s.reference),
             )
         });
-        let metrics_lanes = MetricsLanes::new(&accs);
+        let metrics = MetricsLanes::new(&accs);
         Lanes {
             j: v64(&|s| s.plant.model.j),
             f_coef: v(&|s| {
@@ -389,8 +482,8 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             disturbances: std::array::from_fn(|l| Disturbance::new(lane(l).disturbance)),
             references: std::array::from_fn(|l| lane(l).reference),
             last_references: [(f64::NAN, RefSample::default()); L],
-            accs,
-            metrics_lanes,
+            last_at: ([f64::NAN; L], [[0.0; L]; 3]),
+            metrics,
             counters: [Counters::default(); L],
             status: std::array::from_fn(|_| Status::Completed),
             cancel,
@@ -528,17 +621,18 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             p.draw(&self.dt64, &mut io.lane_noise);
         }
         if self.sources.is_some() {
-            self.sample_steps(k, io);
+            self.sample_in_lanes(k, io);
         } else {
             self.sample_lanes(k, io);
         }
     }
 
-    /// [`Self::sample_lanes`] where every lane's inputs are [`StepSources`]: the sensors that
-    /// draw their own noise lane by lane, then one loop over the lanes (inlined into the
-    /// kernel's instruction set). A parked lane's inputs are computed too (finite, unread).
+    /// [`Self::sample_lanes`] where every lane's inputs are [`LaneSources`]: the sensors that
+    /// draw their own noise lane by lane, then loops over the lanes (inlined into the kernel's
+    /// instruction set), the sines' sin and cos across them where some lane has one. A parked
+    /// lane's inputs are computed too (finite, unread).
     #[inline(always)]
-    fn sample_steps(&mut self, k: u64, io: &mut LaneIo<T, L>) {
+    fn sample_in_lanes(&mut self, k: u64, io: &mut LaneIo<T, L>) {
         let Some(src) = &self.sources else {
             return;
         };
@@ -551,8 +645,40 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 }
             }
         }
+        if src.smooth_any {
+            self.sources_at::<true>(k, io);
+        } else {
+            self.sources_at::<false>(k, io);
+        }
+    }
+
+    /// [`Self::sample_in_lanes`] after the noise: `SMOOTH` where some lane's reference is
+    /// not a step (so that a batch of steps keeps its one loop, with no selects in it).
+    #[inline(always)]
+    fn sources_at<const SMOOTH: bool>(&mut self, k: u64, io: &mut LaneIo<T, L>) {
+        let Some(src) = &self.sources else {
+            return;
+        };
         let (stage_r, stage_d) = (self.stage_references, self.stage_disturbance);
         let step = |t: f64, t0: f64, a: f64| if t >= t0 { a } else { 0.0 };
+        // x1d, ẋ1d, ẍ1d at t of the lanes whose reference is not a step: the last stage
+        // sample again where every lane's time is the same number
+        let smooth = |l: usize| SMOOTH && src.smooth[l] != 0.0;
+        let mut at_t = [[0.0; L]; 3];
+        if SMOOTH {
+            for l in 0..L {
+                io.t[l] = k as f64 * self.dt64[l];
+            }
+            let mut again = true;
+            for l in 0..L {
+                again &= self.last_at.0[l] == io.t[l];
+            }
+            at_t = if again {
+                self.last_at.1
+            } else {
+                src.at(&self.references, &io.t)
+            };
+        }
         for l in 0..L {
             let dt = self.dt64[l];
             let t = k as f64 * dt;
@@ -565,16 +691,34 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             io.y_dot[l] = T::lit(if ideal { qd } else { qd + n1 });
             io.noise[l] = T::lit(if ideal { 0.0 } else { n0 });
             io.transparent[l] = true;
-            io.r[l] = T::lit(step(t, src.r_t0[l], src.r_amp[l]));
-            io.r_dot[l] = T::zero();
-            io.r_ddot[l] = T::zero();
+            let r_step = step(t, src.r_t0[l], src.r_amp[l]);
+            io.r[l] = T::lit(if smooth(l) { at_t[0][l] } else { r_step });
+            io.r_dot[l] = T::lit(if smooth(l) { at_t[1][l] } else { 0.0 });
+            io.r_ddot[l] = T::lit(if smooth(l) { at_t[2][l] } else { 0.0 });
             io.q_t[l] = q;
             io.qd_t[l] = qd;
         }
         // the stage times' references and disturbances in loops of their own: the flags
         // tested inside the loop above became masked stores (`vmaskmovpd` in the AVX2 copy,
         // at a sixth of a store's rate on AMD's cores: docs/performance.md)
-        if stage_r {
+        if stage_r && SMOOTH {
+            for (i, half) in [true, false].into_iter().enumerate() {
+                let mut ts = [0.0; L];
+                for l in 0..L {
+                    let (t, dt) = (io.t[l], self.dt64[l]);
+                    ts[l] = if half { t + dt * 0.5 } else { t + dt };
+                }
+                let at = src.at(&self.references, &ts);
+                if !half {
+                    self.last_at = (ts, at);
+                }
+                for l in 0..L {
+                    let r_step = step(ts[l], src.r_t0[l], src.r_amp[l]);
+                    io.r_stage[i][l] = T::lit(if smooth(l) { at[0][l] } else { r_step });
+                    io.r_dot_stage[i][l] = T::lit(if smooth(l) { at[1][l] } else { 0.0 });
+                }
+            }
+        } else if stage_r {
             for l in 0..L {
                 let (t, dt) = (io.t[l], self.dt64[l]);
                 for (i, ts) in [t + dt * 0.5, t + dt].into_iter().enumerate() {
@@ -628,7 +772,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             io.transparent[l] = self.sensors[l].is_transparent();
             let rs = match self.last_references[l] {
                 (tl, rl) if tl == t => rl,
-                _ => self.references[l].sample(t),
+                _ => reference_sample(&self.references[l], t),
             };
             io.r[l] = T::lit(rs.r);
             io.r_dot[l] = T::lit(rs.r_dot);
@@ -636,7 +780,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             let half = dt * 0.5;
             if self.stage_references {
                 for (i, ts) in [t + half, t + dt].into_iter().enumerate() {
-                    let rs = self.references[l].sample(ts);
+                    let rs = reference_sample(&self.references[l], ts);
                     io.r_stage[i][l] = T::lit(rs.r);
                     io.r_dot_stage[i][l] = T::lit(rs.r_dot);
                     if i == 1 {
@@ -674,21 +818,16 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             c.saturated_steps += (io.saturated[l] as u64) & live;
             c.nonfinite_steps += (io.nonfinite[l] as u64) & live;
         }
-        let checks = if let Some(m) = &mut self.metrics_lanes {
-            let mut live = [0.0; L];
-            let mut r = [0.0; L];
-            let mut u = [0.0; L];
-            for l in 0..L {
-                live[l] = if done[l] { 0.0 } else { 1.0 };
-                r[l] = io.r[l].to_f64_lossless();
-                u[l] = io.u[l].to_f64_lossless();
-            }
-            m.push_all(&live, &io.t, &io.q_t, &r, &u);
-            self.checks_due(k, done)
-        } else {
-            self.push_lanes(io, done);
-            true
-        };
+        let mut live = [0.0; L];
+        let mut r = [0.0; L];
+        let mut u = [0.0; L];
+        for l in 0..L {
+            live[l] = if done[l] { 0.0 } else { 1.0 };
+            r[l] = io.r[l].to_f64_lossless();
+            u[l] = io.u[l].to_f64_lossless();
+        }
+        self.metrics.push_all(&live, &io.t, &io.q_t, &r, &u);
+        let checks = self.checks_due(k, done);
         if self.any_monitor {
             self.monitor_lanes(k, io, done);
         }
@@ -715,17 +854,6 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         for l in 0..L {
             if done[l] && self.dt64[l] != 0.0 {
                 self.park(l, ctl);
-            }
-        }
-    }
-
-    /// The metrics of step `k` lane by lane, with the scalar engine's accumulators.
-    #[inline(never)]
-    fn push_lanes(&mut self, io: &LaneIo<T, L>, done: &[bool; L]) {
-        for l in 0..L {
-            if !done[l] {
-                let (r, u) = (io.r[l].to_f64_lossless(), io.u[l].to_f64_lossless());
-                self.accs[l].push(io.t[l], io.q_t[l], r, u);
             }
         }
     }
@@ -802,12 +930,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             if k + 1 == steps {
                 // the final instant, with the u held over the last step
                 let tf = steps as f64 * self.dt64[l];
-                let rf = self.references[l].sample(tf);
+                let rf = reference_sample(&self.references[l], tf);
                 let u = io.u[l].to_f64_lossless();
-                match &mut self.metrics_lanes {
-                    Some(m) => m.push(l, tf, q, rf.r, u),
-                    None => self.accs[l].push(tf, q, rf.r, u),
-                }
+                self.metrics.push(l, tf, q, rf.r, u);
                 if let Some(m) = &mut self.monitors[l] {
                     m.push([tf, q, rf.r, rf.r - q, qd, rf.r_dot]);
                 }
@@ -849,10 +974,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 let rho = self.monitors[l]
                     .take()
                     .and_then(|m| m.monitor.robustness().ok());
-                let metrics = match &self.metrics_lanes {
-                    Some(m) => m.finish(l),
-                    None => self.accs[l].finish(),
-                };
+                let metrics = self.metrics.finish(l);
                 let out = RunOutput {
                     trace: Default::default(),
                     metrics,
@@ -871,7 +993,7 @@ mod tests {
     use crate::scenario::kinds::ReferenceKind;
     use crate::Value;
 
-    /// Every input [`Lanes::sample_steps`] writes, as bits.
+    /// Every input [`Lanes::sample_in_lanes`] writes, as bits.
     fn bits<T: Lane, const L: usize>(io: &LaneIo<T, L>) -> Vec<u64> {
         let mut v: Vec<u64> = Vec::new();
         let mut put = |x: &[T]| v.extend(x.iter().map(|x| x.to_f64_lossless().to_bits()));
@@ -889,22 +1011,37 @@ mod tests {
     }
 
     /// The inputs sampled in lanes are those sampled lane by lane with the scalar engine's
-    /// sensor, reference and disturbance, bit for bit: noise on y and the rate with a bias, an
-    /// ideal sensor beside noisy ones, steps of the reference and the disturbance before, at
-    /// and between the stage times, a constant disturbance and none, both noise streams, f64
-    /// and f32 lanes, the stage references on and off. Without noise on the rate the PCG
-    /// stream is drawn in lanes ([`LanePcg`]) against each lane's own sensor; 4 000 steps, so
-    /// that its retries (~2 % of draws) happen in every lane.
-    fn check<T: Lane>(stream: &str, rate: bool) {
+    /// sensor, disturbance and the batch's reference ([`reference_sample`]), bit for bit: noise
+    /// on y and the rate with a bias, an ideal sensor beside noisy ones, steps of the reference
+    /// and the disturbance before, at and between the stage times, sines through every
+    /// quadrant and quintic steps before, during and after their transition (`kinds`: steps
+    /// alone, sines beside steps, a quintic beside sines and a step, sines alone), a constant
+    /// disturbance and none, both noise streams, f64 and f32 lanes, the stage references on and
+    /// off (on, the last stage sample is reused at the next step's t where the times are the
+    /// same number, in both paths). Without noise on the rate the PCG stream is drawn in lanes
+    /// ([`LanePcg`]) against each lane's own sensor; 4 000 steps, so that its retries (~2 % of
+    /// draws) happen in every lane.
+    fn check<T: Lane>(stream: &str, rate: bool, kinds: [ReferenceKind; 4]) {
         const L: usize = 4;
-        let base = Scenario::minimal("lanes", 1.0, ReferenceKind::Step);
         let batch: Vec<Scenario> = (0..L)
             .map(|l| {
-                let mut s = base.clone();
+                let mut s = Scenario::minimal("lanes", 1.0, kinds[l]);
                 let set = |s: &mut Scenario, p: &str, v: f64| s.set(p, v).expect(p);
                 set(&mut s, "simulation.dt", 1e-3);
                 set(&mut s, "reference.amplitude", 0.1 + 0.2 * l as f64);
-                set(&mut s, "reference.t0", [0.0, 0.0105, 0.0125, 0.2][l]);
+                match kinds[l] {
+                    ReferenceKind::Sine => {
+                        // a quadrant every 4–30 steps; a phase and an offset
+                        set(&mut s, "reference.omega", [50.0, 120.0, 400.0, 75.0][l]);
+                        set(&mut s, "reference.phase", -0.4 * l as f64);
+                        set(&mut s, "reference.offset", 0.05 * l as f64);
+                    }
+                    ReferenceKind::QuinticStep => {
+                        set(&mut s, "reference.t0", 0.0105);
+                        set(&mut s, "reference.transition", 0.0123);
+                    }
+                    _ => set(&mut s, "reference.t0", [0.0, 0.0105, 0.0125, 0.2][l]),
+                }
                 s.set("sensor.noise_stream", Value::Choice(stream.into()))
                     .unwrap();
                 if l != 2 {
@@ -930,13 +1067,18 @@ mod tests {
         for stage in [false, true] {
             let mut a = Lanes::<T, L>::new(&batch, Cancel::never());
             let mut b = Lanes::<T, L>::new(&batch, Cancel::never());
-            assert!(a.sources.is_some(), "the batch is one of steps");
+            assert!(a.sources.is_some(), "the batch's inputs go in lanes");
             let pcg_in_lanes = stream == "pcg" && !rate;
             assert_eq!(a.lane_pcg.is_some(), pcg_in_lanes, "{stream}, rate {rate}");
             a.stage_references = stage;
             b.stage_references = stage;
             let (mut ia, mut ib) = (LaneIo::<T, L>::default(), LaneIo::<T, L>::default());
             let steps = if pcg_in_lanes { 4_000 } else { 40 };
+            let again = (0..steps).filter(|&k| (k + 1) as f64 * 1e-3 == k as f64 * 1e-3 + 1e-3);
+            assert!(
+                again.count() > steps as usize / 4,
+                "steps that reuse a stage sample"
+            );
             for k in 0..steps {
                 for lanes in [&mut a, &mut b] {
                     for l in 0..L {
@@ -951,12 +1093,12 @@ mod tests {
                 if let Some(p) = &mut a.lane_pcg {
                     p.draw(&a.dt64, &mut ia.lane_noise);
                 }
-                a.sample_steps(k, &mut ia);
+                a.sample_in_lanes(k, &mut ia);
                 b.sample_lanes(k, &mut ib);
                 assert_eq!(
                     bits(&ia),
                     bits(&ib),
-                    "{stream}, rate {rate}, stage references {stage}, k = {k}"
+                    "{stream}, rate {rate}, {kinds:?}, stage references {stage}, k = {k}"
                 );
             }
         }
@@ -965,7 +1107,8 @@ mod tests {
     /// The lane-by-lane path reuses a step's last reference sample (t + dt) as the next
     /// step's at t where the two times are the same number: every sample it hands out is, bit
     /// for bit, the reference sampled afresh at that time — on sines at 10 kHz (where three
-    /// steps in four reuse) and 1 kHz, the stage references on and off.
+    /// steps in four reuse) and 1 kHz, the stage references on and off (a quantised sensor
+    /// keeps the batch lane by lane).
     #[test]
     fn a_reused_reference_sample_is_the_fresh_one() {
         const L: usize = 4;
@@ -975,12 +1118,16 @@ mod tests {
                 s.set("simulation.dt", [1e-4, 1e-3, 1e-4, 3e-4][l]).unwrap();
                 s.set("reference.omega", 1.0 + 2.0 * l as f64).unwrap();
                 s.set("reference.phase", 0.3 * l as f64).unwrap();
+                s.set("sensor.quantization", 1e-6).unwrap();
                 s
             })
             .collect();
         for stage in [false, true] {
             let mut lanes = Lanes::<f64, L>::new(&batch, Cancel::never());
-            assert!(lanes.sources.is_none(), "sines go lane by lane");
+            assert!(
+                lanes.sources.is_none(),
+                "a quantised sensor goes lane by lane"
+            );
             lanes.stage_references = stage;
             let mut io = LaneIo::<f64, L>::default();
             let mut reused = 0;
@@ -990,7 +1137,7 @@ mod tests {
                     let (dt, rf) = (lanes.dt64[l], &lanes.references[l]);
                     let t = k as f64 * dt;
                     reused += usize::from(stage && (k + 1) as f64 * dt == t + dt);
-                    let fresh = rf.sample(t);
+                    let fresh = reference_sample(rf, t);
                     let got = [io.r[l], io.r_dot[l], io.r_ddot[l]];
                     let want = [fresh.r, fresh.r_dot, fresh.r_ddot];
                     assert!(
@@ -1001,7 +1148,7 @@ mod tests {
                     );
                     if stage {
                         for (i, ts) in [t + dt * 0.5, t + dt].into_iter().enumerate() {
-                            let f = rf.sample(ts);
+                            let f = reference_sample(rf, ts);
                             assert_eq!(io.r_stage[i][l].to_bits(), f.r.to_bits(), "k = {k}");
                             assert_eq!(io.r_dot_stage[i][l].to_bits(), f.r_dot.to_bits());
                         }
@@ -1016,11 +1163,19 @@ mod tests {
 
     #[test]
     fn inputs_sampled_in_lanes_are_the_lane_by_lane_bits() {
-        for rate in [true, false] {
-            check::<f64>("pcg", rate);
-            check::<f64>("philox", rate);
-            check::<f32>("pcg", rate);
-            check::<f32>("philox", rate);
+        use ReferenceKind::{QuinticStep as Q, Sine, Step};
+        for kinds in [
+            [Step; 4],
+            [Step, Sine, Step, Sine],
+            [Q, Sine, Step, Sine],
+            [Sine; 4],
+        ] {
+            for rate in [true, false] {
+                check::<f64>("pcg", rate, kinds);
+                check::<f64>("philox", rate, kinds);
+                check::<f32>("pcg", rate, kinds);
+                check::<f32>("philox", rate, kinds);
+            }
         }
     }
 }

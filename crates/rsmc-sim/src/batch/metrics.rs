@@ -7,7 +7,9 @@
 
 use crate::sim::metrics::{increments, Metrics, MetricsAccumulator, StepResponse, StepSpec, BAND};
 
-/// [`MetricsAccumulator`]s of `L` lanes whose references are all steps, structure of arrays.
+/// [`MetricsAccumulator`]s of `L` lanes, structure of arrays. A lane whose reference has no
+/// final value (a sine) has no step response: its step time is +∞, so that no sample of it is
+/// ever one of the response's.
 /// Flags are f64 (0 or 1) and counts are f64 (exact below 2⁵³): with bool or integer arrays
 /// beside the f64 ones, LLVM's cost model leaves the lane loop scalar.
 pub(super) struct MetricsLanes<const L: usize> {
@@ -17,6 +19,8 @@ pub(super) struct MetricsLanes<const L: usize> {
     // scalar
     t0: [f64; L],
     final_value: [f64; L],
+    // whether the lane has a step (read when its accumulator is handed out)
+    has_step: [bool; L],
     n: [f64; L],
     // the last sample's (t, e, u)
     pt: [f64; L],
@@ -74,18 +78,17 @@ fn pick(b: bool, new: f64, old: f64) -> f64 {
 
 impl<const L: usize> MetricsLanes<L> {
     /// From the accumulators every lane starts with (fresh: nothing pushed yet).
-    pub fn new(accs: &[MetricsAccumulator; L]) -> Option<Box<Self>> {
-        let steps: Option<Vec<StepSpec>> = accs.iter().map(|a| a.step).collect();
-        let steps = steps?;
+    pub fn new(accs: &[MetricsAccumulator; L]) -> Box<Self> {
         let f = |g: &dyn Fn(&MetricsAccumulator) -> f64| -> [f64; L] {
             std::array::from_fn(|l| g(&accs[l]))
         };
         let zero = [0.0; L];
-        Some(Box::new(MetricsLanes {
+        Box::new(MetricsLanes {
             tail_start: f(&|a| a.tail_start),
             tail_len: f(&|a| a.tail_len),
-            t0: std::array::from_fn(|l| steps[l].t0),
-            final_value: std::array::from_fn(|l| steps[l].final_value),
+            t0: f(&|a| a.step.map_or(f64::INFINITY, |st| st.t0)),
+            final_value: f(&|a| a.step.map_or(0.0, |st| st.final_value)),
+            has_step: std::array::from_fn(|l| accs[l].step.is_some()),
             n: zero,
             pt: zero,
             pe: zero,
@@ -114,7 +117,7 @@ impl<const L: usize> MetricsLanes<L> {
             t90: [None; L],
             last_exit: [None; L],
             event: zero,
-        }))
+        })
     }
 
     /// [`MetricsAccumulator::push`] of the lanes where `live` is non-zero: time, true output
@@ -290,7 +293,7 @@ impl<const L: usize> MetricsLanes<L> {
         MetricsAccumulator {
             tail_start: self.tail_start[l],
             tail_len: self.tail_len[l],
-            step: Some(self.step(l)),
+            step: self.has_step[l].then(|| self.step(l)),
             n,
             prev: (n > 0).then_some((self.pt[l], self.pe[l], self.pu[l])),
             iae: self.iae[l],
@@ -322,8 +325,9 @@ mod tests {
     /// The lanes' indices are the accumulator's, bit for bit, on responses that cross 10 %,
     /// 90 % and the band many times (an underdamped step with noise), lanes that stop at
     /// different steps (as parked lanes do), a step with nothing to measure (q(t0) at the final
-    /// value), a step before, at and after t = 0, a NaN and the final instant pushed alone.
-    /// After step 17 a lane has stopped: the general loop of `push_all`.
+    /// value), a step before, at and after t = 0, a lane with no step (as a sine's), a NaN and
+    /// the final instant pushed alone. After step 17 a lane has stopped: the general loop of
+    /// `push_all`.
     #[test]
     fn the_lanes_are_the_accumulators_bit_for_bit() {
         let steps = 3000;
@@ -352,10 +356,12 @@ mod tests {
                 t0: t0s[l],
                 final_value: finals[l],
             };
-            MetricsAccumulator::new(steps as f64 * dt, 0.5 + 0.1 * l as f64, Some(st))
+            // lane 6 measures no step response (its q still rises through the levels)
+            let st = (l != 6).then_some(st);
+            MetricsAccumulator::new(steps as f64 * dt, 0.5 + 0.1 * l as f64, st)
         });
         let mut each = accs.clone();
-        let mut lanes = MetricsLanes::new(&accs).expect("every lane has a step");
+        let mut lanes = MetricsLanes::new(&accs);
         let q_of = |l: usize, t: f64, z: f64| {
             let tau = (t - t0s[l]).max(0.0);
             // ζ = 0.3, ω = 8: a 37 % overshoot, then a ring through the band
@@ -402,7 +408,9 @@ mod tests {
         }
         // the responses do what the test is for: most rise, some settle, the empty step has
         // no indices
-        assert!(rose >= 5 && settled >= 3, "{rose} rose, {settled} settled");
+        assert!(rose >= 5 && settled >= 2, "{rose} rose, {settled} settled");
         assert_eq!(each[7].finish().rise_time_s, None);
+        let none = each[6].finish();
+        assert!(none.rise_time_s.is_none() && none.overshoot_pct.is_none() && none.iae > 0.0);
     }
 }

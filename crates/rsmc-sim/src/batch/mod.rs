@@ -6,8 +6,9 @@
 //!   at the sample and u, σ(ỹ) held (docs/model.md §4), or in sampled-data mode the firmware
 //!   update (forward Euler or RK4 against the held sample) and the plant alone in its RK4
 //!   substeps (`Sampled`), the grid-RBF factorisation, the
-//!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin, tanh and
-//!   the power law's |s|^p come from [`crate::sim::vmath`] instead of libm. Tests hold every
+//!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin, tanh,
+//!   the power law's |s|^p and a sine reference's sin and cos come from [`crate::sim::vmath`]
+//!   instead of libm. Tests hold every
 //!   metric to 1e-9 relative of the
 //!   scalar engine ([`crate::sim::engine`], the reference) on the paper's scenarios and on random
 //!   samples.
@@ -33,14 +34,15 @@
 //!   The baselines run in f64 lanes only.
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
-//! * The bookkeeping around the step: where every lane has a step reference, a disturbance
-//!   that is none, a constant or a step, and a transparent sensor (every Monte Carlo study
-//!   here), the inputs are sampled in one vector loop and the metrics accumulated in lanes
-//!   (`metrics`), the scalar engine's operations on each lane, so the same bits, and the
-//!   sensors' noise is drawn in lanes on either stream (PCG by [`crate::sim::pcg`], Philox by
-//!   [`crate::sim::philox`]) where no lane has noise on the rate; otherwise (a sine or
-//!   quintic reference, quantisation, a delay, noise as a disturbance) it runs per lane with
-//!   the scalar engine's own types.
+//! * The bookkeeping around the step: the metrics are accumulated in lanes (`metrics`), the
+//!   scalar engine's operations on each lane, so the same bits. Where every lane has a step
+//!   or a sine reference, a disturbance that is none, a constant or a step, and a transparent
+//!   sensor (every Monte Carlo study, sweep and tuning run here), the inputs are sampled in
+//!   vector loops, and the sensors' noise is drawn in lanes on either stream (PCG by
+//!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]) where no lane has noise on the
+//!   rate; otherwise (a quintic reference, quantisation, a delay, noise as a disturbance) the
+//!   inputs are sampled per lane with the scalar engine's own types (a sine's sin and cos
+//!   still vmath's, so the two paths give the same bits).
 //!   Scenarios the kernel does not support ([`supports`]:
 //!   the adaptive solver, an RBF node count other than the paper's [`BATCH_NODES`], the one
 //!   the RSMC's kernel is compiled for) run on the scalar engine.

@@ -1,15 +1,18 @@
-//! exp, sin, tanh, ln and a power written as branch-free f64 arithmetic, so that a loop over SIMD lanes
-//! that calls them vectorises (no libm call inside the loop), and gives the same bits on
-//! every instruction set: only IEEE +, −, ×, ÷ and integer bit operations, no fused
-//! multiply-add (Rust never contracts), no table lookups.
+//! exp, sin (alone, and with cos of the same argument), tanh, ln and a power written as
+//! branch-free f64 arithmetic, so that a loop over SIMD lanes that calls them vectorises (no
+//! libm call inside the loop), and gives the same bits on every instruction set: only IEEE +,
+//! −, ×, ÷ and integer bit operations, no fused multiply-add (Rust never contracts), no table
+//! lookups.
 //!
 //! Accuracy against the platform's libm, checked in the tests: within 2 ulp for exp on
-//! [−700, 700] (0 below −708.3, where e^x leaves the normal range) and sin on [−1e4, 1e4], within 4 ulp for tanh everywhere,
-//! 2 ulp for ln, 32 ulp (7e-15) for the power reaching law's |s|^p (ln's error carried through exp). The batched engine
-//! ([`crate::batch`]) uses them; the scalar engine's model stays on the platform's libm, and the two
-//! engines' metrics agree to 1e-9 relative (tests `batch.rs`). The sensor's counter-based noise
-//! ([`super::philox`]) uses ln and sin in both engines, so that its samples are the same bits
-//! in a lane loop and out of one.
+//! [−700, 700] (0 below −708.3, where e^x leaves the normal range) and sin on [−1e4, 1e4];
+//! within 1 ulp for sin and cos of one argument ([`sin_cos`], a sine reference's) on
+//! [−100, 100] and 2 on [−1e4, 1e4]; within 4 ulp for tanh everywhere, 2 ulp for ln, 32 ulp
+//! (7e-15) for the power reaching law's |s|^p (ln's error carried through exp). The batched
+//! engine ([`crate::batch`]) uses them; the scalar engine's model stays on the platform's libm,
+//! and the two engines' metrics agree to 1e-9 relative (tests `batch.rs`). The sensor's
+//! counter-based noise ([`super::philox`]) uses ln and sin in both engines, so that its samples
+//! are the same bits in a lane loop and out of one.
 
 // fdlibm's constants are quoted with all their published digits.
 #![allow(clippy::excessive_precision)]
@@ -210,6 +213,75 @@ pub fn sin_each<const L: usize>(xs: &mut [f64; L]) {
     }
 }
 
+/// (r − sin r)/r³ and (cos r − 1 + r²/2)/r⁴ on |r| ≤ π/4 as polynomials of degree 5 in z = r²,
+/// highest power first: the Chebyshev interpolants computed in 40-digit arithmetic (mpmath's
+/// `chebyfit`), errors 2.0e-17 and 1.3e-18 — below a tenth of an ulp of sin r and cos r.
+const SIN_QUARTER: [f64; 6] = [
+    -1.591_812_929_486_660_866_68e-10,
+    2.505_113_184_500_362_441_68e-8,
+    -2.755_731_610_255_244_011_88e-6,
+    1.984_126_983_675_857_432_3e-4,
+    -8.333_333_333_330_948_485_55e-3,
+    1.666_666_666_666_666_462_35e-1,
+];
+const COS_QUARTER: [f64; 6] = [
+    -1.138_263_242_552_171_800_54e-11,
+    2.087_614_626_840_319_789_34e-9,
+    -2.755_731_727_172_979_288_2e-7,
+    2.480_158_729_876_568_792_73e-5,
+    -1.388_888_888_888_739_723_67e-3,
+    4.166_666_666_666_666_538_87e-2,
+];
+
+/// sin x and cos x of one argument for |x| up to about 1e5 with full accuracy (a sine
+/// reference's x1d and ẋ1d): x = k·π/2 + r with |r| ≤ π/4, sin r and cos r by their
+/// polynomials, and the pair rotated by the quadrant k mod 4 — one reduction for both, and
+/// each within an ulp where its value is near 0 (cos at x = π/2 is small, not rounded off).
+/// Its sin is not [`sin`]'s bits (that reduces by π, to one polynomial).
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    let (mut s, mut c) = ([0.0; 1], [0.0; 1]);
+    sin_cos_each(&[x], &mut s, &mut c);
+    (s[0], c[0])
+}
+
+/// [`sin_cos`] of every element of `xs` into `s` and `c`, each step across all the elements
+/// before the next (as [`exp_in_range_each`]).
+#[inline(always)]
+pub fn sin_cos_each<const L: usize>(xs: &[f64; L], s: &mut [f64; L], c: &mut [f64; L]) {
+    let mut k = [0i64; L];
+    let mut r = [0.0; L];
+    let mut z = [0.0; L];
+    let mut ps = [SIN_QUARTER[0]; L];
+    let mut pc = [COS_QUARTER[0]; L];
+    for l in 0..L {
+        let x = xs[l];
+        let (kf, kl) = round_magic(x * std::f64::consts::FRAC_2_PI);
+        k[l] = kl;
+        r[l] = (((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3) - kf * PIO2_3T;
+        z[l] = r[l] * r[l];
+    }
+    for i in 1..SIN_QUARTER.len() {
+        for l in 0..L {
+            ps[l] = SIN_QUARTER[i] + z[l] * ps[l];
+            pc[l] = COS_QUARTER[i] + z[l] * pc[l];
+        }
+    }
+    for l in 0..L {
+        let (r, z) = (r[l], z[l]);
+        let sr = r - r * z * ps[l];
+        // 1 − z/2 with the rounding of its subtraction carried into the small term
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        let cr = w + (((1.0 - w) - hz) + z * z * pc[l]);
+        // quadrant 0: (sin r, cos r); 1: (cos r, −sin r); 2: (−sin r, −cos r); 3: (−cos r, sin r)
+        let q = k[l];
+        let (a, b) = if q & 1 == 0 { (sr, cr) } else { (cr, sr) };
+        s[l] = if q & 2 == 0 { a } else { -a };
+        c[l] = if (q + 1) & 2 == 0 { b } else { -b };
+    }
+}
+
 /// tanh x.
 #[inline(always)]
 pub fn tanh(x: f64) -> f64 {
@@ -344,6 +416,16 @@ mod tests {
     fn the_lane_array_forms_are_the_elementwise_bits() {
         same_bits_as_elementwise(-700.0, 700.0, exp_in_range_each, exp_in_range);
         same_bits_as_elementwise(-1e4, 1e4, sin_each, sin);
+        let xs: Vec<_> = points(-1e4, 1e4, 32 * 500).collect();
+        for chunk in xs.chunks_exact(32) {
+            let v: [f64; 32] = chunk.try_into().unwrap();
+            let (mut s, mut c) = ([0.0; 32], [0.0; 32]);
+            sin_cos_each(&v, &mut s, &mut c);
+            for l in 0..32 {
+                let (a, b) = sin_cos(v[l]);
+                assert_eq!((s[l].to_bits(), c[l].to_bits()), (a.to_bits(), b.to_bits()));
+            }
+        }
     }
 
     #[test]
@@ -361,6 +443,33 @@ mod tests {
         }
         assert!(worst <= 2, "sin: {worst} ulp");
         assert_eq!(sin(0.0), 0.0);
+    }
+
+    /// sin and cos of one reduction, each within an ulp of libm's relative to its own value
+    /// where x1d's argument spends a run (|ωt + φ| ≤ 100, zeros of either included: the
+    /// quadrants' rotation keeps both accurate there), within 2 ulp out to 1e4 (the rounding
+    /// of the reduction's second part, as [`sin`]'s).
+    #[test]
+    fn sin_cos_is_within_one_ulp_over_a_run_and_two_beyond() {
+        let worst = |xs: &mut dyn Iterator<Item = f64>| {
+            let (mut ws, mut wc) = (0, 0);
+            for x in xs {
+                let (s, c) = sin_cos(x);
+                ws = ws.max(ulps(s, x.sin()));
+                wc = wc.max(ulps(c, x.cos()));
+            }
+            ws.max(wc)
+        };
+        let zeros = |n: i32| (-n..n).map(|k| k as f64 * std::f64::consts::FRAC_PI_2);
+        let mut run = points(-100.0, 100.0, 200_000)
+            .chain(points(-1e-3, 1e-3, 10_000))
+            .chain(zeros(60));
+        assert!(worst(&mut run) <= 1, "within 100");
+        let mut far = points(-1e4, 1e4, 200_000).chain(zeros(6000));
+        assert!(worst(&mut far) <= 2, "within 1e4");
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        let (s, c) = sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
     }
 
     #[test]
