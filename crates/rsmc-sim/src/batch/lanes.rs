@@ -3,9 +3,9 @@
 //! requirement's monitor — the bookkeeping around the vector step, lane by lane, so that it is
 //! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]). The metrics
 //! are accumulated in lanes ([`MetricsLanes`]), the same operations on each lane, and the
-//! checks run lane by lane only at the steps where one is due. Where every lane's reference is
-//! a step or a sine, its disturbance none, a constant or a step and its sensor transparent, the
-//! inputs are sampled in loops over the lanes ([`LaneSources`]). The sensors' noise is drawn
+//! checks run lane by lane only at the steps where one is due. Where every lane's disturbance
+//! is none, a constant or a step and its sensor transparent (its reference a step, a sine or a
+//! quintic step), the inputs are sampled in loops over the lanes ([`LaneSources`]). The sensors' noise is drawn
 //! in lanes where it can be ([`LaneNoise`] on the Philox stream, [`LanePcg`] on the PCG one),
 //! the bits each lane's sensor would draw. A sine reference's sin and cos are
 //! [`vmath::sin_cos`]'s in either path ([`reference_sample`]).
@@ -244,8 +244,8 @@ impl<const L: usize> LanePcg<L> {
 }
 
 /// The inputs of a batch whose every lane has a disturbance that is none, a constant or a step,
-/// and a transparent sensor (no quantisation, no delay) — every Monte Carlo study, sweep and
-/// tuning run here: sampled in loops over the lanes that vectorise
+/// and a transparent sensor (no quantisation, no delay) — every batch the shipped studies run:
+/// sampled in loops over the lanes that vectorise
 /// ([`Lanes::sample_in_lanes`]), the scalar engine's operations on each (a sample is the joint
 /// plus the sensor's noise draw; a step is `if t ≥ t0 { A } else { 0 }`), so the same bits. A
 /// sine reference's sin and cos come from [`vmath::sin_cos_each`] across the lanes, a quintic

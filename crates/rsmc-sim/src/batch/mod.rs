@@ -36,11 +36,11 @@
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * The bookkeeping around the step: the metrics are accumulated in lanes (`metrics`), the
 //!   scalar engine's operations on each lane, so the same bits. Where every lane has a step
-//!   or a sine reference, a disturbance that is none, a constant or a step, and a transparent
-//!   sensor (every Monte Carlo study, sweep and tuning run here), the inputs are sampled in
+//!   reference, a sine or a quintic step, a disturbance that is none, a constant or a step, and
+//!   a transparent sensor (every batch the shipped studies run), the inputs are sampled in
 //!   vector loops, and the sensors' noise is drawn in lanes on either stream (PCG by
 //!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]) where no lane has noise on the
-//!   rate; otherwise (a quintic reference, quantisation, a delay, noise as a disturbance) the
+//!   rate; otherwise (quantisation, a delay, noise or a sine as the disturbance) the
 //!   inputs are sampled per lane with the scalar engine's own types (a sine's sin and cos
 //!   still vmath's, so the two paths give the same bits).
 //!   Scenarios the kernel does not support ([`supports`]:
