@@ -4,11 +4,12 @@
 //! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]). The metrics
 //! are accumulated in lanes ([`MetricsLanes`]), the same operations on each lane, and the
 //! checks run lane by lane only at the steps where one is due. Where every lane's disturbance
-//! is none, a constant or a step and its sensor transparent (its reference a step, a sine or a
-//! quintic step), the inputs are sampled in loops over the lanes ([`LaneSources`]). The sensors' noise is drawn
+//! is none, a constant, a step or a sine and its sensor transparent (its reference a step, a
+//! sine or a quintic step), the inputs are sampled in loops over the lanes ([`LaneSources`]). The sensors' noise is drawn
 //! in lanes where it can be ([`LaneNoise`] on the Philox stream, [`LanePcg`] on the PCG one),
 //! the bits each lane's sensor would draw. A sine reference's sin and cos are
-//! [`vmath::sin_cos`]'s in either path ([`reference_sample`]).
+//! [`vmath::sin_cos`]'s in either path ([`reference_sample`]), a sine disturbance's sin
+//! [`vmath::sin`]'s ([`disturbance_at`]).
 
 use rsmc_core::controller::Measurement;
 use rsmc_core::{RefSample, Reference};
@@ -243,14 +244,14 @@ impl<const L: usize> LanePcg<L> {
     }
 }
 
-/// The inputs of a batch whose every lane has a disturbance that is none, a constant or a step,
-/// and a transparent sensor (no quantisation, no delay) — every batch the shipped studies run:
+/// The inputs of a batch whose every lane has a disturbance that is none, a constant, a step or
+/// a sine, and a transparent sensor (no quantisation, no delay) — every batch the shipped studies run:
 /// sampled in loops over the lanes that vectorise
 /// ([`Lanes::sample_in_lanes`]), the scalar engine's operations on each (a sample is the joint
 /// plus the sensor's noise draw; a step is `if t ≥ t0 { A } else { 0 }`), so the same bits. A
 /// sine reference's sin and cos come from [`vmath::sin_cos_each`] across the lanes, a quintic
 /// step's sample lane by lane: [`reference_sample`]'s bits either way, which the lane-by-lane
-/// path gives too.
+/// path gives too; a sine disturbance's sin from [`vmath::sin_each`] ([`disturbance_at`]'s).
 struct LaneSources<const L: usize> {
     r_amp: [f64; L],
     r_t0: [f64; L],
@@ -270,6 +271,11 @@ struct LaneSources<const L: usize> {
     // d as a step: none is 0 from −∞, a constant its value from −∞
     d_value: [f64; L],
     d_t0: [f64; L],
+    // a sine d = a·sin(ωt) (a = 0 in another lane), 1 where the lane's is one
+    d_sine_value: [f64; L],
+    d_omega: [f64; L],
+    d_sine: [f64; L],
+    any_d_sine: bool,
     // 1 where the sensor adds nothing (y = q exactly, as the scalar sensor's shortcut)
     ideal: [f64; L],
     // some lane draws its noise from its own sensor (not in lanes)
@@ -293,6 +299,10 @@ impl<const L: usize> LaneSources<L> {
             smooth_any: false,
             d_value: [0.0; L],
             d_t0: [f64::NEG_INFINITY; L],
+            d_sine_value: [0.0; L],
+            d_omega: [0.0; L],
+            d_sine: [0.0; L],
+            any_d_sine: false,
             ideal: [0.0; L],
             draws: false,
         };
@@ -320,6 +330,11 @@ impl<const L: usize> LaneSources<L> {
                 Shape::None => {}
                 Shape::Constant { value } => src.d_value[l] = value,
                 Shape::Step { value, t0 } => (src.d_value[l], src.d_t0[l]) = (value, t0),
+                Shape::Sine { value, omega } => {
+                    (src.d_sine_value[l], src.d_omega[l]) = (value, omega);
+                    src.d_sine[l] = 1.0;
+                    src.any_d_sine = true;
+                }
                 _ => return None,
             }
             if !sensors[l].is_transparent() {
@@ -381,6 +396,14 @@ impl<const L: usize> LaneSources<L> {
 #[inline(always)]
 fn reference_sample(r: &Reference<f64>, t: f64) -> RefSample<f64> {
     r.sample_with(t, vmath::sin_cos)
+}
+
+/// A lane's disturbance at `t` as the batch samples it: the scenario's own
+/// ([`Disturbance::at`]) but for a sine's sin, which is [`vmath::sin`]'s — the bits
+/// [`Lanes::sample_in_lanes`] gives in lanes.
+#[inline(always)]
+fn disturbance_at(d: &Disturbance, t: f64) -> f64 {
+    d.at_with(t, vmath::sin)
 }
 
 /// The plant and the bookkeeping of an `L`-lane batch (padded with copies of its last
@@ -577,9 +600,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             for l in 0..L {
                 let ts = t[l] + i as f64 * h64[l];
                 let dist = &self.disturbances[l];
-                d1[l] = T::lit(dist.at(ts));
-                d2[l] = T::lit(dist.at(ts + h64[l] * 0.5));
-                d4[l] = T::lit(dist.at(ts + h64[l]));
+                d1[l] = T::lit(disturbance_at(dist, ts));
+                d2[l] = T::lit(disturbance_at(dist, ts + h64[l] * 0.5));
+                d4[l] = T::lit(disturbance_at(dist, ts + h64[l]));
             }
             self.plant_derivative(&self.q, &self.qd, &d1, u, k1);
             for l in 0..L {
@@ -727,7 +750,24 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 }
             }
         }
-        if stage_d {
+        if stage_d && src.any_d_sine {
+            // a sine d's sin across the lanes at the three stage times (as `disturbance_at`)
+            for (i, f) in [0.0, 0.5, 1.0].into_iter().enumerate() {
+                let mut x = [0.0; L];
+                let mut ts = [0.0; L];
+                for l in 0..L {
+                    let (t, dt) = (io.t[l], self.dt64[l]);
+                    ts[l] = if i == 0 { t } else { t + dt * f };
+                    x[l] = src.d_omega[l] * ts[l];
+                }
+                vmath::sin_each(&mut x);
+                for l in 0..L {
+                    let d_step = step(ts[l], src.d_t0[l], src.d_value[l]);
+                    let d_sine = src.d_sine_value[l] * x[l];
+                    io.d_stage[i][l] = T::lit(if src.d_sine[l] != 0.0 { d_sine } else { d_step });
+                }
+            }
+        } else if stage_d {
             for l in 0..L {
                 let (t, dt) = (io.t[l], self.dt64[l]);
                 for (i, ts) in [t, t + dt * 0.5, t + dt].into_iter().enumerate() {
@@ -791,9 +831,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             let dist = &mut self.disturbances[l];
             dist.begin_step();
             if self.stage_disturbance {
-                io.d_stage[0][l] = T::lit(dist.at(t));
-                io.d_stage[1][l] = T::lit(dist.at(t + half));
-                io.d_stage[2][l] = T::lit(dist.at(t + dt));
+                io.d_stage[0][l] = T::lit(disturbance_at(dist, t));
+                io.d_stage[1][l] = T::lit(disturbance_at(dist, t + half));
+                io.d_stage[2][l] = T::lit(disturbance_at(dist, t + dt));
             }
             io.q_t[l] = q;
             io.qd_t[l] = qd;
@@ -1016,12 +1056,12 @@ mod tests {
     /// and the disturbance before, at and between the stage times, sines through every
     /// quadrant and quintic steps before, during and after their transition (`kinds`: steps
     /// alone, sines beside steps, a quintic beside sines and a step, sines alone), a constant
-    /// disturbance and none, both noise streams, f64 and f32 lanes, the stage references on and
-    /// off (on, the last stage sample is reused at the next step's t where the times are the
+    /// disturbance and none, sine disturbances beside steps and alone (`dists`), both noise
+    /// streams, f64 and f32 lanes, the stage references on and off (on, the last stage sample is reused at the next step's t where the times are the
     /// same number, in both paths). Without noise on the rate the PCG stream is drawn in lanes
     /// ([`LanePcg`]) against each lane's own sensor; 4 000 steps, so that its retries (~2 % of
     /// draws) happen in every lane.
-    fn check<T: Lane>(stream: &str, rate: bool, kinds: [ReferenceKind; 4]) {
+    fn check<T: Lane>(stream: &str, rate: bool, kinds: [ReferenceKind; 4], dists: [&str; 4]) {
         const L: usize = 4;
         let batch: Vec<Scenario> = (0..L)
             .map(|l| {
@@ -1052,7 +1092,7 @@ mod tests {
                     set(&mut s, "sensor.bias", 1e-4 * l as f64);
                     set(&mut s, "sensor.seed", 11.0 + l as f64);
                 }
-                let kind = ["step", "constant", "none", "step"][l];
+                let kind = dists[l];
                 s.set("disturbance.kind", Value::Choice(kind.into()))
                     .unwrap();
                 if kind != "none" {
@@ -1060,6 +1100,9 @@ mod tests {
                 }
                 if kind == "step" {
                     set(&mut s, "disturbance.t0", [0.0125, 0.0, 0.0, 0.0095][l]);
+                }
+                if kind == "sine" {
+                    set(&mut s, "disturbance.omega", 30.0 + 40.0 * l as f64);
                 }
                 s
             })
@@ -1098,7 +1141,7 @@ mod tests {
                 assert_eq!(
                     bits(&ia),
                     bits(&ib),
-                    "{stream}, rate {rate}, {kinds:?}, stage references {stage}, k = {k}"
+                    "{stream}, rate {rate}, {kinds:?}, {dists:?}, stage references {stage}, k = {k}"
                 );
             }
         }
@@ -1164,17 +1207,19 @@ mod tests {
     #[test]
     fn inputs_sampled_in_lanes_are_the_lane_by_lane_bits() {
         use ReferenceKind::{QuinticStep as Q, Sine, Step};
-        for kinds in [
-            [Step; 4],
-            [Step, Sine, Step, Sine],
-            [Q, Sine, Step, Sine],
-            [Sine; 4],
+        let d = ["step", "constant", "none", "step"];
+        let d_sines = ["sine", "constant", "sine", "step"];
+        for (kinds, dists) in [
+            ([Step; 4], d),
+            ([Step, Sine, Step, Sine], d),
+            ([Q, Sine, Step, Sine], d_sines),
+            ([Sine; 4], ["sine"; 4]),
         ] {
             for rate in [true, false] {
-                check::<f64>("pcg", rate, kinds);
-                check::<f64>("philox", rate, kinds);
-                check::<f32>("pcg", rate, kinds);
-                check::<f32>("philox", rate, kinds);
+                check::<f64>("pcg", rate, kinds, dists);
+                check::<f64>("philox", rate, kinds, dists);
+                check::<f32>("pcg", rate, kinds, dists);
+                check::<f32>("philox", rate, kinds, dists);
             }
         }
     }

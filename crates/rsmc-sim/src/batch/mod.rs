@@ -7,7 +7,7 @@
 //!   update (forward Euler or RK4 against the held sample) and the plant alone in its RK4
 //!   substeps (`Sampled`), the grid-RBF factorisation, the
 //!   pairwise sums of f̂ and ĝ, both halves of the ĝ floor — except that exp, sin, tanh,
-//!   the power law's |s|^p and a sine reference's sin and cos come from [`crate::sim::vmath`]
+//!   the power law's |s|^p and a sine reference's or disturbance's come from [`crate::sim::vmath`]
 //!   instead of libm. Tests hold every
 //!   metric to 1e-9 relative of the
 //!   scalar engine ([`crate::sim::engine`], the reference) on the paper's scenarios and on random
@@ -36,13 +36,13 @@
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * The bookkeeping around the step: the metrics are accumulated in lanes (`metrics`), the
 //!   scalar engine's operations on each lane, so the same bits. Where every lane has a step
-//!   reference, a sine or a quintic step, a disturbance that is none, a constant or a step, and
-//!   a transparent sensor (every batch the shipped studies run), the inputs are sampled in
+//!   reference, a sine or a quintic step, a disturbance that is none, a constant, a step or a
+//!   sine, and a transparent sensor (every batch the shipped studies run), the inputs are sampled in
 //!   vector loops, and the sensors' noise is drawn in lanes on either stream (PCG by
 //!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]) where no lane has noise on the
-//!   rate; otherwise (quantisation, a delay, noise or a sine as the disturbance) the
-//!   inputs are sampled per lane with the scalar engine's own types (a sine's sin and cos
-//!   still vmath's, so the two paths give the same bits).
+//!   rate; otherwise (quantisation, a delay, white noise as the disturbance) the inputs are
+//!   sampled per lane with the scalar engine's own types (a sine's sin and cos still vmath's,
+//!   so the two paths give the same bits).
 //!   Scenarios the kernel does not support ([`supports`]:
 //!   the adaptive solver, an RBF node count other than the paper's [`BATCH_NODES`], the one
 //!   the RSMC's kernel is compiled for) run on the scalar engine.

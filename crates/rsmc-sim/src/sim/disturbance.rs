@@ -77,6 +77,13 @@ impl Disturbance {
     /// d(t).
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
+        self.at_with(t, f64::sin)
+    }
+
+    /// [`Self::at`] with a sine's sin from `sin` (the batched engine's lane maths; the
+    /// platform's in [`Self::at`]).
+    #[inline(always)]
+    pub fn at_with(&self, t: f64, sin: impl Fn(f64) -> f64) -> f64 {
         match self.shape {
             Shape::None => 0.0,
             Shape::Constant { value } => value,
@@ -87,7 +94,7 @@ impl Disturbance {
                     0.0
                 }
             }
-            Shape::Sine { value, omega } => value * (omega * t).sin(),
+            Shape::Sine { value, omega } => value * sin(omega * t),
             Shape::WhiteNoise { .. } => self.held,
         }
     }
