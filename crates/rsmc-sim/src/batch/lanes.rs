@@ -5,11 +5,11 @@
 //! are accumulated in lanes ([`MetricsLanes`]), the same operations on each lane, and the
 //! checks run lane by lane only at the steps where one is due. Where every lane's disturbance
 //! is none, a constant, a step or a sine and its sensor transparent (its reference a step, a
-//! sine or a quintic step), the inputs are sampled in loops over the lanes ([`LaneSources`]). The sensors' noise is drawn
-//! in lanes where it can be ([`LaneNoise`] on the Philox stream, [`LanePcg`] on the PCG one),
-//! the bits each lane's sensor would draw. A sine reference's sin and cos are
-//! [`vmath::sin_cos`]'s in either path ([`reference_sample`]), a sine disturbance's sin
-//! [`vmath::sin`]'s ([`disturbance_at`]).
+//! sine or a quintic step), the inputs are sampled in loops over the lanes ([`LaneSources`]).
+//! The sensors' noise is drawn in lanes where it can be ([`LaneNoise`] on the Philox stream,
+//! [`LanePcg`] on the PCG one), the bits each lane's sensor would draw. A sine reference's sin
+//! and cos are [`vmath::sin_cos`]'s in either path ([`reference_sample`]), a sine
+//! disturbance's sin [`vmath::sin`]'s ([`disturbance_at`]).
 
 use rsmc_core::controller::Measurement;
 use rsmc_core::{RefSample, Reference};
@@ -245,13 +245,13 @@ impl<const L: usize> LanePcg<L> {
 }
 
 /// The inputs of a batch whose every lane has a disturbance that is none, a constant, a step or
-/// a sine, and a transparent sensor (no quantisation, no delay) — every batch the shipped studies run:
-/// sampled in loops over the lanes that vectorise
-/// ([`Lanes::sample_in_lanes`]), the scalar engine's operations on each (a sample is the joint
-/// plus the sensor's noise draw; a step is `if t ≥ t0 { A } else { 0 }`), so the same bits. A
-/// sine reference's sin and cos come from [`vmath::sin_cos_each`] across the lanes, a quintic
-/// step's sample lane by lane: [`reference_sample`]'s bits either way, which the lane-by-lane
-/// path gives too; a sine disturbance's sin from [`vmath::sin_each`] ([`disturbance_at`]'s).
+/// a sine, and a transparent sensor (no quantisation, no delay) — every batch the shipped
+/// studies run: sampled in loops over the lanes that vectorise ([`Lanes::sample_in_lanes`]),
+/// the scalar engine's operations on each (a sample is the joint plus the sensor's noise draw;
+/// a step is `if t ≥ t0 { A } else { 0 }`), so the same bits. A sine reference's sin and cos
+/// come from [`vmath::sin_cos_each`] across the lanes, a quintic step's sample lane by lane:
+/// [`reference_sample`]'s bits either way, which the lane-by-lane path gives too; a sine
+/// disturbance's sin from [`vmath::sin_each`] ([`disturbance_at`]'s).
 struct LaneSources<const L: usize> {
     r_amp: [f64; L],
     r_t0: [f64; L],
@@ -1057,10 +1057,10 @@ mod tests {
     /// quadrant and quintic steps before, during and after their transition (`kinds`: steps
     /// alone, sines beside steps, a quintic beside sines and a step, sines alone), a constant
     /// disturbance and none, sine disturbances beside steps and alone (`dists`), both noise
-    /// streams, f64 and f32 lanes, the stage references on and off (on, the last stage sample is reused at the next step's t where the times are the
-    /// same number, in both paths). Without noise on the rate the PCG stream is drawn in lanes
-    /// ([`LanePcg`]) against each lane's own sensor; 4 000 steps, so that its retries (~2 % of
-    /// draws) happen in every lane.
+    /// streams, f64 and f32 lanes, the stage references on and off (on, the last stage sample
+    /// is reused at the next step's t where the times are the same number, in both paths).
+    /// Without noise on the rate the PCG stream is drawn in lanes ([`LanePcg`]) against each
+    /// lane's own sensor; 4 000 steps, so that its retries (~2 % of draws) happen in every lane.
     fn check<T: Lane>(stream: &str, rate: bool, kinds: [ReferenceKind; 4], dists: [&str; 4]) {
         const L: usize = 4;
         let batch: Vec<Scenario> = (0..L)

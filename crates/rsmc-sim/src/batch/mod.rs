@@ -37,8 +37,8 @@
 //! * The bookkeeping around the step: the metrics are accumulated in lanes (`metrics`), the
 //!   scalar engine's operations on each lane, so the same bits. Where every lane has a step
 //!   reference, a sine or a quintic step, a disturbance that is none, a constant, a step or a
-//!   sine, and a transparent sensor (every batch the shipped studies run), the inputs are sampled in
-//!   vector loops, and the sensors' noise is drawn in lanes on either stream (PCG by
+//!   sine, and a transparent sensor (every batch the shipped studies run), the inputs are
+//!   sampled in vector loops, and the sensors' noise is drawn in lanes on either stream (PCG by
 //!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]) where no lane has noise on the
 //!   rate; otherwise (quantisation, a delay, white noise as the disturbance) the inputs are
 //!   sampled per lane with the scalar engine's own types (a sine's sin and cos still vmath's,
