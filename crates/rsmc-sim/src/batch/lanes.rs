@@ -266,8 +266,6 @@ struct LaneSources<const L: usize> {
     quintic: [f64; L],
     any_sine: bool,
     any_quintic: bool,
-    // some lane's reference is not a step
-    smooth_any: bool,
     // d as a step: none is 0 from −∞, a constant its value from −∞
     d_value: [f64; L],
     d_t0: [f64; L],
@@ -296,7 +294,6 @@ impl<const L: usize> LaneSources<L> {
             quintic: [0.0; L],
             any_sine: false,
             any_quintic: false,
-            smooth_any: false,
             d_value: [0.0; L],
             d_t0: [f64::NEG_INFINITY; L],
             d_sine_value: [0.0; L],
@@ -344,7 +341,6 @@ impl<const L: usize> LaneSources<L> {
             src.ideal[l] = if ideal { 1.0 } else { 0.0 };
             src.draws |= !ideal && !lane_noise;
         }
-        src.smooth_any = src.any_sine || src.any_quintic;
         Some(src)
     }
 
@@ -668,7 +664,7 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 }
             }
         }
-        if src.smooth_any {
+        if src.any_sine || src.any_quintic {
             self.sources_at::<true>(k, io);
         } else {
             self.sources_at::<false>(k, io);
