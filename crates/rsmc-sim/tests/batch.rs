@@ -93,13 +93,20 @@ fn batched_agrees_with_scalar_on_the_paper_scenarios() {
     eprintln!("paper scenarios: worst relative difference {worst:e}");
 }
 
-/// Sample `i`'s sine disturbance (every third) and actuator limit (every fourth, from the
-/// second).
+/// Sample `i`'s sine disturbance (every third), white-noise disturbance (every sixth, from the
+/// sixth: drawn in lanes where the batch's inputs are) and actuator limit (every fourth, from
+/// the second).
 fn disturb_and_limit(sc: &mut Scenario, rng: &mut rand_pcg::Pcg64Mcg, i: u64) {
     if i % 3 == 0 {
         sc.set("disturbance.kind", "sine").unwrap();
         sc.set("disturbance.value", rng.random_range(-2.0..2.0))
             .unwrap();
+    }
+    if i % 6 == 5 {
+        sc.set("disturbance.kind", "white_noise").unwrap();
+        sc.set("disturbance.value", rng.random_range(0.1..1.0))
+            .unwrap();
+        sc.set("disturbance.seed", 100 + i).unwrap();
     }
     if i % 4 == 1 {
         sc.set("actuator.u_max", rng.random_range(2.0..6.0))
@@ -761,8 +768,8 @@ fn batched_agrees_with_scalar_with_composite_adaptation_and_adaptive_eta() {
 
 /// Sampled-data mode at random around the paper's and the robust preset's step and sine (the
 /// firmware's loop, sweep-rate's study): sample periods from 0.1 to 5 ms, forward Euler or RK4
-/// against the held sample, 1 to 4 plant substeps, a quantised encoder, noise, disturbances
-/// and limits, now and then composite adaptation or an adaptive η.
+/// against the held sample, 1 to 4 plant substeps, a quantised encoder, a delay of 1 to 3
+/// samples, noise, disturbances and limits, now and then composite adaptation or an adaptive η.
 fn random_sampled_scenario(i: u64) -> Scenario {
     use rsmc_sim::Value;
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9000 + i);
@@ -787,6 +794,10 @@ fn random_sampled_scenario(i: u64) -> Scenario {
     sc.set("sensor.noise_std", rng.random_range(0.0..2e-4))
         .unwrap();
     sc.set("sensor.seed", i).unwrap();
+    if i % 4 == 1 {
+        sc.set("sensor.delay_samples", Value::Int(1 + i % 3))
+            .unwrap();
+    }
     if i % 7 == 3 {
         sc.set("controller.observer.composite", rng.random_range(0.05..1.0))
             .unwrap();

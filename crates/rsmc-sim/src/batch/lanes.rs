@@ -3,13 +3,15 @@
 //! requirement's monitor — the bookkeeping around the vector step, lane by lane, so that it is
 //! the same code as the scalar engine's ([`crate::sim::engine::simulate_into`]). The metrics
 //! are accumulated in lanes ([`MetricsLanes`]), the same operations on each lane, and the
-//! checks run lane by lane only at the steps where one is due. Where every lane's disturbance
-//! is none, a constant, a step or a sine and its sensor transparent (its reference a step, a
-//! sine or a quintic step), the inputs are sampled in loops over the lanes ([`LaneSources`]).
+//! checks run lane by lane only at the steps where one is due. The inputs — every reference,
+//! every disturbance, every sensor — are sampled in loops over the lanes ([`LaneSources`]);
+//! only a batch with a white-noise disturbance where `rand_distr`'s ziggurat could not be read
+//! samples them lane by lane ([`Lanes::sample_lanes`], also the reference of the lanes' tests).
 //! The sensors' noise is drawn in lanes where it can be ([`LaneNoise`] on the Philox stream,
-//! [`LanePcg`] on the PCG one), the bits each lane's sensor would draw. A sine reference's sin
-//! and cos are [`vmath::sin_cos`]'s in either path ([`reference_sample`]), a sine
-//! disturbance's sin [`vmath::sin`]'s ([`disturbance_at`]).
+//! [`LanePcg`] on the PCG one), and so is a white-noise disturbance ([`LaneWhite`]): the bits
+//! each lane's sensor or disturbance would draw. A sensor's quantum and delay are applied in
+//! lanes ([`LaneDelay`]). A sine reference's sin and cos are [`vmath::sin_cos`]'s in either
+//! path ([`reference_sample`]), a sine disturbance's sin [`vmath::sin`]'s ([`disturbance_at`]).
 
 use rsmc_core::controller::Measurement;
 use rsmc_core::{RefSample, Reference};
@@ -116,10 +118,10 @@ impl<T: Lane, const L: usize> Default for LaneIo<T, L> {
     }
 }
 
-/// The sensors' noise drawn in lanes: every lane's sensor is transparent (no quantisation, no
-/// delay) on the counter-based stream (`sensor.noise_stream = "philox"`), so that sample k of
-/// every lane is [`philox_noise`] of its seed and k — a loop that vectorises, the bits the
-/// scalar sensor draws.
+/// The sensors' noise drawn in lanes: every lane's sensor on the counter-based stream
+/// (`sensor.noise_stream = "philox"`), so that sample k of every lane is [`philox_noise`] of
+/// its seed and k — a loop that vectorises, the bits the scalar sensor draws (a quantised or
+/// delayed sensor's in lanes only where the batch's inputs are: [`Lanes::new`]).
 struct LaneNoise<const L: usize> {
     key: [[u32; L]; 2],
     // σ_y, σ_q̇, bias
@@ -132,10 +134,7 @@ struct LaneNoise<const L: usize> {
 
 impl<const L: usize> LaneNoise<L> {
     fn of(sensors: &[Sensor], params: &[&crate::sim::sensor::SensorParams]) -> Option<Self> {
-        let every = params
-            .iter()
-            .zip(sensors)
-            .all(|(p, s)| p.noise_stream == NoiseStream::Philox && s.is_transparent());
+        let every = params.iter().all(|p| p.noise_stream == NoiseStream::Philox);
         let keys: [[u32; 2]; L] = std::array::from_fn(|l| philox::key_of(params[l].seed));
         every.then(|| LaneNoise {
             key: [keys.map(|k| k[0]), keys.map(|k| k[1])],
@@ -160,49 +159,40 @@ impl<const L: usize> LaneNoise<L> {
     }
 }
 
-/// The sensors' noise on the PCG stream (the default) drawn in lanes: every lane's sensor
-/// transparent, with no noise on the rate. Each step advances every lane's generator and takes
-/// the ziggurat's first try in one loop that vectorises ([`pcg::step_halves`],
+/// Standard normals from `rand_pcg`'s `Pcg64Mcg` and `rand_distr`'s ziggurat, one generator a
+/// lane, drawn in lanes: each draw advances every drawing lane's generator and takes the
+/// ziggurat's first try in one loop that vectorises ([`pcg::step_halves`],
 /// [`pcg::first_try`]); the few lanes whose draw `rand_distr` would retry (about 2 % each)
-/// redo it with `rand_distr` on their generator rewound by one draw. So each lane draws its
-/// sensor's normals bit for bit, and the scalar sensor's noise n = σ·z + bias (0 + bias
-/// without noise).
-struct LanePcg<const L: usize> {
+/// redo it with `rand_distr` on their generator rewound by one draw. So each lane draws the
+/// normals its scalar generator would, bit for bit: the sensor's ([`LanePcg`]) or a
+/// white-noise disturbance's ([`LaneWhite`]).
+struct LaneNormals<const L: usize> {
     lo: [u64; L],
     hi: [u64; L],
-    // σ_y and the bias; `draws` where σ_y > 0 (a lane with a bias alone draws nothing)
-    sd: [f64; L],
-    bias: [f64; L],
+    // the lanes that draw
     draws: [bool; L],
     table: &'static [f64; 257],
 }
 
-impl<const L: usize> LanePcg<L> {
-    fn of(sensors: &[Sensor], params: &[&crate::sim::sensor::SensorParams]) -> Option<Self> {
-        let every = params.iter().zip(sensors).all(|(p, s)| {
-            p.noise_stream == NoiseStream::Pcg && s.is_transparent() && p.velocity_noise_std == 0.0
-        });
-        let draws: [bool; L] =
-            std::array::from_fn(|l| !sensors[l].is_ideal() && params[l].noise_std > 0.0);
-        // (a batch where no lane draws has nothing to draw in lanes)
-        let table = pcg::ziggurat_x().filter(|_| every && draws.contains(&true))?;
-        let halves: [(u64, u64); L] =
-            std::array::from_fn(|l| pcg::Mcg128::seed_from_u64(params[l].seed).halves());
-        Some(LanePcg {
+impl<const L: usize> LaneNormals<L> {
+    /// The generators seeded by `seeds`, drawing where `draws`; none where no lane draws (or
+    /// where `rand_distr`'s table could not be read: the lanes then draw lane by lane).
+    fn of(seeds: [u64; L], draws: [bool; L]) -> Option<Self> {
+        let table = pcg::ziggurat_x().filter(|_| draws.contains(&true))?;
+        let halves = seeds.map(|s| pcg::Mcg128::seed_from_u64(s).halves());
+        Some(LaneNormals {
             lo: halves.map(|h| h.0),
             hi: halves.map(|h| h.1),
-            sd: std::array::from_fn(|l| params[l].noise_std),
-            bias: std::array::from_fn(|l| params[l].bias),
             draws,
             table,
         })
     }
 
-    /// The noise of the next sample of every lane that runs (`dt64` ≠ 0) into `out`
-    /// ([n_y; n_q̇ = 0]); a parked lane's generator stays where it is.
+    /// The next normal of every lane that draws and runs (`dt64` ≠ 0) into `z` (another
+    /// lane's is written too, and is not a draw); a parked lane's generator stays where it
+    /// is.
     #[inline(always)]
-    fn draw(&mut self, dt64: &[f64; L], out: &mut [[f64; L]; 2]) {
-        let mut z = [0.0; L];
+    fn draw(&mut self, dt64: &[f64; L], z: &mut [f64; L]) {
         let mut retry = [false; L];
         let mut any = false;
         let (lo0, hi0) = (self.lo, self.hi);
@@ -217,16 +207,7 @@ impl<const L: usize> LanePcg<L> {
             any |= live & !ok;
         }
         if any {
-            self.retry(&lo0, &hi0, &retry, &mut z);
-        }
-        for l in 0..L {
-            let n = if self.draws[l] {
-                self.sd[l] * z[l]
-            } else {
-                0.0
-            };
-            out[0][l] = n + self.bias[l];
-            out[1][l] = 0.0;
+            self.retry(&lo0, &hi0, &retry, z);
         }
     }
 
@@ -244,14 +225,135 @@ impl<const L: usize> LanePcg<L> {
     }
 }
 
-/// The inputs of a batch whose every lane has a disturbance that is none, a constant, a step or
-/// a sine, and a transparent sensor (no quantisation, no delay) — every batch the shipped
-/// studies run: sampled in loops over the lanes that vectorise ([`Lanes::sample_in_lanes`]),
-/// the scalar engine's operations on each (a sample is the joint plus the sensor's noise draw;
-/// a step is `if t ≥ t0 { A } else { 0 }`), so the same bits. A sine reference's sin and cos
-/// come from [`vmath::sin_cos_each`] across the lanes, a quintic step's sample lane by lane:
-/// [`reference_sample`]'s bits either way, which the lane-by-lane path gives too; a sine
-/// disturbance's sin from [`vmath::sin_each`] ([`disturbance_at`]'s).
+/// The sensors' noise on the PCG stream (the default) drawn in lanes ([`LaneNormals`]): every
+/// lane's sensor on it with no noise on the rate, so that each lane draws its sensor's normals
+/// bit for bit, and the scalar sensor's noise n = σ·z + bias (0 + bias without noise).
+struct LanePcg<const L: usize> {
+    normals: LaneNormals<L>,
+    // σ_y and the bias (a lane with a bias alone draws nothing)
+    sd: [f64; L],
+    bias: [f64; L],
+}
+
+impl<const L: usize> LanePcg<L> {
+    fn of(sensors: &[Sensor], params: &[&crate::sim::sensor::SensorParams]) -> Option<Self> {
+        let every = params
+            .iter()
+            .all(|p| p.noise_stream == NoiseStream::Pcg && p.velocity_noise_std == 0.0);
+        let draws: [bool; L] =
+            std::array::from_fn(|l| !sensors[l].is_ideal() && params[l].noise_std > 0.0);
+        let normals =
+            LaneNormals::of(std::array::from_fn(|l| params[l].seed), draws).filter(|_| every)?;
+        Some(LanePcg {
+            normals,
+            sd: std::array::from_fn(|l| params[l].noise_std),
+            bias: std::array::from_fn(|l| params[l].bias),
+        })
+    }
+
+    /// The noise of the next sample of every lane that runs (`dt64` ≠ 0) into `out`
+    /// ([n_y; n_q̇ = 0]).
+    #[inline(always)]
+    fn draw(&mut self, dt64: &[f64; L], out: &mut [[f64; L]; 2]) {
+        let mut z = [0.0; L];
+        self.normals.draw(dt64, &mut z);
+        for l in 0..L {
+            let n = if self.normals.draws[l] {
+                self.sd[l] * z[l]
+            } else {
+                0.0
+            };
+            out[0][l] = n + self.bias[l];
+            out[1][l] = 0.0;
+        }
+    }
+}
+
+/// White-noise disturbances drawn in lanes ([`LaneNormals`] on each lane's disturbance seed):
+/// each step's held d = std·z of the lanes whose disturbance is white noise, the bits its
+/// [`Disturbance::begin_step`] draws.
+struct LaneWhite<const L: usize> {
+    normals: LaneNormals<L>,
+    std: [f64; L],
+    /// The step's held d (0 in a lane whose disturbance is another shape).
+    held: [f64; L],
+}
+
+impl<const L: usize> LaneWhite<L> {
+    fn of(shapes: [Shape; L]) -> Option<Self> {
+        let white = shapes.map(|s| match s {
+            Shape::WhiteNoise { std, seed } => Some((std, seed)),
+            _ => None,
+        });
+        let normals = LaneNormals::of(
+            white.map(|w| w.map_or(0, |w| w.1)),
+            white.map(|w| w.is_some()),
+        )?;
+        Some(LaneWhite {
+            normals,
+            std: white.map(|w| w.map_or(0.0, |w| w.0)),
+            held: [0.0; L],
+        })
+    }
+
+    /// Draws the held d of the step that starts now in every lane that runs.
+    #[inline(always)]
+    fn begin_step(&mut self, dt64: &[f64; L]) {
+        let mut z = [0.0; L];
+        self.normals.draw(dt64, &mut z);
+        for l in 0..L {
+            let live = (dt64[l] != 0.0) & self.normals.draws[l];
+            self.held[l] = if live {
+                self.std[l] * z[l]
+            } else {
+                self.held[l]
+            };
+        }
+    }
+}
+
+/// The sensors' delays of whole samples in lanes: sample k of every lane in slot k mod C of
+/// a ring of C = (the longest delay + 1) slots, and lane l's measurement the sample
+/// max(k − delay_l, 0) — the scalar sensor's, which repeats its first sample until `delay`
+/// samples exist.
+struct LaneDelay<const L: usize> {
+    delay: [u64; L],
+    // [y, q̇] of every lane, a slot a sample
+    ring: Vec<[[f64; L]; 2]>,
+}
+
+impl<const L: usize> LaneDelay<L> {
+    fn of(sensors: &[Sensor]) -> Option<Self> {
+        let delay: [u64; L] = std::array::from_fn(|l| sensors[l].delay() as u64);
+        let longest = *delay.iter().max()?;
+        (longest > 0).then(|| LaneDelay {
+            delay,
+            ring: vec![[[0.0; L]; 2]; longest as usize + 1],
+        })
+    }
+
+    /// Stores sample `k` of every lane (`m`: [y, q̇]) and puts each lane's delayed one in it.
+    #[inline(always)]
+    fn delay(&mut self, k: u64, m: &mut [[f64; L]; 2]) {
+        let c = self.ring.len() as u64;
+        self.ring[(k % c) as usize] = *m;
+        for l in 0..L {
+            let slot = &self.ring[(k.saturating_sub(self.delay[l]) % c) as usize];
+            m[0][l] = slot[0][l];
+            m[1][l] = slot[1][l];
+        }
+    }
+}
+
+/// The inputs of a batch in lanes — every batch but one with a white-noise disturbance where
+/// `rand_distr`'s ziggurat could not be read ([`LaneWhite`]): sampled in loops over the lanes
+/// that vectorise ([`Lanes::sample_in_lanes`]), the scalar engine's operations on each (a
+/// sample is the joint plus the sensor's noise draw, quantised and delayed where the sensor
+/// does; a step is `if t ≥ t0 { A } else { 0 }`), so the same bits. A sine reference's sin and
+/// cos come from [`vmath::sin_cos_each`] across the lanes, a quintic step's sample lane by
+/// lane: [`reference_sample`]'s bits either way, which the lane-by-lane path gives too; a sine
+/// disturbance's sin from [`vmath::sin_each`] ([`disturbance_at`]'s), a white-noise
+/// disturbance's held draw from [`LaneWhite`].
 struct LaneSources<const L: usize> {
     r_amp: [f64; L],
     r_t0: [f64; L],
@@ -274,14 +376,28 @@ struct LaneSources<const L: usize> {
     d_omega: [f64; L],
     d_sine: [f64; L],
     any_d_sine: bool,
+    // 1 where the lane's d is white noise, held over the step ([`LaneWhite`]'s)
+    d_white: [f64; L],
+    any_d_white: bool,
     // 1 where the sensor adds nothing (y = q exactly, as the scalar sensor's shortcut)
     ideal: [f64; L],
+    // the sensor's quantum (0: none), some lane's > 0; the sensor transparent (no quantum, no
+    // delay), every lane's
+    quantum: [f64; L],
+    any_quantum: bool,
+    transparent: [bool; L],
+    all_transparent: bool,
     // some lane draws its noise from its own sensor (not in lanes)
     draws: bool,
 }
 
 impl<const L: usize> LaneSources<L> {
-    fn of(batch: &[Scenario], sensors: &[Sensor; L], lane_noise: bool) -> Option<Self> {
+    fn of(
+        batch: &[Scenario],
+        sensors: &[Sensor; L],
+        lane_noise: bool,
+        lane_white: bool,
+    ) -> Option<Self> {
         let lane = |l: usize| &batch[l.min(batch.len() - 1)];
         let mut src = LaneSources {
             r_amp: [0.0; L],
@@ -300,7 +416,13 @@ impl<const L: usize> LaneSources<L> {
             d_omega: [0.0; L],
             d_sine: [0.0; L],
             any_d_sine: false,
+            d_white: [0.0; L],
+            any_d_white: false,
             ideal: [0.0; L],
+            quantum: [0.0; L],
+            any_quantum: false,
+            transparent: [true; L],
+            all_transparent: true,
             draws: false,
         };
         for l in 0..L {
@@ -332,11 +454,16 @@ impl<const L: usize> LaneSources<L> {
                     src.d_sine[l] = 1.0;
                     src.any_d_sine = true;
                 }
-                _ => return None,
+                Shape::WhiteNoise { .. } if lane_white => {
+                    src.d_white[l] = 1.0;
+                    src.any_d_white = true;
+                }
+                Shape::WhiteNoise { .. } => return None,
             }
-            if !sensors[l].is_transparent() {
-                return None;
-            }
+            src.quantum[l] = sensors[l].quantization();
+            src.any_quantum |= src.quantum[l] > 0.0;
+            src.transparent[l] = sensors[l].is_transparent();
+            src.all_transparent &= src.transparent[l];
             let ideal = sensors[l].is_ideal();
             src.ideal[l] = if ideal { 1.0 } else { 0.0 };
             src.draws |= !ideal && !lane_noise;
@@ -363,6 +490,41 @@ impl<const L: usize> LaneSources<L> {
             }
         }
         out
+    }
+
+    /// The measurement of step `k` of a batch in lanes where some sensor quantises or delays:
+    /// the scalar sensor's y = round((q + n)/quantum)·quantum (q + n without a quantum, q where
+    /// the sensor adds nothing), q̇ + n_q̇, then the delay ([`LaneDelay`]); a sensor that does
+    /// either is held over the step (`transparent` false).
+    #[inline(always)]
+    fn quantise_and_delay<T: Lane>(
+        &self,
+        delay: Option<&mut LaneDelay<L>>,
+        k: u64,
+        io: &mut LaneIo<T, L>,
+    ) {
+        let mut m = [[0.0; L]; 2];
+        for l in 0..L {
+            let (q, qd) = (io.q_t[l], io.qd_t[l]);
+            let (n0, n1) = (io.lane_noise[0][l], io.lane_noise[1][l]);
+            let ideal = self.ideal[l] != 0.0;
+            let (y, quantum) = (q + n0, self.quantum[l]);
+            let y_q = if quantum > 0.0 {
+                (y / quantum).round() * quantum
+            } else {
+                y
+            };
+            m[0][l] = if ideal { q } else { y_q };
+            m[1][l] = if ideal { qd } else { qd + n1 };
+        }
+        if let Some(d) = delay {
+            d.delay(k, &mut m);
+        }
+        for l in 0..L {
+            io.y[l] = T::lit(m[0][l]);
+            io.y_dot[l] = T::lit(m[1][l]);
+            io.transparent[l] = self.transparent[l];
+        }
     }
 
     /// x1d, ẋ1d and ẍ1d of every lane's sine at its time `ts` (those of A = 0 in another
@@ -429,6 +591,9 @@ pub(super) struct Lanes<T, const L: usize> {
     sensors: [Sensor; L],
     lane_noise: Option<LaneNoise<L>>,
     lane_pcg: Option<LanePcg<L>>,
+    // the white-noise disturbances and the sensors' delays, where the inputs are in lanes
+    lane_white: Option<LaneWhite<L>>,
+    lane_delay: Option<LaneDelay<L>>,
     // the inputs in lanes where they can be
     sources: Option<LaneSources<L>>,
     disturbances: [Disturbance; L],
@@ -466,10 +631,22 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         let params: Vec<_> = (0..L).map(|l| &lane(l).sensor).collect();
         let lane_noise = LaneNoise::of(&sensors, &params);
         let lane_pcg = LanePcg::of(&sensors, &params).filter(|_| lane_noise.is_none());
-        let sources = LaneSources::of(batch, &sensors, lane_noise.is_some() || lane_pcg.is_some());
-        // the PCG stream in lanes feeds the step batches' inputs alone (the others' sensors
-        // draw lane by lane, in `sample_lanes`)
-        let lane_pcg = lane_pcg.filter(|_| sources.is_some());
+        let lane_white = LaneWhite::of(std::array::from_fn(|l| lane(l).disturbance));
+        let sources = LaneSources::of(
+            batch,
+            &sensors,
+            lane_noise.is_some() || lane_pcg.is_some(),
+            lane_white.is_some(),
+        );
+        // the PCG streams in lanes feed the inputs in lanes alone (lane by lane, in
+        // `sample_lanes`, each lane's sensor and disturbance draw their own); there the
+        // Philox draws feed transparent sensors alone (`sample_lanes` adds them to q)
+        let in_lanes = sources.is_some();
+        let lane_pcg = lane_pcg.filter(|_| in_lanes);
+        let lane_white = lane_white.filter(|_| in_lanes);
+        let lane_delay = LaneDelay::of(&sensors).filter(|_| in_lanes);
+        let lane_noise =
+            lane_noise.filter(|_| in_lanes || sensors.iter().all(Sensor::is_transparent));
         let accs: [MetricsAccumulator; L] = std::array::from_fn(|l| {
             let s = lane(l);
             MetricsAccumulator::new(
@@ -497,6 +674,8 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             sensors,
             lane_noise,
             lane_pcg,
+            lane_white,
+            lane_delay,
             sources,
             disturbances: std::array::from_fn(|l| Disturbance::new(lane(l).disturbance)),
             references: std::array::from_fn(|l| lane(l).reference),
@@ -592,6 +771,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         let (mut d1, mut d2, mut d4): (V<T, L>, V<T, L>, V<T, L>) =
             (splat(T::zero()), splat(T::zero()), splat(T::zero()));
         let (mut q, mut qd): (V<T, L>, V<T, L>) = (splat(T::zero()), splat(T::zero()));
+        // a white-noise d drawn in lanes is held over the step (`LaneWhite`'s, not the lane's
+        // `Disturbance`'s, which draws in `sample_lanes` alone)
+        let white = self.lane_white.as_ref().map(|w| (w.normals.draws, w.held));
         for i in 0..substeps {
             for l in 0..L {
                 let ts = t[l] + i as f64 * h64[l];
@@ -599,6 +781,13 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 d1[l] = T::lit(disturbance_at(dist, ts));
                 d2[l] = T::lit(disturbance_at(dist, ts + h64[l] * 0.5));
                 d4[l] = T::lit(disturbance_at(dist, ts + h64[l]));
+            }
+            if let Some((draws, held)) = white {
+                for l in 0..L {
+                    if draws[l] {
+                        (d1[l], d2[l], d4[l]) = (T::lit(held[l]), T::lit(held[l]), T::lit(held[l]));
+                    }
+                }
             }
             self.plant_derivative(&self.q, &self.qd, &d1, u, k1);
             for l in 0..L {
@@ -624,11 +813,23 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         }
     }
 
-    /// The inputs of step `k`: the noise in lanes where it can be ([`LaneNoise`] on the Philox
-    /// stream, [`LanePcg`] on the PCG one; inlined into the kernel's instruction set), then
-    /// [`Self::sample_steps`] or [`Self::sample_lanes`].
+    /// The inputs of step `k`: the draws in lanes where they can be ([`Self::draw_in_lanes`]),
+    /// then [`Self::sample_in_lanes`] or [`Self::sample_lanes`].
     #[inline(always)]
     pub fn sample(&mut self, k: u64, io: &mut LaneIo<T, L>) {
+        self.draw_in_lanes(k, io);
+        if self.sources.is_some() {
+            self.sample_in_lanes(k, io);
+        } else {
+            self.sample_lanes(k, io);
+        }
+    }
+
+    /// The random draws of step `k` in lanes: the sensors' noise ([`LaneNoise`] on the Philox
+    /// stream, [`LanePcg`] on the PCG one) and the white-noise disturbances' ([`LaneWhite`]),
+    /// inlined into the kernel's instruction set.
+    #[inline(always)]
+    fn draw_in_lanes(&mut self, k: u64, io: &mut LaneIo<T, L>) {
         if let Some(noise) = &self.lane_noise {
             if noise.rate {
                 noise.draw::<true>(k, &mut io.lane_noise);
@@ -639,10 +840,8 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
         if let Some(p) = &mut self.lane_pcg {
             p.draw(&self.dt64, &mut io.lane_noise);
         }
-        if self.sources.is_some() {
-            self.sample_in_lanes(k, io);
-        } else {
-            self.sample_lanes(k, io);
+        if let Some(w) = &mut self.lane_white {
+            w.begin_step(&self.dt64);
         }
     }
 
@@ -717,6 +916,9 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
             io.q_t[l] = q;
             io.qd_t[l] = qd;
         }
+        if !src.all_transparent {
+            src.quantise_and_delay(self.lane_delay.as_mut(), k, io);
+        }
         // the stage times' references and disturbances in loops of their own: the flags
         // tested inside the loop above became masked stores (`vmaskmovpd` in the AVX2 copy,
         // at a sixth of a store's rate on AMD's cores: docs/performance.md)
@@ -746,8 +948,10 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                 }
             }
         }
-        if stage_d && src.any_d_sine {
-            // a sine d's sin across the lanes at the three stage times (as `disturbance_at`)
+        if stage_d && (src.any_d_sine || src.any_d_white) {
+            // a sine d's sin across the lanes at the three stage times (as `disturbance_at`),
+            // a white-noise d's held draw at all three
+            let held = self.lane_white.as_ref().map_or([0.0; L], |w| w.held);
             for (i, f) in [0.0, 0.5, 1.0].into_iter().enumerate() {
                 let mut x = [0.0; L];
                 let mut ts = [0.0; L];
@@ -756,11 +960,14 @@ impl<T: Lane, const L: usize> Lanes<T, L> {
                     ts[l] = if i == 0 { t } else { t + dt * f };
                     x[l] = src.d_omega[l] * ts[l];
                 }
-                vmath::sin_each(&mut x);
+                if src.any_d_sine {
+                    vmath::sin_each(&mut x);
+                }
                 for l in 0..L {
                     let d_step = step(ts[l], src.d_t0[l], src.d_value[l]);
                     let d_sine = src.d_sine_value[l] * x[l];
-                    io.d_stage[i][l] = T::lit(if src.d_sine[l] != 0.0 { d_sine } else { d_step });
+                    let d = if src.d_sine[l] != 0.0 { d_sine } else { d_step };
+                    io.d_stage[i][l] = T::lit(if src.d_white[l] != 0.0 { held[l] } else { d });
                 }
             }
         } else if stage_d {
@@ -1052,12 +1259,20 @@ mod tests {
     /// and the disturbance before, at and between the stage times, sines through every
     /// quadrant and quintic steps before, during and after their transition (`kinds`: steps
     /// alone, sines beside steps, a quintic beside sines and a step, sines alone), a constant
-    /// disturbance and none, sine disturbances beside steps and alone (`dists`), both noise
-    /// streams, f64 and f32 lanes, the stage references on and off (on, the last stage sample
-    /// is reused at the next step's t where the times are the same number, in both paths).
-    /// Without noise on the rate the PCG stream is drawn in lanes ([`LanePcg`]) against each
-    /// lane's own sensor; 4 000 steps, so that its retries (~2 % of draws) happen in every lane.
-    fn check<T: Lane>(stream: &str, rate: bool, kinds: [ReferenceKind; 4], dists: [&str; 4]) {
+    /// disturbance and none, sine disturbances beside steps and alone, white-noise ones beside
+    /// a sine and a step and alone (`dists`), both noise streams, f64 and f32 lanes, the stage
+    /// references on and off (on, the last stage sample is reused at the next step's t where
+    /// the times are the same number, in both paths). Without noise on the rate the PCG stream
+    /// is drawn in lanes ([`LanePcg`]) against each lane's own sensor, and a white-noise d
+    /// ([`LaneWhite`]) against each lane's own `Disturbance`; 4 000 steps, so that their
+    /// retries (~2 % of draws) happen in every lane.
+    fn check<T: Lane>(
+        stream: &str,
+        rate: bool,
+        kinds: [ReferenceKind; 4],
+        dists: [&str; 4],
+        held: bool,
+    ) {
         const L: usize = 4;
         let batch: Vec<Scenario> = (0..L)
             .map(|l| {
@@ -1088,10 +1303,17 @@ mod tests {
                     set(&mut s, "sensor.bias", 1e-4 * l as f64);
                     set(&mut s, "sensor.seed", 11.0 + l as f64);
                 }
+                if held {
+                    // quantised, delayed, both (the ideal lane 2 stays ideal)
+                    let (quantum, delay) = [(1e-4, 0.0), (0.0, 3.0), (0.0, 0.0), (2e-3, 1.0)][l];
+                    set(&mut s, "sensor.quantization", quantum);
+                    s.set("sensor.delay_samples", Value::Int(delay as u64))
+                        .unwrap();
+                }
                 let kind = dists[l];
                 s.set("disturbance.kind", Value::Choice(kind.into()))
                     .unwrap();
-                if kind != "none" {
+                if kind != "none" && kind != "white_noise" {
                     set(&mut s, "disturbance.value", 0.5 - 0.3 * l as f64);
                 }
                 if kind == "step" {
@@ -1099,6 +1321,10 @@ mod tests {
                 }
                 if kind == "sine" {
                     set(&mut s, "disturbance.omega", 30.0 + 40.0 * l as f64);
+                }
+                if kind == "white_noise" {
+                    set(&mut s, "disturbance.value", 0.2 + 0.1 * l as f64);
+                    set(&mut s, "disturbance.seed", 5.0 + l as f64);
                 }
                 s
             })
@@ -1109,10 +1335,17 @@ mod tests {
             assert!(a.sources.is_some(), "the batch's inputs go in lanes");
             let pcg_in_lanes = stream == "pcg" && !rate;
             assert_eq!(a.lane_pcg.is_some(), pcg_in_lanes, "{stream}, rate {rate}");
+            assert_eq!(a.lane_noise.is_some(), stream == "philox", "{stream}");
+            let white = dists.contains(&"white_noise");
+            assert_eq!(a.lane_white.is_some(), white, "{dists:?}");
             a.stage_references = stage;
             b.stage_references = stage;
+            // b as a batch lane by lane: the Philox draws in lanes feed transparent sensors
+            // alone (`Lanes::new`)
+            let transparent = b.sensors.iter().all(Sensor::is_transparent);
+            b.lane_noise = b.lane_noise.take().filter(|_| transparent);
             let (mut ia, mut ib) = (LaneIo::<T, L>::default(), LaneIo::<T, L>::default());
-            let steps = if pcg_in_lanes { 4_000 } else { 40 };
+            let steps = if pcg_in_lanes || white { 4_000 } else { 40 };
             let again = (0..steps).filter(|&k| (k + 1) as f64 * 1e-3 == k as f64 * 1e-3 + 1e-3);
             assert!(
                 again.count() > steps as usize / 4,
@@ -1125,19 +1358,18 @@ mod tests {
                         lanes.qd[l] = T::lit(-0.7 * (k as f64 * 0.2).cos());
                     }
                 }
-                if let Some(noise) = &a.lane_noise {
-                    noise.draw::<true>(k, &mut ia.lane_noise);
+                a.draw_in_lanes(k, &mut ia);
+                if let Some(noise) = &b.lane_noise {
+                    // (the lane-by-lane path takes the Philox noise from the lanes' draw)
                     noise.draw::<true>(k, &mut ib.lane_noise);
-                }
-                if let Some(p) = &mut a.lane_pcg {
-                    p.draw(&a.dt64, &mut ia.lane_noise);
                 }
                 a.sample_in_lanes(k, &mut ia);
                 b.sample_lanes(k, &mut ib);
                 assert_eq!(
                     bits(&ia),
                     bits(&ib),
-                    "{stream}, rate {rate}, {kinds:?}, {dists:?}, stage references {stage}, k = {k}"
+                    "{stream}, rate {rate}, {kinds:?}, {dists:?}, held {held}, \
+                     stage references {stage}, k = {k}"
                 );
             }
         }
@@ -1146,8 +1378,8 @@ mod tests {
     /// The lane-by-lane path reuses a step's last reference sample (t + dt) as the next
     /// step's at t where the two times are the same number: every sample it hands out is, bit
     /// for bit, the reference sampled afresh at that time — on sines at 10 kHz (where three
-    /// steps in four reuse) and 1 kHz, the stage references on and off (a quantised sensor
-    /// keeps the batch lane by lane).
+    /// steps in four reuse) and 1 kHz, the stage references on and off (the test samples the
+    /// batch lane by lane, as a batch whose inputs cannot go in lanes is).
     #[test]
     fn a_reused_reference_sample_is_the_fresh_one() {
         const L: usize = 4;
@@ -1157,16 +1389,11 @@ mod tests {
                 s.set("simulation.dt", [1e-4, 1e-3, 1e-4, 3e-4][l]).unwrap();
                 s.set("reference.omega", 1.0 + 2.0 * l as f64).unwrap();
                 s.set("reference.phase", 0.3 * l as f64).unwrap();
-                s.set("sensor.quantization", 1e-6).unwrap();
                 s
             })
             .collect();
         for stage in [false, true] {
             let mut lanes = Lanes::<f64, L>::new(&batch, Cancel::never());
-            assert!(
-                lanes.sources.is_none(),
-                "a quantised sensor goes lane by lane"
-            );
             lanes.stage_references = stage;
             let mut io = LaneIo::<f64, L>::default();
             let mut reused = 0;
@@ -1205,17 +1432,20 @@ mod tests {
         use ReferenceKind::{QuinticStep as Q, Sine, Step};
         let d = ["step", "constant", "none", "step"];
         let d_sines = ["sine", "constant", "sine", "step"];
+        let d_white = ["white_noise", "sine", "step", "white_noise"];
         for (kinds, dists) in [
             ([Step; 4], d),
             ([Step, Sine, Step, Sine], d),
             ([Q, Sine, Step, Sine], d_sines),
             ([Sine; 4], ["sine"; 4]),
+            ([Step, Sine, Step, Step], d_white),
+            ([Step; 4], ["white_noise"; 4]),
         ] {
-            for rate in [true, false] {
-                check::<f64>("pcg", rate, kinds, dists);
-                check::<f64>("philox", rate, kinds, dists);
-                check::<f32>("pcg", rate, kinds, dists);
-                check::<f32>("philox", rate, kinds, dists);
+            for (rate, held) in [(true, false), (false, false), (true, true), (false, true)] {
+                check::<f64>("pcg", rate, kinds, dists, held);
+                check::<f64>("philox", rate, kinds, dists, held);
+                check::<f32>("pcg", rate, kinds, dists, held);
+                check::<f32>("philox", rate, kinds, dists, held);
             }
         }
     }

@@ -35,14 +35,14 @@
 //! * **One binary for any x86-64**: the step is compiled three times, for AVX-512, for AVX2 and
 //!   for the baseline, and the best the CPU has is chosen at run time ([`Isa::detect`]).
 //! * The bookkeeping around the step: the metrics are accumulated in lanes (`metrics`), the
-//!   scalar engine's operations on each lane, so the same bits. Where every lane has a step
-//!   reference, a sine or a quintic step, a disturbance that is none, a constant, a step or a
-//!   sine, and a transparent sensor (every batch the shipped studies run), the inputs are
-//!   sampled in vector loops, and the sensors' noise is drawn in lanes on either stream (PCG by
-//!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]) where no lane has noise on the
-//!   rate; otherwise (quantisation, a delay, white noise as the disturbance) the inputs are
-//!   sampled per lane with the scalar engine's own types (a sine's sin and cos still vmath's,
-//!   so the two paths give the same bits).
+//!   scalar engine's operations on each lane, so the same bits. The inputs of every reference,
+//!   disturbance and sensor (quantised and delayed too) are sampled in vector loops, and the
+//!   sensors' noise and a white-noise disturbance are drawn in lanes (PCG by
+//!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]; the sensors' PCG noise where no
+//!   lane has noise on the rate). Only where `rand_distr`'s ziggurat cannot be read and some
+//!   lane's disturbance is white noise are the inputs sampled per lane with the scalar
+//!   engine's own types (a sine's sin and cos still vmath's, so the two paths give the same
+//!   bits).
 //!   Scenarios the kernel does not support ([`supports`]:
 //!   the adaptive solver, an RBF node count other than the paper's [`BATCH_NODES`], the one
 //!   the RSMC's kernel is compiled for) run on the scalar engine.

@@ -104,6 +104,16 @@ impl Sensor {
         self.ideal
     }
 
+    /// The quantum y is rounded to (rad; 0: none).
+    pub fn quantization(&self) -> f64 {
+        self.quantization
+    }
+
+    /// The delay of the measurement, in whole samples.
+    pub fn delay(&self) -> usize {
+        self.delay
+    }
+
     /// The noise sample `[n_q, n_q̇]` drawn by the last [`Self::sample`].
     pub fn noise(&self) -> [f64; 2] {
         self.last_noise
