@@ -193,11 +193,18 @@ impl<const L: usize> LaneNormals<L> {
     /// is.
     #[inline(always)]
     fn draw(&mut self, dt64: &[f64; L], z: &mut [f64; L]) {
+        let draws = self.draws;
+        self.draw_where(dt64, &draws, z);
+    }
+
+    /// [`Self::draw`] in the lanes of `draws` alone.
+    #[inline(always)]
+    fn draw_where(&mut self, dt64: &[f64; L], draws: &[bool; L], z: &mut [f64; L]) {
         let mut retry = [false; L];
         let mut any = false;
         let (lo0, hi0) = (self.lo, self.hi);
         for l in 0..L {
-            let live = (dt64[l] != 0.0) & self.draws[l];
+            let live = (dt64[l] != 0.0) & draws[l];
             let (lo, hi, bits) = pcg::step_halves(self.lo[l], self.hi[l]);
             let (x, ok) = pcg::first_try(bits, self.table);
             self.lo[l] = if live { lo } else { self.lo[l] };
@@ -226,45 +233,67 @@ impl<const L: usize> LaneNormals<L> {
 }
 
 /// The sensors' noise on the PCG stream (the default) drawn in lanes ([`LaneNormals`]): every
-/// lane's sensor on it with no noise on the rate, so that each lane draws its sensor's normals
-/// bit for bit, and the scalar sensor's noise n = σ·z + bias (0 + bias without noise).
+/// lane's sensor on it, so that each lane draws its sensor's normals bit for bit — z_y where
+/// σ_y > 0, then z_q̇ where σ_q̇ > 0, from the one generator, as the scalar sensor does — and
+/// its noise n_y = σ_y·z_y + bias (0 + bias without noise), n_q̇ = σ_q̇·z_q̇ (0 without).
 struct LanePcg<const L: usize> {
     normals: LaneNormals<L>,
-    // σ_y and the bias (a lane with a bias alone draws nothing)
+    // σ_y, σ_q̇ and the bias, and the lanes that draw each normal (a lane with a bias alone
+    // draws nothing)
     sd: [f64; L],
+    sd_rate: [f64; L],
     bias: [f64; L],
+    draws_y: [bool; L],
+    draws_rate: [bool; L],
+    // some lane has noise on the rate
+    rate: bool,
 }
 
 impl<const L: usize> LanePcg<L> {
     fn of(sensors: &[Sensor], params: &[&crate::sim::sensor::SensorParams]) -> Option<Self> {
-        let every = params
-            .iter()
-            .all(|p| p.noise_stream == NoiseStream::Pcg && p.velocity_noise_std == 0.0);
-        let draws: [bool; L] =
-            std::array::from_fn(|l| !sensors[l].is_ideal() && params[l].noise_std > 0.0);
+        let every = params.iter().all(|p| p.noise_stream == NoiseStream::Pcg);
+        let real = |l: usize| !sensors[l].is_ideal();
+        let draws_y: [bool; L] = std::array::from_fn(|l| real(l) && params[l].noise_std > 0.0);
+        let draws_rate: [bool; L] =
+            std::array::from_fn(|l| real(l) && params[l].velocity_noise_std > 0.0);
+        let draws = std::array::from_fn(|l| draws_y[l] | draws_rate[l]);
         let normals =
             LaneNormals::of(std::array::from_fn(|l| params[l].seed), draws).filter(|_| every)?;
         Some(LanePcg {
             normals,
             sd: std::array::from_fn(|l| params[l].noise_std),
+            sd_rate: std::array::from_fn(|l| params[l].velocity_noise_std),
             bias: std::array::from_fn(|l| params[l].bias),
+            draws_y,
+            draws_rate,
+            rate: draws_rate.contains(&true),
         })
     }
 
     /// The noise of the next sample of every lane that runs (`dt64` ≠ 0) into `out`
-    /// ([n_y; n_q̇ = 0]).
+    /// ([n_y; n_q̇]).
     #[inline(always)]
     fn draw(&mut self, dt64: &[f64; L], out: &mut [[f64; L]; 2]) {
         let mut z = [0.0; L];
-        self.normals.draw(dt64, &mut z);
+        self.normals.draw_where(dt64, &self.draws_y, &mut z);
         for l in 0..L {
-            let n = if self.normals.draws[l] {
+            let n = if self.draws_y[l] {
                 self.sd[l] * z[l]
             } else {
                 0.0
             };
             out[0][l] = n + self.bias[l];
             out[1][l] = 0.0;
+        }
+        if self.rate {
+            self.normals.draw_where(dt64, &self.draws_rate, &mut z);
+            for l in 0..L {
+                out[1][l] = if self.draws_rate[l] {
+                    self.sd_rate[l] * z[l]
+                } else {
+                    0.0
+                };
+            }
         }
     }
 }
@@ -1262,10 +1291,10 @@ mod tests {
     /// disturbance and none, sine disturbances beside steps and alone, white-noise ones beside
     /// a sine and a step and alone (`dists`), both noise streams, f64 and f32 lanes, the stage
     /// references on and off (on, the last stage sample is reused at the next step's t where
-    /// the times are the same number, in both paths). Without noise on the rate the PCG stream
-    /// is drawn in lanes ([`LanePcg`]) against each lane's own sensor, and a white-noise d
-    /// ([`LaneWhite`]) against each lane's own `Disturbance`; 4 000 steps, so that their
-    /// retries (~2 % of draws) happen in every lane.
+    /// the times are the same number, in both paths). The PCG stream is drawn in lanes
+    /// ([`LanePcg`], with noise on the rate too) against each lane's own sensor, and a
+    /// white-noise d ([`LaneWhite`]) against each lane's own `Disturbance`; 4 000 steps, so
+    /// that their retries (~2 % of draws) happen in every lane.
     fn check<T: Lane>(
         stream: &str,
         rate: bool,
@@ -1333,7 +1362,7 @@ mod tests {
             let mut a = Lanes::<T, L>::new(&batch, Cancel::never());
             let mut b = Lanes::<T, L>::new(&batch, Cancel::never());
             assert!(a.sources.is_some(), "the batch's inputs go in lanes");
-            let pcg_in_lanes = stream == "pcg" && !rate;
+            let pcg_in_lanes = stream == "pcg";
             assert_eq!(a.lane_pcg.is_some(), pcg_in_lanes, "{stream}, rate {rate}");
             assert_eq!(a.lane_noise.is_some(), stream == "philox", "{stream}");
             let white = dists.contains(&"white_noise");

@@ -38,8 +38,7 @@
 //!   scalar engine's operations on each lane, so the same bits. The inputs of every reference,
 //!   disturbance and sensor (quantised and delayed too) are sampled in vector loops, and the
 //!   sensors' noise and a white-noise disturbance are drawn in lanes (PCG by
-//!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]; the sensors' PCG noise where no
-//!   lane has noise on the rate). Only where `rand_distr`'s ziggurat cannot be read and some
+//!   [`crate::sim::pcg`], Philox by [`crate::sim::philox`]). Only where `rand_distr`'s ziggurat cannot be read and some
 //!   lane's disturbance is white noise are the inputs sampled per lane with the scalar
 //!   engine's own types (a sine's sin and cos still vmath's, so the two paths give the same
 //!   bits).
