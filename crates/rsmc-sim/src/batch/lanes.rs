@@ -24,7 +24,7 @@ use crate::sim::cancel::Cancel;
 use crate::sim::disturbance::{Disturbance, Shape};
 use crate::sim::engine::{Counters, RunOutput, Status};
 use crate::sim::metrics::{MetricsAccumulator, StepSpec};
-use crate::sim::sensor::{philox_noise, NoiseStream, Sensor};
+use crate::sim::sensor::{philox_noise, quantise, NoiseStream, Sensor};
 use crate::sim::{pcg, philox, vmath};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -537,12 +537,7 @@ impl<const L: usize> LaneSources<L> {
             let (q, qd) = (io.q_t[l], io.qd_t[l]);
             let (n0, n1) = (io.lane_noise[0][l], io.lane_noise[1][l]);
             let ideal = self.ideal[l] != 0.0;
-            let (y, quantum) = (q + n0, self.quantum[l]);
-            let y_q = if quantum > 0.0 {
-                (y / quantum).round() * quantum
-            } else {
-                y
-            };
+            let y_q = quantise(q + n0, self.quantum[l]);
             m[0][l] = if ideal { q } else { y_q };
             m[1][l] = if ideal { qd } else { qd + n1 };
         }

@@ -157,12 +157,8 @@ impl Sensor {
 
     fn sample_real(&mut self, joint: [f64; 2]) -> Measurement<f64> {
         let n = self.draw_noise();
-        let mut y = joint[0] + n[0];
-        if self.quantization > 0.0 {
-            y = (y / self.quantization).round() * self.quantization;
-        }
         let m = Measurement {
-            y,
+            y: quantise(joint[0] + n[0], self.quantization),
             q_dot: joint[1] + n[1],
         };
         if self.delay == 0 {
@@ -193,6 +189,17 @@ impl Sensor {
             n_v = self.velocity_noise_std * z;
         }
         (n_y, n_v)
+    }
+}
+
+/// y rounded to the nearest multiple of `quantum` (half away from zero); y itself where
+/// `quantum` is 0 (no quantisation).
+#[inline(always)]
+pub fn quantise(y: f64, quantum: f64) -> f64 {
+    if quantum > 0.0 {
+        (y / quantum).round() * quantum
+    } else {
+        y
     }
 }
 
